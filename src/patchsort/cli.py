@@ -1,0 +1,75 @@
+"""The ``patchsort`` command line: one subcommand per module in ``patchsort.commands``.
+
+Bad input (flags, config files, result folders) ends with one line naming the problem and
+exit status 2, never a traceback.
+"""
+
+from __future__ import annotations
+
+import argparse
+import importlib
+import sys
+from collections.abc import Sequence
+from typing import NoReturn
+
+from patchsort.config import ConfigError
+from patchsort.outputs import OutputError
+
+#: subcommand name -> module in patchsort.commands; modules not present are skipped
+COMMANDS = {
+    "run": "run",
+    "snapshot": "snapshot",
+    "reproduce": "reproduce",
+    "sweep": "sweep",
+    "report": "report",
+    "view": "view",
+    "bench": "bench",
+}
+
+
+class UsageError(Exception):
+    """Raised by the parser instead of printing usage and exiting."""
+
+
+class _Parser(argparse.ArgumentParser):
+    def error(self, message: str) -> NoReturn:
+        raise UsageError(f"{self.prog}: {message}")
+
+
+def build_parser() -> argparse.ArgumentParser:
+    parser = _Parser(prog="patchsort", description="Patch sorting by a swarm of camera robots.")
+    sub = parser.add_subparsers(dest="command", metavar="COMMAND", parser_class=_Parser)
+    for name, module_name in COMMANDS.items():
+        try:
+            module = importlib.import_module(f"patchsort.commands.{module_name}")
+        except ModuleNotFoundError as err:
+            if err.name == f"patchsort.commands.{module_name}":
+                continue
+            raise
+        p = sub.add_parser(name, help=module.HELP, description=module.HELP)
+        module.add_arguments(p)
+        p.set_defaults(handler=module.run)
+    return parser
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    parser = build_parser()
+    try:
+        args = parser.parse_args(argv)
+        if not getattr(args, "handler", None):
+            parser.print_help()
+            return 2
+        return int(args.handler(args) or 0)
+    except UsageError as err:
+        print(f"error: {err}", file=sys.stderr)
+        return 2
+    except (ConfigError, OutputError) as err:
+        print(f"error: {err}", file=sys.stderr)
+        return 2
+    except KeyboardInterrupt:
+        print("interrupted", file=sys.stderr)
+        return 130
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,46 @@
+"""Flags shared by the commands that build one trial's config (run, snapshot, view)."""
+
+from __future__ import annotations
+
+import argparse
+import tomllib
+from typing import Any
+
+from patchsort.config import Config, ConfigError
+
+
+def add_config_flags(p: argparse.ArgumentParser, *, steps: bool = True) -> None:
+    p.add_argument("--config", metavar="FILE", help="TOML config file (defaults: the paper)")
+    p.add_argument("--robots", type=int, metavar="N", help="number of robots (robots.count)")
+    p.add_argument("--controller", metavar="NAME", help="controller.name, e.g. seeker, proximal")
+    p.add_argument("--seed", type=int, help="trial seed (experiment.seed)")
+    if steps:
+        p.add_argument("--steps", type=int, help="control steps (experiment.steps)")
+    p.add_argument("--set", action="append", default=[], metavar="FIELD=VALUE",
+                   help="override any config field, e.g. --set camera.width=320 (repeatable)")
+
+
+def parse_value(text: str) -> Any:
+    """A TOML value if it parses as one (numbers, booleans, lists, quoted strings), else text."""
+    try:
+        return tomllib.loads(f"v = {text}")["v"]
+    except tomllib.TOMLDecodeError:
+        return text
+
+
+def config_from_args(args: argparse.Namespace) -> Config:
+    """The config file (or the paper's defaults) with the flags applied, validated."""
+    config = Config.load(args.config) if args.config else Config.paper()
+    overrides: dict[str, Any] = {}
+    for item in args.set:
+        if "=" not in item:
+            raise ConfigError(f"--set: {item!r} must look like FIELD=VALUE")
+        key, value = item.split("=", 1)
+        overrides[key.strip()] = parse_value(value.strip())
+    flag_fields = {"robots": "robots.count", "controller": "controller.name",
+                   "seed": "experiment.seed", "steps": "experiment.steps"}
+    for flag, field in flag_fields.items():
+        value = getattr(args, flag, None)
+        if value is not None:
+            overrides[field] = value
+    return config.with_overrides(overrides) if overrides else config

@@ -1,0 +1,319 @@
+"""Validated configuration: every default is the paper's setup (see SPEC.md).
+
+The configuration is a tree of pydantic models, one per part of the system. It loads from
+TOML, accepts single-field overrides (``controller.colour_back_up.tau_match=0.3``) and dumps
+back to TOML, so a stored ``config.toml`` repeats a trial exactly.
+
+Units: centimetres, seconds and radians, except fields named ``*_deg``, which are degrees.
+"""
+
+from __future__ import annotations
+
+import math
+import tomllib
+from pathlib import Path
+from typing import Any, Literal
+
+import tomli_w
+from pydantic import BaseModel, ConfigDict, Field, ValidationError, model_validator
+
+
+class ConfigError(ValueError):
+    """A user-facing configuration error: one line naming the field and what is allowed."""
+
+
+class _Section(BaseModel):
+    model_config = ConfigDict(extra="forbid", validate_assignment=True, frozen=False)
+
+
+class TableConfig(_Section):
+    """The stadium-shaped air-hockey table (paper III; construction from the authors' code)."""
+
+    length: float = Field(177.0, gt=0, description="overall length along x (paper)")
+    width: float = Field(111.0, gt=0, description="overall width along y (paper)")
+    wall_friction: float = Field(0.2, ge=0, description="friction of the rim (code)")
+    wall_restitution: float = Field(0.0, ge=0, le=1, description="restitution of the rim (code)")
+    wall_height: float = Field(5.0, gt=0, description="visible rim height (ours)")
+    arc_segments: int = Field(48, ge=8, le=1024, description="segments per rounded end")
+
+    @model_validator(mode="after")
+    def _stadium(self) -> TableConfig:
+        if self.length < self.width:
+            raise ValueError("table.length must be >= table.width (a stadium, long axis x)")
+        return self
+
+    @property
+    def end_radius(self) -> float:
+        """Radius of the two rounded ends: half the width."""
+        return self.width / 2.0
+
+    @property
+    def end_centre(self) -> float:
+        """x of the centres of the end circles (+-): 33 for the paper's table."""
+        return self.length / 2.0 - self.end_radius
+
+
+class PuckConfig(_Section):
+    """The pucks to be sorted (paper: 6.3 cm air-hockey pucks, 3 colours x 10)."""
+
+    diameter: float = Field(6.3, gt=0, description="paper")
+    height: float = Field(0.6, gt=0, description="ours")
+    density: float = Field(5.0, gt=0, description="code")
+    friction: float = Field(0.2, ge=0, description="code")
+    restitution: float = Field(0.0, ge=0, le=1, description="code")
+    colours: list[str] = Field(
+        default_factory=lambda: ["red", "green", "pink"], min_length=1, max_length=8
+    )
+    per_colour: int = Field(10, ge=0, le=500, description="pucks of each colour (paper)")
+
+    @property
+    def radius(self) -> float:
+        return self.diameter / 2.0
+
+    @property
+    def count(self) -> int:
+        return self.per_colour * len(self.colours)
+
+    @model_validator(mode="after")
+    def _unique(self) -> PuckConfig:
+        if len(set(self.colours)) != len(self.colours):
+            raise ValueError("pucks.colours must be distinct names")
+        for name in self.colours:
+            if not name.isidentifier():
+                raise ValueError(f"pucks.colours: {name!r} must be a plain word (letters, digits, _)")
+        return self
+
+
+class RobotConfig(_Section):
+    """SRV-1 tracked robots with a passive front scoop (paper III; scoop idea from the code)."""
+
+    count: int = Field(3, ge=0, le=64, description="number of robots")
+    length: float = Field(12.5, gt=0, description="hull length (paper)")
+    width: float = Field(10.8, gt=0, description="hull width (paper)")
+    height: float = Field(10.0, gt=0, description="hull height (ours)")
+    density: float = Field(5.0, gt=0, description="hull density per cm^2 (ours; as the pucks)")
+    friction: float = Field(0.2, ge=0, description="hull friction (code)")
+    scoop_opening: float = Field(6.5, gt=0, description="inner width of the U scoop (code)")
+    scoop_depth: float = Field(4.8, gt=0, description="inner depth of the scoop (ours: < 1 puck)")
+    scoop_thickness: float = Field(0.6, gt=0, description="thickness of the scoop's arms (ours)")
+    max_speed: float = Field(20.0, gt=0, description="settled forward speed at full command")
+    max_turn_rate: float = Field(1.46, gt=0, description="settled turn rate at full command")
+
+
+class PhysicsConfig(_Section):
+    """Time stepping and floor friction (Box2D semantics, converted for Chipmunk)."""
+
+    dt: float = Field(1.0 / 14.0, gt=0, le=1.0, description="physics step, s (code)")
+    substeps: int = Field(3, ge=1, le=100, description="physics steps per control step (code)")
+    linear_damping: float = Field(10.0, ge=0, description="Box2D linear damping (code)")
+    angular_damping: float = Field(10.0, ge=0, description="Box2D angular damping (code)")
+    iterations: int = Field(10, ge=1, le=100, description="Chipmunk solver iterations")
+
+
+class CameraConfig(_Section):
+    """The forward fisheye camera (SPEC 2: fit to the public SRV-1 calibration data)."""
+
+    model: Literal["kannala_brandt", "ocamcalib"] = "kannala_brandt"
+    width: int = Field(160, ge=16, le=1280, description="pixels")
+    height: int = Field(120, ge=12, le=960, description="pixels")
+    focal: float = Field(52.0, gt=0, description="f in px/rad at 160 x 120 (scaled with width)")
+    k1: float = Field(-0.042, description="Kannala-Brandt theta^3 coefficient")
+    fov_deg: float = Field(187.0, gt=0, lt=360, description="image circle, degrees (paper)")
+    mount_height: float = Field(6.2, gt=0, description="camera height above the floor")
+    pitch_deg: float = Field(5.0, ge=-90, le=90, description="downward pitch, degrees")
+    ocamcalib_file: str | None = Field(None, description="calib_results.txt for model=ocamcalib")
+
+    @property
+    def scale(self) -> float:
+        """Resolution relative to the 160 x 120 reference; pixel parameters scale with it."""
+        return self.width / 160.0
+
+
+class EscapeConfig(_Section):
+    k: float = Field(0.1, ge=0, description="trigger probability per unit robot fraction (paper)")
+    duration: int = Field(60, ge=1, description="t_e, control steps (paper)")
+
+
+class ColourBackUpConfig(_Section):
+    bz_width: int = Field(50, ge=1, description="BZ width, px at 160 x 120 (code)")
+    bz_row_start: int = Field(76, ge=0, description="first BZ row at 160 x 120 (code)")
+    bz_row_end: int = Field(90, ge=0, description="last BZ row at 160 x 120, inclusive (code)")
+    tau_match: float | None = Field(
+        None, gt=0, lt=1, description="None: derived from the camera (one puck wholly in BZ)"
+    )
+    tau_no_match: float | None = Field(None, gt=0, le=1, description="None: 2 * tau_match")
+    forward_steps: int = Field(3, ge=0, description="deposit cycle: forward (code)")
+    backup_steps: int = Field(5, ge=0, description="deposit cycle: back up (code)")
+    turn_min_deg: float = Field(90.0, ge=0, le=360, description="paper")
+    turn_max_deg: float = Field(270.0, ge=0, le=360, description="paper")
+
+    @model_validator(mode="after")
+    def _ranges(self) -> ColourBackUpConfig:
+        if self.bz_row_end < self.bz_row_start:
+            raise ValueError("colour_back_up.bz_row_end must be >= bz_row_start")
+        if self.turn_max_deg < self.turn_min_deg:
+            raise ValueError("colour_back_up.turn_max_deg must be >= turn_min_deg")
+        return self
+
+
+class SteerAwayConfig(_Section):
+    robot_zone_radius: float = Field(20.0, gt=0, description="cm (code)")
+    wall_zone_radius: float = Field(6.0, gt=0, description="cm (code)")
+    zone_offset: float = Field(5.0, ge=0, description="zone centres beyond the front, cm (code)")
+    forward: float = Field(0.5, ge=-1, le=1, description="forward command while steering")
+    big_turn_probability: float = Field(0.05, ge=0, le=1, description="paper (code: 0.01)")
+    big_turn_max_steps: int = Field(10, ge=0, description="big turn lasts 0..this steps")
+
+
+class ColourSeekConfig(_Section):
+    robot_filter_px: float = Field(10.0, ge=0, description="drop blobs this close to ROBOT, px")
+    hysteresis_px: float = Field(10.0, ge=0, description="max target shift between frames, px")
+    saturation_deg: float = Field(90.0, gt=0, le=180, description="bearing of full torque")
+    forward: float = Field(1.0, ge=-1, le=1, description="forward command while seeking")
+
+
+class WanderConfig(_Section):
+    turn_probability: float = Field(0.02, ge=0, le=1, description="chance per step of a turn")
+    turn_max_steps: int = Field(10, ge=1, description="a turn lasts 1..this steps")
+
+
+class ControllerConfig(_Section):
+    """Which controller the robots run and the constants of every behaviour (SPEC 3)."""
+
+    name: str = Field("wander", min_length=1, description="registered controller name")
+    escape: EscapeConfig = Field(default_factory=EscapeConfig)
+    colour_back_up: ColourBackUpConfig = Field(default_factory=ColourBackUpConfig)
+    steer_away: SteerAwayConfig = Field(default_factory=SteerAwayConfig)
+    colour_seek: ColourSeekConfig = Field(default_factory=ColourSeekConfig)
+    wander: WanderConfig = Field(default_factory=WanderConfig)
+
+
+class MetricsConfig(_Section):
+    """How clusters are counted (paper III-B: a coarse grid, 8-connected)."""
+
+    rule: Literal["grid", "distance"] = "grid"
+    link_distance: float = Field(1.5, gt=0, description="distance rule: centres closer than "
+                                 "this many diameters are linked")
+    log_every: int = Field(100, ge=1, description="control steps between logged rows (code)")
+
+
+class ExperimentConfig(_Section):
+    steps: int = Field(60000, ge=0, description="control steps per trial (paper)")
+    seed: int = Field(0, ge=0, lt=2**63, description="trial seed")
+
+
+class LayoutConfig(_Section):
+    """Explicit puck positions and robot poses instead of random placement."""
+
+    pucks: list[tuple[float, float, str]] | None = None
+    robots: list[tuple[float, float, float]] | None = Field(
+        None, description="[x, y, heading_deg] per robot"
+    )
+
+
+class Config(_Section):
+    """The whole configuration of one trial."""
+
+    table: TableConfig = Field(default_factory=TableConfig)
+    pucks: PuckConfig = Field(default_factory=PuckConfig)
+    robots: RobotConfig = Field(default_factory=RobotConfig)
+    physics: PhysicsConfig = Field(default_factory=PhysicsConfig)
+    camera: CameraConfig = Field(default_factory=CameraConfig)
+    controller: ControllerConfig = Field(default_factory=ControllerConfig)
+    metrics: MetricsConfig = Field(default_factory=MetricsConfig)
+    experiment: ExperimentConfig = Field(default_factory=ExperimentConfig)
+    layout: LayoutConfig = Field(default_factory=LayoutConfig)
+
+    @classmethod
+    def paper(cls) -> Config:
+        """The paper's setup: every default of SPEC.md."""
+        return cls()
+
+    @model_validator(mode="after")
+    def _layout(self) -> Config:
+        lay = self.layout
+        if lay.pucks is not None:
+            for i, (_, _, colour) in enumerate(lay.pucks):
+                if colour not in self.pucks.colours:
+                    raise ValueError(
+                        f"layout.pucks[{i}]: colour {colour!r} is not one of "
+                        f"pucks.colours {self.pucks.colours}"
+                    )
+        if lay.robots is not None and len(lay.robots) != self.robots.count:
+            raise ValueError(
+                f"layout.robots gives {len(lay.robots)} poses but robots.count is "
+                f"{self.robots.count}"
+            )
+        return self
+
+    # ---- TOML ----------------------------------------------------------------
+    def to_toml(self) -> str:
+        """The resolved config as TOML (None fields are left out, meaning 'default')."""
+        return tomli_w.dumps(self.model_dump(mode="json", exclude_none=True))
+
+    def save(self, path: str | Path) -> None:
+        Path(path).write_text(self.to_toml())
+
+    @classmethod
+    def from_toml(cls, text: str, source: str = "config") -> Config:
+        try:
+            data = tomllib.loads(text)
+        except tomllib.TOMLDecodeError as err:
+            raise ConfigError(f"{source}: not valid TOML: {err}") from None
+        return cls.from_dict(data, source)
+
+    @classmethod
+    def load(cls, path: str | Path) -> Config:
+        p = Path(path)
+        if not p.is_file():
+            raise ConfigError(f"--config: no such file: {p}")
+        return cls.from_toml(p.read_text(), source=str(p))
+
+    @classmethod
+    def from_dict(cls, data: dict[str, Any], source: str = "config") -> Config:
+        try:
+            return cls.model_validate(data)
+        except ValidationError as err:
+            raise ConfigError(f"{source}: {describe_error(err)}") from None
+
+    def with_overrides(self, overrides: dict[str, Any]) -> Config:
+        """A copy with dotted fields replaced, e.g. {"robots.count": 5}; validated."""
+        data = self.model_dump(mode="python")
+        for dotted, value in overrides.items():
+            set_dotted(data, dotted, value)
+        return Config.from_dict(data, source="flags")
+
+
+def set_dotted(data: dict[str, Any], dotted: str, value: Any) -> None:
+    """Set ``data[a][b][c] = value`` for ``dotted = "a.b.c"``; unknown names are errors."""
+    parts = dotted.split(".")
+    node: Any = data
+    for i, key in enumerate(parts[:-1]):
+        if not isinstance(node, dict) or key not in node:
+            raise ConfigError(f"{'.'.join(parts[: i + 1])}: no such config section")
+        node = node[key]
+    if not isinstance(node, dict) or parts[-1] not in node:
+        raise ConfigError(f"{dotted}: no such config field")
+    node[parts[-1]] = value
+
+
+def describe_error(err: ValidationError) -> str:
+    """First validation error as one line: 'field.path: what is wrong'."""
+    first = err.errors()[0]
+    loc = ".".join(str(p) for p in first["loc"]) or "config"
+    msg = first["msg"].removeprefix("Value error, ")
+    extra = ""
+    if first["type"] == "extra_forbidden":
+        msg = "unknown field"
+    elif first["type"] == "literal_error":
+        extra = ""
+    if "input" in first and first["type"] not in ("extra_forbidden", "missing"):
+        inp = first["input"]
+        if not isinstance(inp, dict):
+            extra = f" (got {inp!r})"
+    return f"{loc}: {msg}{extra}"
+
+
+def deg(x: float) -> float:
+    """Degrees to radians."""
+    return math.radians(x)

@@ -1,0 +1,11 @@
+"""Controllers: behaviours, the subsumption arbiter and the registry of controllers."""
+
+from patchsort.control.base import (
+    Command,
+    Controller,
+    controller_names,
+    make_controller,
+    register_controller,
+)
+
+__all__ = ["Command", "Controller", "controller_names", "make_controller", "register_controller"]

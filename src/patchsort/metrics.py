@@ -1,0 +1,133 @@
+"""Sorting metrics: pure functions of puck positions and colours (SPEC 4, paper III-B).
+
+The paper writes puck positions into a coarse grid (cell = one puck diameter) and labels
+8-connected components per colour; ``rule="distance"`` links pucks whose centres are closer
+than ``link_distance`` diameters instead. Completion is the sum over colours of that colour's
+largest cluster, over the number of pucks, in percent.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+from scipy import ndimage
+from scipy.sparse import coo_matrix
+from scipy.sparse.csgraph import connected_components
+
+from patchsort.config import Config
+
+EIGHT = np.ones((3, 3), dtype=int)
+
+
+def grid_clusters(xy: np.ndarray, cell: float, origin: tuple[float, float] = (0.0, 0.0)
+                  ) -> np.ndarray:
+    """Cluster label (0..K-1) per puck: 8-connected occupied cells of a grid of size ``cell``
+    whose corner is ``origin`` (the table's corner, so the grid is fixed to the table)."""
+    if len(xy) == 0:
+        return np.zeros(0, dtype=np.int64)
+    ij = np.maximum(np.floor((xy - np.asarray(origin)) / cell), 0).astype(np.int64)
+    grid = np.zeros(ij.max(axis=0) + 1, dtype=bool)
+    grid[ij[:, 0], ij[:, 1]] = True
+    labels, _ = ndimage.label(grid, structure=EIGHT)
+    return labels[ij[:, 0], ij[:, 1]].astype(np.int64) - 1
+
+
+def distance_clusters(xy: np.ndarray, link: float) -> np.ndarray:
+    """Cluster label per puck: connected components of 'centres closer than ``link``'."""
+    n = len(xy)
+    if n == 0:
+        return np.zeros(0, dtype=np.int64)
+    d2 = ((xy[:, None, :] - xy[None, :, :]) ** 2).sum(axis=-1)
+    i, j = np.nonzero(np.triu(d2 < link * link, k=1))
+    graph = coo_matrix((np.ones(len(i)), (i, j)), shape=(n, n))
+    _, labels = connected_components(graph, directed=False)
+    return labels.astype(np.int64)
+
+
+@dataclass(frozen=True)
+class SortingMetrics:
+    """Cluster statistics of one layout.
+
+    Attributes:
+        completion: percent of pucks in the largest cluster of their colour.
+        n_clusters: clusters over all colours.
+        clusters: per colour, number of clusters.
+        largest: per colour, size of the largest cluster.
+        mean: per colour, mean cluster size.
+        entropy: spatial entropy of the layout (see ``spatial_entropy``).
+    """
+
+    completion: float
+    n_clusters: int
+    clusters: tuple[int, ...]
+    largest: tuple[int, ...]
+    mean: tuple[float, ...]
+    entropy: float
+
+
+def cluster_sizes(xy: np.ndarray, colour: np.ndarray, n_colours: int, config: Config
+                  ) -> list[np.ndarray]:
+    """Per colour, the sizes of its clusters (in pucks), largest first."""
+    out = []
+    d = config.pucks.diameter
+    for k in range(n_colours):
+        pts = xy[colour == k]
+        if config.metrics.rule == "grid":
+            corner = (-config.table.length / 2, -config.table.width / 2)
+            labels = grid_clusters(pts, d, corner)
+        else:
+            labels = distance_clusters(pts, config.metrics.link_distance * d)
+        sizes = np.bincount(labels) if len(labels) else np.zeros(0, dtype=np.int64)
+        out.append(np.sort(sizes[sizes > 0])[::-1])
+    return out
+
+
+def spatial_entropy(xy: np.ndarray, colour: np.ndarray, n_colours: int, cell: float) -> float:
+    """Mean over colours of the Shannon entropy (bits) of that colour's pucks over grid cells
+    of size ``cell`` (Gutowitz's spatial entropy at one scale): 0 when each colour's pucks
+    share one cell, log2(n) when they are spread one per cell. Lower is more sorted."""
+    total = 0.0
+    for k in range(n_colours):
+        pts = xy[colour == k]
+        if len(pts) == 0:
+            continue
+        ij = np.floor(pts / cell).astype(np.int64)
+        _, counts = np.unique(ij, axis=0, return_counts=True)
+        p = counts / counts.sum()
+        total += float(-(p * np.log2(p)).sum())
+    return total / max(n_colours, 1)
+
+
+def sorting_metrics(xy: np.ndarray, colour: np.ndarray, config: Config) -> SortingMetrics:
+    """All metrics of one layout under the config's cluster rule."""
+    n_col = len(config.pucks.colours)
+    sizes = cluster_sizes(xy, colour, n_col, config)
+    largest = tuple(int(s[0]) if len(s) else 0 for s in sizes)
+    n = len(xy)
+    completion = 100.0 * sum(largest) / n if n else 100.0
+    return SortingMetrics(
+        completion=completion,
+        n_clusters=int(sum(len(s) for s in sizes)),
+        clusters=tuple(len(s) for s in sizes),
+        largest=largest,
+        mean=tuple(float(s.mean()) if len(s) else 0.0 for s in sizes),
+        entropy=spatial_entropy(xy, colour, n_col, 2.0 * config.pucks.diameter),
+    )
+
+
+def metric_columns(colours: list[str] | tuple[str, ...]) -> list[str]:
+    """Column names of a metrics row after ``step``: the issue's fixed prefix, then extras."""
+    return (["completion", "n_clusters"] + [f"largest_{c}" for c in colours]
+            + [f"clusters_{c}" for c in colours] + [f"mean_{c}" for c in colours] + ["entropy"])
+
+
+def metric_row(m: SortingMetrics) -> list[float]:
+    """Values in the order of ``metric_columns``."""
+    return [m.completion, m.n_clusters, *m.largest, *m.clusters, *m.mean, m.entropy]
+
+
+def time_to(steps: np.ndarray, completion: np.ndarray, level: float) -> int | None:
+    """First logged step at which completion >= ``level`` percent, or None if never."""
+    hit = np.flatnonzero(np.asarray(completion) >= level)
+    return int(np.asarray(steps)[hit[0]]) if len(hit) else None

@@ -1,0 +1,61 @@
+"""What a robot's vision hands to its controller: a small, camera-independent summary.
+
+A controller sees only a ``Percept``, never the world, so a controller written against it
+could drive a real robot whose camera pipeline produced the same summary.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+
+
+@dataclass(frozen=True)
+class Blob:
+    """One 8-connected component of one puck colour in the label image.
+
+    Attributes:
+        colour: colour code (index into the config's colours).
+        pixels: number of pixels.
+        area: sum of the pixels' ground areas, cm^2 (the paper's blob size).
+        row, col: centre pixel (mean row and column of the blob's pixels).
+        bearing: atan2(y, x) of the centre pixel's ground point in the robot frame, rad
+            (positive = left).
+        distance: distance of that ground point from the camera, cm.
+        near_robot: some pixel lies within ``robot_filter_px`` of a ROBOT pixel.
+        touches_gripper: some pixel lies in the rows where the robot's own scoop is imaged.
+    """
+
+    colour: int
+    pixels: int
+    area: float
+    row: float
+    col: float
+    bearing: float
+    distance: float
+    near_robot: bool
+    touches_gripper: bool
+
+
+@dataclass(frozen=True)
+class Percept:
+    """Everything the paper's behaviours read from one camera frame.
+
+    Attributes:
+        bz: (n_colours,) proportion of backup-zone pixels showing each puck colour.
+        wall_left, wall_right: WALL pixels inside the wall avoidance zone, per image half.
+        robot_left, robot_right: ROBOT pixels inside the robot avoidance zone, per half.
+        robot_fraction: p_r, the fraction of active (unmasked) pixels labelled ROBOT.
+        carrying: colour code seen at the gripper centre, or None.
+        blobs: the puck blobs of the frame.
+    """
+
+    bz: np.ndarray
+    wall_left: int = 0
+    wall_right: int = 0
+    robot_left: int = 0
+    robot_right: int = 0
+    robot_fraction: float = 0.0
+    carrying: int | None = None
+    blobs: tuple[Blob, ...] = field(default_factory=tuple)

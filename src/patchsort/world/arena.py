@@ -1,0 +1,111 @@
+"""The stadium table and the seeded initial placement of pucks and robots (SPEC 1).
+
+The stadium is the set of points within ``end_radius`` of the segment joining the two
+end-circle centres, which makes the distance to the rim one line of arithmetic.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from patchsort.config import Config, TableConfig
+from patchsort.world.bodies import RobotGeometry
+
+
+def wall_distance(table: TableConfig, x: np.ndarray | float, y: np.ndarray | float) -> np.ndarray:
+    """Distance from points to the rim, positive inside the table."""
+    dx = np.maximum(np.abs(np.asarray(x, dtype=float)) - table.end_centre, 0.0)
+    return table.end_radius - np.hypot(dx, np.asarray(y, dtype=float))
+
+
+def rim_polyline(table: TableConfig, offset: float = 0.0) -> np.ndarray:
+    """Closed polyline (M, 2) of the rim, pushed outward by ``offset``; first point repeated."""
+    c, r = table.end_centre, table.end_radius + offset
+    n = table.arc_segments
+    right = [(c + r * math.cos(a), r * math.sin(a))
+             for a in np.linspace(-math.pi / 2, math.pi / 2, n + 1)]
+    left = [(-c + r * math.cos(a), r * math.sin(a))
+            for a in np.linspace(math.pi / 2, 3 * math.pi / 2, n + 1)]
+    pts = right + left + [right[0]]
+    return np.array(pts, dtype=float)
+
+
+@dataclass(frozen=True)
+class Layout:
+    """Initial positions: pucks (P, 2) with colour codes (P,), robots (N, 3) as x, y, heading."""
+
+    puck_xy: np.ndarray
+    puck_colour: np.ndarray
+    robots: np.ndarray
+
+
+def _uniform_point(rng: np.random.Generator, table: TableConfig, margin: float) -> tuple[float, float]:
+    """A uniform point in the table at least ``margin`` from the rim (rejection sampling)."""
+    while True:
+        x = rng.uniform(-table.length / 2, table.length / 2)
+        y = rng.uniform(-table.width / 2, table.width / 2)
+        if wall_distance(table, x, y) >= margin:
+            return float(x), float(y)
+
+
+def place_pucks(config: Config, rng: np.random.Generator) -> tuple[np.ndarray, np.ndarray]:
+    """Pucks uniform in the table, none within a diameter of another or a radius of the rim.
+
+    Colours are assigned in blocks (all of colour 0, then colour 1, ...). A draw that cannot
+    be placed after 1000 tries is accepted anyway, as in the authors' code; physics resolves it.
+    """
+    p = config.pucks
+    colours = np.repeat(np.arange(len(p.colours)), p.per_colour)
+    placed: list[tuple[float, float]] = []
+    for _ in range(len(colours)):
+        x, y = _uniform_point(rng, config.table, p.radius)
+        for _try in range(1000):
+            if all((x - a) ** 2 + (y - b) ** 2 >= p.diameter ** 2 for a, b in placed):
+                break
+            x, y = _uniform_point(rng, config.table, p.radius)
+        placed.append((x, y))
+    return np.array(placed, dtype=float).reshape(-1, 2), colours.astype(np.int64)
+
+
+def place_robots(config: Config, rng: np.random.Generator) -> np.ndarray:
+    """Robots uniform in the table, rejected while within 2 robot lengths of another robot.
+
+    The centre keeps the robot's whole outline (hull and scoop) inside the rim, so no robot
+    starts embedded in a wall. After 1000 rejected draws the last draw is accepted.
+    """
+    geom = RobotGeometry.from_config(config)
+    min_d = 2.0 * config.robots.length
+    poses: list[tuple[float, float, float]] = []
+    for _ in range(config.robots.count):
+        x, y = _uniform_point(rng, config.table, geom.extent)
+        for _try in range(1000):
+            if all((x - a) ** 2 + (y - b) ** 2 >= min_d ** 2 for a, b, _h in poses):
+                break
+            x, y = _uniform_point(rng, config.table, geom.extent)
+        heading = float(rng.uniform(-math.pi, math.pi))
+        poses.append((x, y, heading))
+    return np.array(poses, dtype=float).reshape(-1, 3)
+
+
+def initial_layout(config: Config, puck_rng: np.random.Generator,
+                   robot_rng: np.random.Generator) -> Layout:
+    """The trial's starting layout: the config's explicit ``[layout]`` where given, else random.
+
+    Pucks and robots draw from generators of their own, so an explicit puck layout does not
+    change where the robots go, and vice versa.
+    """
+    if config.layout.pucks is not None:
+        names = list(config.pucks.colours)
+        xy = np.array([[x, y] for x, y, _ in config.layout.pucks], dtype=float).reshape(-1, 2)
+        col = np.array([names.index(c) for _, _, c in config.layout.pucks], dtype=np.int64)
+    else:
+        xy, col = place_pucks(config, puck_rng)
+    if config.layout.robots is not None:
+        robots = np.array([[x, y, math.radians(h)] for x, y, h in config.layout.robots],
+                          dtype=float).reshape(-1, 3)
+    else:
+        robots = place_robots(config, robot_rng)
+    return Layout(xy, col, robots)

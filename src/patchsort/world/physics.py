@@ -1,0 +1,157 @@
+"""The physical world on pymunk (Chipmunk2D): table rim, pucks and robots with scoops.
+
+This is the only module that imports the physics engine. The paper's simulator used JBox2D;
+its floor friction is Box2D damping, ``v <- v / (1 + dt * c)`` applied after the forces of
+each step. Chipmunk computes ``v <- v * damping**dt + dt * F / m``; with
+``damping**dt = 1 / (1 + dt * c)`` and the drive force scaled by the same factor, the two are
+the same recurrence, so the conversion is exact, not a fit.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pymunk
+
+from patchsort.config import Config
+from patchsort.world.arena import Layout, rim_polyline
+from patchsort.world.bodies import RobotGeometry
+from patchsort.world.state import WorldState
+
+WALL_RADIUS = 2.0  # half-thickness of the rim segments, cm: far thicker than a step's travel
+CAT_WALL, CAT_PUCK, CAT_ROBOT = 0b001, 0b010, 0b100
+
+
+def box2d_damping_factor(c: float, dt: float) -> float:
+    """Velocity kept after one step of Box2D damping: 1 / (1 + dt * c)."""
+    return 1.0 / (1.0 + dt * c)
+
+
+class PhysicsWorld:
+    """Owns the pymunk space; takes drive commands in, hands ``WorldState`` snapshots out."""
+
+    def __init__(self, config: Config, layout: Layout) -> None:
+        self.config = config
+        self.geometry = RobotGeometry.from_config(config)
+        ph = config.physics
+        self.dt = ph.dt
+        self.space = pymunk.Space()
+        self.space.iterations = ph.iterations
+        lin = box2d_damping_factor(ph.linear_damping, ph.dt)
+        ang = box2d_damping_factor(ph.angular_damping, ph.dt)
+        self._lin_keep, self._ang_keep = lin, ang
+        # Chipmunk damps linear and angular velocity alike; a differing angular damping is
+        # applied as a correction factor in a velocity callback (slower, so only if needed).
+        self.space.damping = lin ** (1.0 / ph.dt)
+        self._add_walls()
+        self.pucks = [self._add_puck(x, y) for x, y in layout.puck_xy]
+        self.puck_colour = np.asarray(layout.puck_colour, dtype=np.int64).copy()
+        self.robots = [self._add_robot(x, y, h) for x, y, h in layout.robots]
+        self.colours = tuple(config.pucks.colours)
+        self._drive = np.zeros((len(self.robots), 2))
+        if ang != lin:
+            for body in self.pucks + self.robots:
+                body.velocity_func = self._angular_correction
+        self.max_force = [self._settling_force(b, config.robots.max_speed) for b in self.robots]
+        self.max_torque = [self._settling_torque(b, config.robots.max_turn_rate)
+                           for b in self.robots]
+
+    # ---- construction --------------------------------------------------------
+    def _add_walls(self) -> None:
+        t = self.config.table
+        pts = rim_polyline(t, offset=WALL_RADIUS)
+        body = self.space.static_body
+        for a, b in zip(pts[:-1], pts[1:], strict=True):
+            seg = pymunk.Segment(body, (a[0], a[1]), (b[0], b[1]), WALL_RADIUS)
+            seg.friction = t.wall_friction
+            seg.elasticity = t.wall_restitution
+            seg.filter = pymunk.ShapeFilter(categories=CAT_WALL)
+            self.space.add(seg)
+
+    def _add_puck(self, x: float, y: float) -> pymunk.Body:
+        p = self.config.pucks
+        body = pymunk.Body()
+        body.position = (float(x), float(y))
+        shape = pymunk.Circle(body, p.radius)
+        shape.density = p.density
+        shape.friction = p.friction
+        shape.elasticity = p.restitution
+        shape.filter = pymunk.ShapeFilter(categories=CAT_PUCK)
+        self.space.add(body, shape)
+        return body
+
+    def _add_robot(self, x: float, y: float, heading: float) -> pymunk.Body:
+        r, g = self.config.robots, self.geometry
+        body = pymunk.Body()
+        body.position = (float(x), float(y))
+        body.angle = float(heading)
+        shapes = []
+        for x0, y0, x1, y1 in (g.hull, *g.scoop_arms):
+            shape = pymunk.Poly(body, [(x0, y0), (x1, y0), (x1, y1), (x0, y1)])
+            shape.density = r.density
+            shape.friction = r.friction
+            shape.elasticity = 0.0
+            shape.filter = pymunk.ShapeFilter(categories=CAT_ROBOT)
+            shapes.append(shape)
+        self.space.add(body, *shapes)
+        return body
+
+    def _settling_force(self, body: pymunk.Body, speed: float) -> float:
+        """Force whose settled speed under the damping is ``speed``: v = v*k + dt*F/m."""
+        return body.mass * speed * (1.0 - self._lin_keep) / self.dt
+
+    def _settling_torque(self, body: pymunk.Body, rate: float) -> float:
+        return body.moment * rate * (1.0 - self._ang_keep) / self.dt
+
+    def _angular_correction(self, body: pymunk.Body, gravity: tuple[float, float],
+                            damping: float, dt: float) -> None:
+        pymunk.Body.update_velocity(body, gravity, damping, dt)
+        body.angular_velocity *= self._ang_keep / self._lin_keep
+
+    # ---- stepping ------------------------------------------------------------
+    def set_drive(self, commands: np.ndarray) -> None:
+        """Commands (N, 2): forward and turn in [-1, 1], held until changed."""
+        self._drive = np.clip(np.asarray(commands, dtype=float).reshape(-1, 2), -1.0, 1.0)
+
+    def step(self) -> None:
+        """One physics step of ``dt`` with the current drive commands."""
+        for body, (fwd, turn), fmax, tmax in zip(self.robots, self._drive, self.max_force,
+                                                 self.max_torque, strict=True):
+            if fwd != 0.0:
+                body.apply_force_at_local_point((float(fwd) * fmax, 0.0), (0.0, 0.0))
+            body.torque = float(turn) * tmax
+        self.space.step(self.dt)
+
+    # ---- reading -------------------------------------------------------------
+    def snapshot(self, step: int) -> WorldState:
+        """Positions and headings as plain arrays (copies)."""
+        pucks = np.array([tuple(b.position) for b in self.pucks], dtype=float).reshape(-1, 2)
+        rob = np.array([(b.position.x, b.position.y, b.angle) for b in self.robots],
+                       dtype=float).reshape(-1, 3)
+        heading = np.mod(rob[:, 2] + math.pi, 2 * math.pi) - math.pi
+        return WorldState(step, pucks, self.puck_colour.copy(), rob[:, :2].copy(), heading,
+                          self.colours)
+
+    def robot_velocities(self) -> np.ndarray:
+        """(N, 3): forward speed along the heading, sideways speed, turn rate."""
+        out = np.zeros((len(self.robots), 3))
+        for i, b in enumerate(self.robots):
+            c, s = math.cos(b.angle), math.sin(b.angle)
+            vx, vy = b.velocity
+            out[i] = (vx * c + vy * s, -vx * s + vy * c, b.angular_velocity)
+        return out
+
+
+def held_pucks(state: WorldState, geometry: RobotGeometry) -> list[list[int]]:
+    """Physics truth: for each robot, the indices of pucks whose centre sits in its scoop."""
+    out: list[list[int]] = []
+    for (x, y), h in zip(state.robot_xy, state.robot_heading, strict=True):
+        d = state.puck_xy - (x, y)
+        c, s = math.cos(h), math.sin(h)
+        lx = d[:, 0] * c + d[:, 1] * s
+        ly = -d[:, 0] * s + d[:, 1] * c
+        inside = ((lx >= geometry.front) & (lx <= geometry.front + geometry.scoop_depth)
+                  & (np.abs(ly) <= geometry.scoop_opening / 2))
+        out.append([int(i) for i in np.flatnonzero(inside)])
+    return out
