@@ -80,7 +80,8 @@ class PuckConfig(_Section):
             raise ValueError("pucks.colours must be distinct names")
         for name in self.colours:
             if not name.isidentifier():
-                raise ValueError(f"pucks.colours: {name!r} must be a plain word (letters, digits, _)")
+                raise ValueError(f"pucks.colours: {name!r} must be a plain word "
+                                 "(letters, digits, _)")
         return self
 
 
@@ -108,6 +109,10 @@ class PhysicsConfig(_Section):
     linear_damping: float = Field(10.0, ge=0, description="Box2D linear damping (code)")
     angular_damping: float = Field(10.0, ge=0, description="Box2D angular damping (code)")
     iterations: int = Field(10, ge=1, le=100, description="Chipmunk solver iterations")
+    engine_substeps: int = Field(
+        2, ge=1, le=32,
+        description="Chipmunk steps per physics step (ours): keeps contacts as stiff as "
+        "Box2D's position solver does; damping and settled speeds are exact for any value")
 
 
 class CameraConfig(_Section):
@@ -132,6 +137,10 @@ class CameraConfig(_Section):
 class EscapeConfig(_Section):
     k: float = Field(0.1, ge=0, description="trigger probability per unit robot fraction (paper)")
     duration: int = Field(60, ge=1, description="t_e, control steps (paper)")
+    max_forward: float = Field(1.0, ge=0, le=1, description="random forward command drawn "
+                               "uniform in [-this, this] (SPEC: full command)")
+    max_turn: float = Field(1.0, ge=0, le=1, description="random turn command drawn uniform "
+                            "in [-this, this] (SPEC: full command)")
 
 
 class ColourBackUpConfig(_Section):
@@ -146,6 +155,10 @@ class ColourBackUpConfig(_Section):
     backup_steps: int = Field(5, ge=0, description="deposit cycle: back up (code)")
     turn_min_deg: float = Field(90.0, ge=0, le=360, description="paper")
     turn_max_deg: float = Field(270.0, ge=0, le=360, description="paper")
+    drive: float = Field(1.0, gt=0, le=1, description="deposit cycle: forward and back-up "
+                         "command (ours: full)")
+    turn: float = Field(1.0, gt=0, le=1, description="turn command of the cycles' on-the-spot "
+                        "turn; its steps follow from the angle and robots.max_turn_rate (ours)")
 
     @model_validator(mode="after")
     def _ranges(self) -> ColourBackUpConfig:
@@ -163,6 +176,8 @@ class SteerAwayConfig(_Section):
     forward: float = Field(0.5, ge=-1, le=1, description="forward command while steering")
     big_turn_probability: float = Field(0.05, ge=0, le=1, description="paper (code: 0.01)")
     big_turn_max_steps: int = Field(10, ge=0, description="big turn lasts 0..this steps")
+    turn: float = Field(1.0, gt=0, le=1, description="turn command while steering and in "
+                        "the big turn (ours: full)")
 
 
 class ColourSeekConfig(_Section):
@@ -181,6 +196,8 @@ class ControllerConfig(_Section):
     """Which controller the robots run and the constants of every behaviour (SPEC 3)."""
 
     name: str = Field("wander", min_length=1, description="registered controller name")
+    straight_forward: float = Field(1.0, ge=-1, le=1, description="forward command when no "
+                                    "behaviour is ready (SPEC: full speed)")
     escape: EscapeConfig = Field(default_factory=EscapeConfig)
     colour_back_up: ColourBackUpConfig = Field(default_factory=ColourBackUpConfig)
     steer_away: SteerAwayConfig = Field(default_factory=SteerAwayConfig)

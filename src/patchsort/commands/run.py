@@ -24,8 +24,8 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
 def run(args: argparse.Namespace) -> int:
     config = config_from_args(args)
     out = Path(args.out)
+    sim = Simulation(config)  # validates everything (controller name included) first
     prepare_out_dir(out, args.force)
-    sim = Simulation(config)
     atomic_write(out / "config.toml", config.to_toml())
     steps = config.experiment.steps
     chunk = max(1, min(1000, steps // 100 or 1))

@@ -42,7 +42,8 @@ class Layout:
     robots: np.ndarray
 
 
-def _uniform_point(rng: np.random.Generator, table: TableConfig, margin: float) -> tuple[float, float]:
+def _uniform_point(rng: np.random.Generator, table: TableConfig,
+                   margin: float) -> tuple[float, float]:
     """A uniform point in the table at least ``margin`` from the rim (rejection sampling)."""
     while True:
         x = rng.uniform(-table.length / 2, table.length / 2)

@@ -5,6 +5,12 @@ its floor friction is Box2D damping, ``v <- v / (1 + dt * c)`` applied after the
 each step. Chipmunk computes ``v <- v * damping**dt + dt * F / m``; with
 ``damping**dt = 1 / (1 + dt * c)`` and the drive force scaled by the same factor, the two are
 the same recurrence, so the conversion is exact, not a fit.
+
+Chipmunk resolves penetration with bias velocities rather than Box2D's position solver, so
+at the paper's long step (1/14 s) a robot pushing pucks into the rim squeezes them by about
+a centimetre. Each physics step is therefore split into ``engine_substeps`` Chipmunk steps
+(default 2), with the damping split so that the velocity kept over the whole step is still
+exactly Box2D's ``1 / (1 + dt * c)``; ``engine_substeps = 1`` is the paper's single step.
 """
 
 from __future__ import annotations
@@ -36,14 +42,18 @@ class PhysicsWorld:
         self.geometry = RobotGeometry.from_config(config)
         ph = config.physics
         self.dt = ph.dt
+        self.engine_substeps = ph.engine_substeps
+        self.engine_dt = ph.dt / ph.engine_substeps
         self.space = pymunk.Space()
         self.space.iterations = ph.iterations
-        lin = box2d_damping_factor(ph.linear_damping, ph.dt)
-        ang = box2d_damping_factor(ph.angular_damping, ph.dt)
+        # velocity kept per Chipmunk step, so that over one physics step it is Box2D's factor
+        root = 1.0 / ph.engine_substeps
+        lin = box2d_damping_factor(ph.linear_damping, ph.dt) ** root
+        ang = box2d_damping_factor(ph.angular_damping, ph.dt) ** root
         self._lin_keep, self._ang_keep = lin, ang
         # Chipmunk damps linear and angular velocity alike; a differing angular damping is
         # applied as a correction factor in a velocity callback (slower, so only if needed).
-        self.space.damping = lin ** (1.0 / ph.dt)
+        self.space.damping = lin ** (1.0 / self.engine_dt)
         self._add_walls()
         self.pucks = [self._add_puck(x, y) for x, y in layout.puck_xy]
         self.puck_colour = np.asarray(layout.puck_colour, dtype=np.int64).copy()
@@ -98,11 +108,11 @@ class PhysicsWorld:
         return body
 
     def _settling_force(self, body: pymunk.Body, speed: float) -> float:
-        """Force whose settled speed under the damping is ``speed``: v = v*k + dt*F/m."""
-        return body.mass * speed * (1.0 - self._lin_keep) / self.dt
+        """Force whose settled speed under the damping is ``speed``: v = v*k + h*F/m."""
+        return body.mass * speed * (1.0 - self._lin_keep) / self.engine_dt
 
     def _settling_torque(self, body: pymunk.Body, rate: float) -> float:
-        return body.moment * rate * (1.0 - self._ang_keep) / self.dt
+        return body.moment * rate * (1.0 - self._ang_keep) / self.engine_dt
 
     def _angular_correction(self, body: pymunk.Body, gravity: tuple[float, float],
                             damping: float, dt: float) -> None:
@@ -116,12 +126,14 @@ class PhysicsWorld:
 
     def step(self) -> None:
         """One physics step of ``dt`` with the current drive commands."""
-        for body, (fwd, turn), fmax, tmax in zip(self.robots, self._drive, self.max_force,
-                                                 self.max_torque, strict=True):
-            if fwd != 0.0:
-                body.apply_force_at_local_point((float(fwd) * fmax, 0.0), (0.0, 0.0))
-            body.torque = float(turn) * tmax
-        self.space.step(self.dt)
+        drive = [(b, float(f) * fm, float(t) * tm) for b, (f, t), fm, tm
+                 in zip(self.robots, self._drive, self.max_force, self.max_torque, strict=True)]
+        for _ in range(self.engine_substeps):
+            for body, force, torque in drive:  # Chipmunk clears forces after every step
+                if force != 0.0:
+                    body.apply_force_at_local_point((force, 0.0), (0.0, 0.0))
+                body.torque = torque
+            self.space.step(self.engine_dt)
 
     # ---- reading -------------------------------------------------------------
     def snapshot(self, step: int) -> WorldState:

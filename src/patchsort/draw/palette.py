@@ -1,0 +1,37 @@
+"""Colours of pucks, robots and labels in every picture (one place, so all views agree)."""
+
+from __future__ import annotations
+
+from matplotlib import colors as mcolors
+
+RGB = tuple[int, int, int]
+
+PUCK_RGB: dict[str, RGB] = {"red": (220, 40, 40), "green": (40, 170, 70), "pink": (235, 110, 200)}
+FALLBACK: list[RGB] = [(230, 140, 20), (40, 120, 220), (140, 80, 40), (120, 60, 200),
+                       (20, 160, 160)]
+ROBOT_RGB: RGB = (50, 90, 220)
+WALL_RGB: RGB = (0, 0, 0)
+FLOOR_RGB: RGB = (255, 255, 255)
+MASKED_RGB: RGB = (70, 70, 70)
+TABLE_RGB: RGB = (245, 245, 240)
+BACKGROUND_RGB: RGB = (60, 60, 60)
+
+#: tint of a robot by the behaviour in control (unknown names get the plain robot colour)
+BEHAVIOUR_RGB: dict[str, RGB] = {
+    "straight": (50, 90, 220),
+    "escape": (230, 60, 30),
+    "colour_back_up": (240, 180, 0),
+    "steer_away": (140, 60, 200),
+    "colour_seek": (0, 170, 170),
+    "turn": (140, 60, 200),
+}
+
+
+def puck_rgb(name: str, index: int) -> RGB:
+    """RGB of a puck colour: the paper's three, any CSS/matplotlib colour name, else a palette."""
+    if name in PUCK_RGB:
+        return PUCK_RGB[name]
+    if name in mcolors.CSS4_COLORS:
+        r, g, b = mcolors.to_rgb(name)
+        return (int(r * 255), int(g * 255), int(b * 255))
+    return FALLBACK[index % len(FALLBACK)]

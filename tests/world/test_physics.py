@@ -1,0 +1,96 @@
+"""The world on pymunk: drive calibration, placement rules, layouts and the scoop."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from patchsort.simulation import Simulation
+from patchsort.world.arena import wall_distance
+from patchsort.world.physics import PhysicsWorld, held_pucks
+from tests.conftest import wander_config
+
+
+def _lone_robot(heading_deg: float = 0.0) -> PhysicsWorld:
+    cfg = wander_config(**{"robots.count": 1, "layout.pucks": [],
+                           "layout.robots": [[-30.0, 0.0, heading_deg]]})
+    sim = Simulation(cfg, seed=0)
+    return sim.world
+
+
+def _settle(world: PhysicsWorld, command: tuple[float, float], steps: int) -> np.ndarray:
+    world.set_drive(np.array([command]))
+    for _ in range(steps):
+        world.step()
+    return world.robot_velocities()[0]
+
+
+def test_full_forward_settles_at_20_cm_per_s() -> None:
+    world = _lone_robot()
+    x0 = world.robots[0].position.x
+    v = _settle(world, (1.0, 0.0), 30)
+    assert abs(v[0] - 20.0) < 0.2
+    # and it travels at that speed: one more second covers ~20 cm
+    x1 = world.robots[0].position.x
+    _settle(world, (1.0, 0.0), 14)
+    assert abs(world.robots[0].position.x - x1 - 20.0) < 0.5
+    assert x1 > x0
+
+
+def test_full_turn_settles_at_1_46_rad_per_s() -> None:
+    world = _lone_robot()
+    w = _settle(world, (0.0, 1.0), 30)
+    assert abs(w[2] - 1.46) < 0.02
+    # a half turn takes about 10 control steps of 3/14 s
+    a0 = world.robots[0].angle
+    _settle(world, (0.0, 1.0), 30)
+    assert abs((world.robots[0].angle - a0) - math.pi) < 0.15
+
+
+def test_random_placement_keeps_spacing_and_margins() -> None:
+    cfg = wander_config()
+    for seed in range(5):
+        st = Simulation(cfg, seed=seed).state()
+        d = cfg.pucks.diameter
+        gaps = np.hypot(*(st.puck_xy[:, None] - st.puck_xy[None]).transpose(2, 0, 1))
+        np.fill_diagonal(gaps, np.inf)
+        assert gaps.min() >= d - 1e-9
+        assert wall_distance(cfg.table, st.puck_xy[:, 0], st.puck_xy[:, 1]).min() >= d / 2
+        rob = np.hypot(*(st.robot_xy[:, None] - st.robot_xy[None]).transpose(2, 0, 1))
+        np.fill_diagonal(rob, np.inf)
+        assert rob.min() >= 2 * cfg.robots.length
+        assert st.n_pucks == 30 and st.n_robots == 3
+
+
+def test_seeds_give_different_layouts_and_same_seed_the_same() -> None:
+    cfg = wander_config()
+    a, b, c = (Simulation(cfg, seed=s).state() for s in (1, 1, 2))
+    assert np.array_equal(a.puck_xy, b.puck_xy) and np.array_equal(a.robot_xy, b.robot_xy)
+    assert not np.allclose(a.puck_xy, c.puck_xy)
+
+
+def test_explicit_layout_is_used() -> None:
+    cfg = wander_config(**{"robots.count": 1, "layout.pucks": [[10.0, 5.0, "pink"]],
+                           "layout.robots": [[-20.0, 3.0, 90.0]]})
+    st = Simulation(cfg, seed=0).state()
+    assert st.puck_xy.tolist() == [[10.0, 5.0]] and st.puck_colour.tolist() == [2]
+    assert st.robot_xy.tolist() == [[-20.0, 3.0]]
+    assert math.isclose(st.robot_heading[0], math.pi / 2)
+
+
+def test_pushing_forward_keeps_a_puck_in_the_scoop_and_backing_up_leaves_it() -> None:
+    geom_front = 6.25 + 3.2
+    cfg = wander_config(**{"robots.count": 1, "layout.pucks": [[geom_front - 40.0, 0.0, "red"]],
+                           "layout.robots": [[-40.0, 0.0, 0.0]]})
+    sim = Simulation(cfg, seed=0)
+    w = sim.world
+    assert held_pucks(sim.state(), w.geometry) == [[0]]
+    _settle(w, (1.0, 0.0), 42)
+    _settle(w, (1.0, 0.6), 21)  # a curve: the arms carry the puck round with the robot
+    st = w.snapshot(0)
+    assert held_pucks(st, w.geometry) == [[0]]
+    _settle(w, (-1.0, 0.0), 15)
+    st = w.snapshot(0)
+    assert held_pucks(st, w.geometry) == [[]]
+    assert np.hypot(*(st.puck_xy[0] - st.robot_xy[0])) > geom_front + 2.0
