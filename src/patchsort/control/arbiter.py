@@ -1,0 +1,95 @@
+"""The paper's simplified subsumption architecture (section II; SPEC 3).
+
+A controller is an ordered list of behaviours, highest priority first. Each control step
+the arbiter first lets the behaviour that acted last finish its cycle: a behaviour that is
+mid-cycle (``busy``) keeps control. Otherwise it asks the behaviours in priority order
+whether they are ready; the first that is takes control, and the ones below it are not
+evaluated at all that step, so they make no random draws and keep no state of that frame.
+If none is ready, a default behaviour (``straight``) drives the robot.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from typing import Protocol, runtime_checkable
+
+from patchsort.control.base import Command
+from patchsort.percept import Blob, Percept
+
+
+@runtime_checkable
+class Behaviour(Protocol):
+    """One layer of a subsumption controller.
+
+    A behaviour is built per robot as ``cls(config, rng)`` and reads only the percepts it is
+    given and its own generator ``rng`` (the robot's, shared by its behaviours).
+    """
+
+    #: the name shown in outputs (``final_state.json``, snapshots, viewers)
+    name: str
+
+    @property
+    def busy(self) -> bool:
+        """Whether the behaviour is mid-cycle and keeps control on the next step."""
+        ...
+
+    def ready(self, percept: Percept) -> bool:
+        """Whether the behaviour takes control now (may draw from the generator)."""
+        ...
+
+    def act(self, percept: Percept) -> Command:
+        """The command of this step; called only on the behaviour in control."""
+        ...
+
+
+class Subsumption:
+    """A controller made of prioritised behaviours (the ``Controller`` protocol).
+
+    Args:
+        layers: behaviours, highest priority first.
+        default: what drives when no layer is ready (the paper: straight ahead).
+    """
+
+    needs_percept = True
+
+    def __init__(self, layers: Sequence[Behaviour], default: Behaviour) -> None:
+        self.layers: tuple[Behaviour, ...] = tuple(layers)
+        self.default = default
+        self._current: Behaviour | None = None
+
+    @property
+    def behaviour(self) -> str:
+        """Name of the behaviour that produced the last command ("none" before the first)."""
+        return "none" if self._current is None else self._current.name
+
+    @property
+    def target(self) -> Blob | None:
+        """The blob the robot steers to, if the behaviour in control has one (colour_seek)."""
+        return getattr(self._current, "target", None)
+
+    def layer(self, name: str) -> Behaviour:
+        """The behaviour called ``name`` (``KeyError`` if the controller has none)."""
+        for b in (*self.layers, self.default):
+            if b.name == name:
+                return b
+        raise KeyError(name)
+
+    def act(self, percept: Percept | None) -> Command:
+        """Arbitrate, then run one step of the behaviour in control."""
+        if percept is None:
+            raise TypeError("a subsumption controller needs a percept every step")
+        self._current = self._select(percept)
+        forward, turn = self._current.act(percept)
+        return (_clip(forward), _clip(turn))
+
+    def _select(self, percept: Percept) -> Behaviour:
+        if self._current is not None and self._current.busy:
+            return self._current
+        for b in self.layers:
+            if b.ready(percept):
+                return b
+        return self.default
+
+
+def _clip(x: float) -> float:
+    return float(min(1.0, max(-1.0, x)))

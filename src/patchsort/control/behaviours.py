@@ -1,0 +1,313 @@
+"""The paper's behaviours (section II, table I; SPEC 3), one class each.
+
+Every behaviour is built per robot as ``cls(config, rng)``: it takes its constants from
+``config.controller`` and draws only from ``rng``, the robot's own generator. It reads
+nothing but the percepts the arbiter hands it, so the same classes could drive a robot whose
+camera pipeline produced the same ``Percept``.
+
+Commands are ``(forward, turn)`` in [-1, 1]; positive turn is to the left.
+"""
+
+from __future__ import annotations
+
+import math
+from collections import deque
+
+import numpy as np
+
+from patchsort.config import Config
+from patchsort.control.base import Command
+from patchsort.percept import Blob, Percept
+
+_UNSEEN = object()  # colour_seek: no carried state observed yet
+
+
+def turn_per_step(config: Config, command: float = 1.0) -> float:
+    """Radians turned in one control step at a turn ``command`` (settled rate x step time).
+
+    At the defaults a full command turns 1.46 * 3/14, about 0.313 rad per step.
+    """
+    return command * config.robots.max_turn_rate * config.physics.substeps * config.physics.dt
+
+
+def away_from_wall(percept: Percept, rng: np.random.Generator) -> float:
+    """+1 (left) or -1 (right): the side with fewer wall-zone pixels; random on a tie."""
+    if percept.wall_left > percept.wall_right:
+        return -1.0
+    if percept.wall_right > percept.wall_left:
+        return 1.0
+    return 1.0 if rng.random() < 0.5 else -1.0
+
+
+class _Timed:
+    """Shared plumbing: a queue of planned commands; busy while commands remain."""
+
+    name = "timed"
+
+    def __init__(self) -> None:
+        self._plan: deque[Command] = deque()
+
+    @property
+    def busy(self) -> bool:
+        return bool(self._plan)
+
+
+class Escape(_Timed):
+    """*escape*: break deadlocks with other robots (paper II-A-1).
+
+    Triggers with probability tau_e = k * p_r per step, p_r being the fraction of active
+    pixels that show other robots; then holds one random (forward, turn) command, each
+    uniform in [-max, max], for t_e steps. With no robot in view no draw is made.
+    """
+
+    name = "escape"
+
+    def __init__(self, config: Config, rng: np.random.Generator) -> None:
+        super().__init__()
+        self.params = config.controller.escape
+        self.rng = rng
+        self.triggers = 0
+
+    def tau_e(self, percept: Percept) -> float:
+        """The trigger probability of this frame, k * p_r."""
+        return self.params.k * percept.robot_fraction
+
+    def ready(self, percept: Percept) -> bool:
+        tau = self.tau_e(percept)
+        if tau <= 0.0 or self.rng.random() >= tau:
+            return False
+        p = self.params
+        command = (float(self.rng.uniform(-p.max_forward, p.max_forward)),
+                   float(self.rng.uniform(-p.max_turn, p.max_turn)))
+        self._plan = deque([command] * p.duration)
+        self.triggers += 1
+        return True
+
+    def act(self, percept: Percept) -> Command:
+        return self._plan.popleft()
+
+
+class ColourBackUp(_Timed):
+    """*colour-back-up*: the proximal response to pucks in the backup zone BZ (paper II-A-2).
+
+    With p_i the proportion of BZ pixels of colour i and c the carried colour:
+
+    - more than one colour with p_i > 0: a heterogeneous cluster, not triggered (the robot
+      drives on and breaks it up);
+    - carrying c and p_c > tau_match: a *deposit cycle*: forward, back up (the puck, pushed
+      but never held, stays at the cluster), then the random turn;
+    - a colour i != c (or not carrying) with p_i > tau_no_match: a *turning cycle*: only the
+      random turn, leaving the cluster intact.
+
+    The random turn is on the spot by an angle uniform in [turn_min_deg, turn_max_deg], away
+    from the wall zone's side with more wall if any wall is seen there, else to a random side.
+    tau_match (one puck wholly in BZ exceeds it) and tau_no_match = 2 * tau_match (two pucks
+    exceed it, one does not) are derived from the camera unless the config sets them.
+    """
+
+    name = "colour_back_up"
+
+    def __init__(self, config: Config, rng: np.random.Generator) -> None:
+        super().__init__()
+        self.params = config.controller.colour_back_up
+        self.rng = rng
+        self.tau_match, self.tau_no_match = resolve_thresholds(config)
+        self._turn_rate = turn_per_step(config, self.params.turn)
+        self._turn_pending = False
+        #: "deposit" or "turning" while a cycle runs, else None
+        self.cycle: str | None = None
+        self.deposits = 0
+        self.turns = 0
+
+    @property
+    def busy(self) -> bool:
+        return bool(self._plan) or self._turn_pending
+
+    def classify(self, percept: Percept) -> str | None:
+        """Which cycle this frame triggers: "deposit", "turning" or None."""
+        present = np.flatnonzero(np.asarray(percept.bz) > 0.0)
+        if len(present) != 1:
+            return None  # empty, or heterogeneous: drive on
+        i = int(present[0])
+        p_i = float(percept.bz[i])
+        if percept.carrying == i:
+            return "deposit" if p_i > self.tau_match else None
+        return "turning" if p_i > self.tau_no_match else None
+
+    def ready(self, percept: Percept) -> bool:
+        cycle = self.classify(percept)
+        self.cycle = cycle
+        if cycle is None:
+            return False
+        if cycle == "deposit":
+            p = self.params
+            self._plan = deque([(p.drive, 0.0)] * p.forward_steps
+                               + [(-p.drive, 0.0)] * p.backup_steps)
+            self.deposits += 1
+        else:
+            self.turns += 1
+        self._turn_pending = True
+        return True
+
+    def act(self, percept: Percept) -> Command:
+        if not self._plan and self._turn_pending:
+            # the turn's side is chosen when it starts, from what the robot sees then
+            self._plan = deque(self._turn_plan(percept))
+            self._turn_pending = False
+        command = self._plan.popleft()
+        if not self.busy:
+            self.cycle = None
+        return command
+
+    def _turn_plan(self, percept: Percept) -> list[Command]:
+        p = self.params
+        angle = math.radians(float(self.rng.uniform(p.turn_min_deg, p.turn_max_deg)))
+        side = away_from_wall(percept, self.rng) if _sees_wall(percept) else _random_side(
+            self.rng)
+        steps = max(1, round(angle / self._turn_rate))
+        return [(0.0, side * p.turn)] * steps
+
+
+class SteerAway(_Timed):
+    """*steer-away*: keep clear of walls and robots in the avoidance zones (paper II-A-3).
+
+    Ready when wall pixels fall in the wall zone or robot pixels in the robot zone; turns
+    toward the side with fewer of them at reduced forward speed, walls before robots. On
+    every trigger, with probability ``big_turn_probability``, it instead turns on the spot
+    to a random side for a random 0..``big_turn_max_steps`` steps (0: a turn of no length,
+    so the robot steers as usual), which stops it tracing the rim for long.
+    """
+
+    name = "steer_away"
+
+    def __init__(self, config: Config, rng: np.random.Generator) -> None:
+        super().__init__()
+        self.params = config.controller.steer_away
+        self.rng = rng
+        self.triggers = 0
+        self.big_turns = 0
+        self._side = 0.0
+
+    def ready(self, percept: Percept) -> bool:
+        if not (_sees_wall(percept) or percept.robot_left + percept.robot_right > 0):
+            return False
+        self.triggers += 1
+        p = self.params
+        if self.rng.random() < p.big_turn_probability:
+            self.big_turns += 1
+            steps = int(self.rng.integers(0, p.big_turn_max_steps + 1))
+            side = _random_side(self.rng)
+            self._plan = deque([(0.0, side * p.turn)] * steps)
+        self._side = self._steer_side(percept) if not self._plan else 0.0
+        return True
+
+    def _steer_side(self, percept: Percept) -> float:
+        if _sees_wall(percept):
+            return away_from_wall(percept, self.rng)
+        if percept.robot_left > percept.robot_right:
+            return -1.0
+        if percept.robot_right > percept.robot_left:
+            return 1.0
+        return _random_side(self.rng)
+
+    def act(self, percept: Percept) -> Command:
+        if self._plan:
+            return self._plan.popleft()
+        return (self.params.forward, self._side * self.params.turn)
+
+
+class ColourSeek:
+    """*colour-seek*: the distal response of SEEKER (paper II-C-1).
+
+    Targets, among the blobs not within ``robot_filter_px`` of another robot, the smallest
+    blob of any colour when unladen and the largest blob of the carried colour when laden
+    (blobs in the own gripper's rows are ignored then: they are the carried puck). Sizes are
+    ground areas, not pixel counts. Hysteresis: while the carried state is unchanged, a new
+    target must lie within ``hysteresis_px`` of the last target's centre; if none does, the
+    target is lost for this frame and the next frame chooses afresh. Steers with a turn
+    proportional to the target's bearing, full at ``saturation_deg``, at ``forward`` speed.
+    Ready whenever a target exists.
+    """
+
+    name = "colour_seek"
+    busy = False
+
+    def __init__(self, config: Config, rng: np.random.Generator) -> None:
+        self.params = config.controller.colour_seek
+        self.rng = rng
+        self.target: Blob | None = None
+        self._carrying: object = _UNSEEN
+
+    def candidates(self, percept: Percept) -> list[Blob]:
+        """The blobs the rule may choose from (robot filter; gripper rows when laden)."""
+        c = percept.carrying
+        blobs = [b for b in percept.blobs if not b.near_robot]
+        if c is None:
+            return blobs
+        return [b for b in blobs if b.colour == c and not b.touches_gripper]
+
+    def choose(self, percept: Percept) -> Blob | None:
+        """This frame's target under the size rule and the hysteresis."""
+        blobs = self.candidates(percept)
+        if self.target is not None and percept.carrying == self._carrying:
+            last = self.target
+            limit = self.params.hysteresis_px
+            blobs = [b for b in blobs if math.hypot(b.row - last.row, b.col - last.col)
+                     <= limit]
+        if not blobs:
+            return None
+        if percept.carrying is None:
+            return min(blobs, key=lambda b: b.area)
+        return max(blobs, key=lambda b: b.area)
+
+    def ready(self, percept: Percept) -> bool:
+        self.target = self.choose(percept)
+        self._carrying = percept.carrying
+        return self.target is not None
+
+    def act(self, percept: Percept) -> Command:
+        assert self.target is not None, "colour_seek acts only when ready"
+        saturation = math.radians(self.params.saturation_deg)
+        turn = max(-1.0, min(1.0, self.target.bearing / saturation))
+        return (self.params.forward, turn)
+
+
+class Straight:
+    """*straight*: drive ahead; the default when no other behaviour is ready."""
+
+    name = "straight"
+    busy = False
+
+    def __init__(self, config: Config, rng: np.random.Generator) -> None:
+        self.forward = config.controller.straight_forward
+
+    def ready(self, percept: Percept) -> bool:
+        return True
+
+    def act(self, percept: Percept) -> Command:
+        return (self.forward, 0.0)
+
+
+def resolve_thresholds(config: Config) -> tuple[float, float]:
+    """(tau_match, tau_no_match): the config's values, derived from the camera where None.
+
+    An explicit tau_match with tau_no_match None gives tau_no_match = 2 * tau_match (the
+    paper's rule). The camera module is imported only when tau_match must be derived, so the
+    behaviours work with explicit thresholds on a build without the camera.
+    """
+    p = config.controller.colour_back_up
+    if p.tau_match is not None:
+        no_match = 2.0 * p.tau_match if p.tau_no_match is None else p.tau_no_match
+        return p.tau_match, no_match
+    from patchsort.camera.calibration import thresholds
+
+    tau_match, tau_no_match = thresholds(config)
+    return float(tau_match), float(tau_no_match)
+
+
+def _sees_wall(percept: Percept) -> bool:
+    return percept.wall_left + percept.wall_right > 0
+
+
+def _random_side(rng: np.random.Generator) -> float:
+    return 1.0 if rng.random() < 0.5 else -1.0
