@@ -127,6 +127,20 @@ class CameraConfig(_Section):
     mount_height: float = Field(6.2, gt=0, description="camera height above the floor")
     pitch_deg: float = Field(5.0, ge=-90, le=90, description="downward pitch, degrees")
     ocamcalib_file: str | None = Field(None, description="calib_results.txt for model=ocamcalib")
+    principal_point: tuple[float, float] | None = Field(
+        None, description="Kannala-Brandt (col, row) at 160 x 120; None: the image centre")
+    gripper_sample_radius: float = Field(
+        1.2, gt=0, le=3.0, description="cm on a held puck's top sampled for the carried colour")
+
+    @model_validator(mode="after")
+    def _aspect(self) -> CameraConfig:
+        if self.width * 3 != self.height * 4:
+            raise ValueError(f"camera.width x camera.height must be 4:3 like the paper's "
+                             f"160 x 120 (pixel parameters scale with width/160); got "
+                             f"{self.width} x {self.height}")
+        if self.model == "ocamcalib" and not self.ocamcalib_file:
+            raise ValueError("camera.ocamcalib_file is required when camera.model = 'ocamcalib'")
+        return self
 
     @property
     def scale(self) -> float:
