@@ -94,3 +94,12 @@ def test_pushing_forward_keeps_a_puck_in_the_scoop_and_backing_up_leaves_it() ->
     st = w.snapshot(0)
     assert held_pucks(st, w.geometry) == [[]]
     assert np.hypot(*(st.puck_xy[0] - st.robot_xy[0])) > geom_front + 2.0
+
+
+def test_batch_snapshot_equals_body_by_body_reads() -> None:
+    sim = Simulation(wander_config(**{"robots.count": 4}), seed=2)
+    for _ in range(5):
+        sim.step(40)
+        fast, slow = sim.world.snapshot(1), sim.world.snapshot_slow(1)
+        for name in ("puck_xy", "robot_xy", "robot_heading", "puck_colour"):
+            assert np.array_equal(getattr(fast, name), getattr(slow, name)), name

@@ -19,6 +19,7 @@ import math
 
 import numpy as np
 import pymunk
+import pymunk.batch as pbatch
 
 from patchsort.config import Config
 from patchsort.world.arena import Layout, rim_polyline
@@ -27,6 +28,10 @@ from patchsort.world.state import WorldState
 
 WALL_RADIUS = 2.0  # half-thickness of the rim segments, cm: far thicker than a step's travel
 CAT_WALL, CAT_PUCK, CAT_ROBOT = 0b001, 0b010, 0b100
+_POSE = pbatch.BodyFields.BODY_ID | pbatch.BodyFields.POSITION | pbatch.BodyFields.ANGLE
+_POSE_LAYOUT = pbatch.get_body_layout(_POSE)
+_POS_COL = _POSE_LAYOUT[pbatch.BodyFields.POSITION][0]
+_ANGLE_COL = _POSE_LAYOUT[pbatch.BodyFields.ANGLE][0]
 
 
 def box2d_damping_factor(c: float, dt: float) -> float:
@@ -63,6 +68,9 @@ class PhysicsWorld:
         if ang != lin:
             for body in self.pucks + self.robots:
                 body.velocity_func = self._angular_correction
+        self._batch = pbatch.Buffer()
+        self._batch_ids: np.ndarray | None = None
+        self._batch_rows = np.zeros(0, dtype=np.intp)
         self.max_force = [self._settling_force(b, config.robots.max_speed) for b in self.robots]
         self.max_torque = [self._settling_torque(b, config.robots.max_turn_rate)
                            for b in self.robots]
@@ -137,7 +145,31 @@ class PhysicsWorld:
 
     # ---- reading -------------------------------------------------------------
     def snapshot(self, step: int) -> WorldState:
-        """Positions and headings as plain arrays (copies)."""
+        """Positions and headings as plain arrays (copies), read in one batch call."""
+        poses = self._batch_poses()
+        n = len(self.pucks)
+        heading = np.mod(poses[n:, 2] + math.pi, 2 * math.pi) - math.pi
+        return WorldState(step, poses[:n, :2].copy(), self.puck_colour.copy(),
+                          poses[n:, :2].copy(), heading, self.colours)
+
+    def _batch_poses(self) -> np.ndarray:
+        """(P + N, 3) x, y, angle of pucks then robots, via ``pymunk.batch`` (one C call
+        instead of three attribute reads per body)."""
+        buf = self._batch
+        buf.clear()
+        pbatch.get_space_bodies(self.space, _POSE, buf)
+        ids = np.frombuffer(buf.int_buf(), dtype=np.uintp)
+        if self._batch_ids is None or not np.array_equal(ids, self._batch_ids):
+            row_of = {int(i): r for r, i in enumerate(ids)}
+            self._batch_rows = np.array([row_of[b.id] for b in self.pucks + self.robots],
+                                        dtype=np.intp)
+            self._batch_ids = ids.copy()
+        stride = _POSE_LAYOUT.float_stride
+        sel = np.frombuffer(buf.float_buf(), dtype=np.float64).reshape(-1, stride)[self._batch_rows]
+        return np.column_stack([sel[:, _POS_COL], sel[:, _POS_COL + 1], sel[:, _ANGLE_COL]])
+
+    def snapshot_slow(self, step: int) -> WorldState:
+        """The same snapshot read body by body: the oracle of ``snapshot``."""
         pucks = np.array([tuple(b.position) for b in self.pucks], dtype=float).reshape(-1, 2)
         rob = np.array([(b.position.x, b.position.y, b.angle) for b in self.robots],
                        dtype=float).reshape(-1, 3)
