@@ -1,0 +1,176 @@
+"""The paper's figures 2 and 4 as scenarios through the real camera, built with [layout].
+
+Geometry at the defaults (SPEC 1-2): the robot's hull front (and camera) is 6.25 ahead of
+its centre; a puck centred ``HELD`` ahead on the axis sits in the scoop; the backup zone BZ
+(rows 76-90) sees the floor 7.6-14 cm ahead of the camera, so a puck centred ``IN_BZ``
+ahead lies wholly in it.
+"""
+
+from __future__ import annotations
+
+import math
+from typing import Any
+
+import numpy as np
+import pytest
+
+pytest.importorskip("patchsort.vision", reason="the camera (issue 3) is not built yet")
+
+from patchsort.config import Config  # noqa: E402
+from patchsort.simulation import Simulation  # noqa: E402
+
+FRONT = 6.25
+HELD = FRONT + 3.2
+IN_BZ = FRONT + 10.8
+D = 6.3  # puck diameter
+RED, GREEN, PINK = 0, 1, 2
+
+
+def scenario(pucks: list[tuple[float, float, str]],
+             robots: list[tuple[float, float, float]] = ((0.0, 0.0, 0.0),),
+             controller: str = "proximal", **overrides: Any) -> Simulation:
+    cfg = Config.paper().with_overrides({
+        "layout.pucks": [list(p) for p in pucks],
+        "layout.robots": [list(r) for r in robots],
+        "robots.count": len(robots), "controller.name": controller, **overrides})
+    return Simulation(cfg, seed=0)
+
+
+def run_while(sim: Simulation, robot: int, behaviour: str, limit: int) -> list[str]:
+    """Step while ``robot`` runs ``behaviour`` (at most ``limit`` steps); the names seen."""
+    seen = []
+    for _ in range(limit):
+        sim.step()
+        seen.append(sim.behaviours()[robot])
+        if seen[-1] != behaviour:
+            break
+    return seen
+
+
+def controller(sim: Simulation, i: int = 0) -> Any:
+    return sim.controllers[i]
+
+
+# ---- figure 2 -----------------------------------------------------------------------------
+def test_scenario_a_heterogeneous_cluster_does_not_trigger() -> None:
+    sim = scenario([(IN_BZ, -D / 2 - 0.05, "red"), (IN_BZ, D / 2 + 0.05, "green")])
+    p = sim.percepts()[0]
+    assert p.bz[RED] > 0 and p.bz[GREEN] > 0
+    assert controller(sim).layer("colour_back_up").classify(p) is None
+    x0 = sim.state().robot_xy[0, 0]
+    seen = [sim.behaviours()[0] for _ in range(3) if sim.step() is None]
+    assert "colour_back_up" not in seen and seen[0] == "straight"
+    assert sim.state().robot_xy[0, 0] - x0 > 8.0  # the robot drove on, into the cluster
+
+
+def test_scenario_b_deposit_cycle_leaves_the_puck_at_the_cluster() -> None:
+    sim = scenario([(HELD, 0.0, "green"), (IN_BZ + 1.3, 0.0, "green")])
+    p = sim.percepts()[0]
+    assert p.carrying == GREEN and sim.carrying_truth()[0] == GREEN
+    ctl = controller(sim)
+    assert ctl.layer("colour_back_up").classify(p) == "deposit"
+    seen = run_while(sim, 0, "colour_back_up", 40)
+    assert seen[0] == "colour_back_up" and ctl.layer("colour_back_up").deposits == 1
+    assert len(seen) >= 3 + 5 + 5  # forward, back up, turn of at least 90 degrees
+    assert sim.carrying()[0] is None and sim.carrying_truth()[0] is None
+    xy = sim.state().puck_xy
+    assert np.linalg.norm(xy[0] - xy[1]) < D + 1.0  # the two greens touch
+    m = sim.log  # noqa: F841
+    from patchsort.metrics import sorting_metrics
+
+    sm = sorting_metrics(xy, sim.state().puck_colour, sim.config)
+    assert sm.largest[GREEN] == 2
+
+
+def test_scenario_c_cluster_partly_in_bz_counts_as_one_puck() -> None:
+    # a line of three greens pointing away: only the nearest lies in BZ
+    greens = [(IN_BZ + k * (D + 0.1), 0.0, "green") for k in range(3)]
+    sim = scenario([(HELD, 0.0, "red"), *greens])
+    p = sim.percepts()[0]
+    cbu = controller(sim).layer("colour_back_up")
+    assert p.carrying == RED
+    assert 0 < p.bz[GREEN] <= cbu.tau_no_match and p.bz[GREEN] > cbu.tau_match
+    sim.step()
+    assert sim.behaviours()[0] == "straight" and cbu.turns == 0
+
+
+def test_scenario_d_turning_cycle_preserves_a_two_puck_cluster() -> None:
+    sim = scenario([(HELD, 0.0, "red"), (IN_BZ, -D / 2 - 0.05, "green"),
+                    (IN_BZ, D / 2 + 0.05, "green")])
+    p = sim.percepts()[0]
+    cbu = controller(sim).layer("colour_back_up")
+    assert p.carrying == RED and p.bz[GREEN] > cbu.tau_no_match
+    before = sim.state().puck_xy[1:].copy()
+    seen = run_while(sim, 0, "colour_back_up", 40)
+    assert seen[0] == "colour_back_up" and cbu.turns == 1 and cbu.deposits == 0
+    assert len(seen) - 1 >= 5  # at least 90 degrees on the spot
+    sim.step(5)  # and drive off
+    after = sim.state().puck_xy[1:]
+    assert np.abs(after - before).max() < 1.0
+    assert sim.carrying()[0] == RED and sim.carrying_truth()[0] == RED
+
+
+# ---- figure 4 -----------------------------------------------------------------------------
+def test_figure_4_unladen_targets_the_smaller_isolated_puck_away_from_robots() -> None:
+    pucks = [
+        (45.0, 24.0, "red"),                   # next to the other robot: filtered out
+        (32.0, -12.0, "red"),                  # the nearer isolated red: smaller ground area
+        (62.0, 10.0, "red"),                   # a farther isolated red
+        (55.0, -30.0, "green"), (55.0 + D + 0.1, -30.0, "green"),
+        (55.0 + (D + 0.1) / 2, -30.0 - 5.6, "green"),
+    ]
+    robots = [(0.0, 0.0, 0.0), (47.0, 34.0, 90.0)]
+    sim = scenario(pucks, robots, controller="seeker", **{"controller.escape.k": 0.0})
+    p = sim.percepts()[0]
+    seek = controller(sim).layer("colour_seek")
+    reds = sorted((b for b in p.blobs if b.colour == RED), key=lambda b: b.col)
+    greens = [b for b in p.blobs if b.colour == GREEN]
+    assert len(reds) == 3 and len(greens) == 1
+    near = [b for b in reds if b.near_robot]
+    assert len(near) == 1 and near[0].bearing > 0.4  # the red beside the robot, to the left
+    free = [b for b in reds if not b.near_robot]
+    assert greens[0].area > max(b.area for b in free)
+    assert seek.ready(p)
+    assert seek.target is min(free, key=lambda b: b.area)
+    assert seek.target.bearing < 0  # the nearer red, to the right
+    seek.target = None
+    sim.step()
+    assert sim.behaviours()[0] == "colour_seek"
+    assert controller(sim).target is not None and controller(sim).target.colour == RED
+
+
+def world_point(sim: Simulation, i: int, bearing: float, distance: float) -> np.ndarray:
+    st = sim.state()
+    h = st.robot_heading[i]
+    cam = st.robot_xy[i] + FRONT * np.array([math.cos(h), math.sin(h)])
+    return cam + distance * np.array([math.cos(h + bearing), math.sin(h + bearing)])
+
+
+def test_laden_seeks_the_largest_matching_cluster_and_hysteresis_holds_it() -> None:
+    pair = [(0.0, 0.0), (D + 0.1, 0.0)]
+    left = [(35.0 + dx, 22.0 + dy, "green") for dx, dy in pair]
+    right = [(35.0 + dx, -22.0 + dy, "green") for dx, dy in pair]
+    single = [(10.0, 30.0, "green")]
+    sim = scenario([(-70.0 + HELD, 0.0, "green"), *left, *right, *single],
+                   robots=[(-70.0, 0.0, 0.0)], controller="seeker")
+    p = sim.percepts()[0]
+    assert p.carrying == GREEN
+    sides = []
+    for _ in range(20):
+        sim.step()
+        assert sim.behaviours()[0] == "colour_seek"
+        t = controller(sim).target
+        before_step = sim  # target chosen on the previous state: map with the pose it saw
+        del before_step
+        sides.append(t.bearing)
+    # it seeks one of the two pairs (never the single puck) and keeps it for 20 steps
+    st = sim.state()
+    heading = st.robot_heading[0]
+    assert abs(heading) > math.radians(5)
+    side = math.copysign(1.0, heading)
+    assert all(abs(b) < math.radians(120) for b in sides)
+    dist_to_pair = [np.linalg.norm(st.puck_xy[k] - st.robot_xy[0])
+                    for k in ((1, 2) if side > 0 else (3, 4))]
+    dist_to_other = [np.linalg.norm(st.puck_xy[k] - st.robot_xy[0])
+                     for k in ((3, 4) if side > 0 else (1, 2))]
+    assert max(dist_to_pair) < min(dist_to_other)
