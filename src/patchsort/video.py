@@ -1,0 +1,407 @@
+"""One picture of a running simulation, and the writers that turn pictures into files.
+
+``render_frame`` composes the view that the live window shows and that ``patchsort run
+--video`` records: the table from above (robots tinted by behaviour, seek targets marked),
+the selected robot's camera panel beside it, and a status line. Window and video call the
+same function, so a recording shows exactly what a user watches.
+
+The writers (mp4 through imageio-ffmpeg, GIF through Pillow, numbered PNG frames) are
+imported lazily: nothing in the simulation core imports this module.
+
+>>> from patchsort import Config, Simulation
+>>> cfg = Config.paper().with_overrides({"controller.name": "wander"})
+>>> frame = render_frame(Simulation(cfg, seed=1), options=ViewOptions(camera=False))
+>>> frame.rgb.shape[0] % 2 == 0 and frame.rgb.shape[1] % 2 == 0
+True
+"""
+
+from __future__ import annotations
+
+import functools
+import math
+from collections.abc import Sequence
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any, Protocol
+
+import numpy as np
+from PIL import Image, ImageDraw, ImageFont
+
+from patchsort.camera import labels as lab
+from patchsort.draw.palette import (
+    BACKGROUND_RGB,
+    FLOOR_RGB,
+    MASKED_RGB,
+    ROBOT_RGB,
+    WALL_RGB,
+    puck_rgb,
+)
+from patchsort.draw.world import TableView, draw_world
+from patchsort.metrics import sorting_metrics
+from patchsort.outputs import OutputError, prepare_out_dir
+from patchsort.simulation import Simulation, camera_available
+from patchsort.world.bodies import RobotGeometry
+
+STATUS_RGB = (230, 230, 230)
+VIDEO_SUFFIXES = (".mp4", ".mkv", ".mov", ".avi", ".webm")
+
+
+# ---- composing one frame ------------------------------------------------------
+@dataclass(frozen=True)
+class ViewOptions:
+    """What a frame shows and how large.
+
+    Attributes:
+        scale: table pixels per cm.
+        magnify: camera panel pixels per camera pixel.
+        camera: show the selected robot's camera panel.
+        overlays: draw the camera overlays (zones, blobs, target) and the table's seek
+            targets; off gives the bare colour views (tests compare those exactly).
+        status: draw the status line.
+        gap: pixels between table and camera panel, and around the frame.
+        status_height: pixels of the status line.
+    """
+
+    scale: float = 4.0
+    magnify: int = 4
+    camera: bool = True
+    overlays: bool = True
+    status: bool = True
+    gap: int = 6
+    status_height: int = 20
+
+
+@dataclass(frozen=True)
+class Layout:
+    """Where the parts of a frame are, in frame pixels (column, row).
+
+    Attributes:
+        size: (width, height) of the whole frame; both even, as video codecs need.
+        table: maps table cm to pixels of the table image.
+        table_origin: top-left of the table image in the frame.
+        camera_origin: top-left of the camera panel (None without a panel).
+        camera_size: (width, height) of the camera panel.
+        status_origin: top-left of the status line (None without one).
+    """
+
+    size: tuple[int, int]
+    table: TableView
+    table_origin: tuple[int, int]
+    camera_origin: tuple[int, int] | None
+    camera_size: tuple[int, int]
+    status_origin: tuple[int, int] | None
+
+    def table_px(self, x: float, y: float) -> tuple[float, float]:
+        """Frame pixel of the table point (x, y) cm."""
+        cx, cy = self.table.px(x, y)
+        return (cx + self.table_origin[0], cy + self.table_origin[1])
+
+    def table_point(self, col: float, row: float) -> tuple[float, float]:
+        """Table point (cm) under the frame pixel (col, row)."""
+        s = self.table.scale
+        u, v = col - self.table_origin[0], row - self.table_origin[1]
+        return (u / s - self.table.half_l, self.table.half_w - v / s)
+
+
+@dataclass(frozen=True)
+class Frame:
+    """A composed picture and its layout."""
+
+    rgb: np.ndarray
+    layout: Layout
+
+
+def render_frame(sim: Simulation, selected: int = 0, options: ViewOptions | None = None,
+                 *, steps_per_second: float | None = None, note: str = "") -> Frame:
+    """The view of ``sim`` now: table, the camera panel of robot ``selected``, status line.
+
+    Args:
+        sim: the simulation to draw (its camera is rendered if no percept is cached yet;
+            the next step reuses that render, so drawing never changes the trial).
+        selected: index of the robot whose camera is shown and outlined.
+        options: sizes and what to show.
+        steps_per_second: shown in the status line when given.
+        note: extra text at the end of the status line (e.g. "paused").
+    """
+    opt = options or ViewOptions()
+    state = sim.state()
+    targets = seek_targets(sim) if opt.overlays else None
+    table = draw_world(state, sim.config, scale=opt.scale, behaviours=sim.behaviours(),
+                       targets=targets, selected=selected)
+    panel = camera_panel(sim, selected, opt) if opt.camera else None
+    view = TableView(sim.config, opt.scale)
+    layout = frame_layout(view, None if panel is None else panel.shape, opt)
+    rgb = np.empty((layout.size[1], layout.size[0], 3), dtype=np.uint8)
+    rgb[:] = BACKGROUND_RGB
+    _paste(rgb, table, layout.table_origin)
+    if panel is not None and layout.camera_origin is not None:
+        _paste(rgb, panel, layout.camera_origin)
+    if layout.status_origin is not None:
+        text = status_text(sim, selected, steps_per_second, note)
+        _draw_status(rgb, layout.status_origin, text)
+    return Frame(rgb, layout)
+
+
+def compose_frame(sim: Simulation, selected: int = 0, options: ViewOptions | None = None,
+                  **kwargs: Any) -> np.ndarray:
+    """``render_frame(...).rgb``: the frame as an (H, W, 3) uint8 array."""
+    return render_frame(sim, selected, options, **kwargs).rgb
+
+
+def frame_layout(view: TableView, panel_shape: tuple[int, ...] | None,
+                 opt: ViewOptions) -> Layout:
+    """Place the table at the left, the camera panel right of it, the status line below."""
+    g = opt.gap
+    tw, th = view.size
+    ph, pw = (0, 0) if panel_shape is None else panel_shape[:2]
+    width = g + tw + (g + pw if panel_shape is not None else 0) + g
+    top_h = max(th, ph)
+    height = g + top_h + (opt.status_height if opt.status else g)
+    width += width % 2
+    height += height % 2
+    cam = (g + tw + g, g) if panel_shape is not None else None
+    status = (g, g + top_h) if opt.status else None
+    return Layout((width, height), view, (g, g + (top_h - th) // 2), cam, (pw, ph), status)
+
+
+def _paste(dst: np.ndarray, src: np.ndarray, origin: tuple[int, int]) -> None:
+    x, y = origin
+    h = min(src.shape[0], dst.shape[0] - y)
+    w = min(src.shape[1], dst.shape[1] - x)
+    dst[y:y + h, x:x + w] = src[:h, :w, :3]
+
+
+def _draw_status(rgb: np.ndarray, origin: tuple[int, int], text: str) -> None:
+    x, y = origin
+    strip = Image.fromarray(rgb[y:, :])
+    ImageDraw.Draw(strip).text((x, 3), text, fill=STATUS_RGB, font=_font())
+    rgb[y:, :] = np.asarray(strip)
+
+
+@functools.cache
+def _font() -> ImageFont.ImageFont | ImageFont.FreeTypeFont:
+    """Pillow's built-in font at a readable size (bitmap fallback without FreeType)."""
+    try:
+        return ImageFont.load_default(size=13)
+    except (AttributeError, ImportError, OSError):
+        return ImageFont.load_default()
+
+
+def status_text(sim: Simulation, selected: int, steps_per_second: float | None = None,
+                note: str = "") -> str:
+    """Step, simulated time, completion, clusters, speed, seed and the selected robot."""
+    state = sim.state()
+    m = sorting_metrics(state.puck_xy, state.puck_colour, sim.config)
+    seconds = state.step * sim.config.physics.substeps * sim.config.physics.dt
+    parts = [f"step {state.step}", f"t {seconds:.1f} s", f"completion {m.completion:.1f} %",
+             f"clusters {m.n_clusters}"]
+    if steps_per_second is not None:
+        parts.append(f"{steps_per_second:.0f} steps/s")
+    parts.append(f"seed {sim.seed}")
+    if 0 <= selected < len(sim.controllers):
+        parts.append(f"robot {selected}: {sim.behaviours()[selected]}")
+    if note:
+        parts.append(note)
+    return "   ".join(parts)
+
+
+# ---- seek targets on the table ------------------------------------------------
+def seek_targets(sim: Simulation) -> list[tuple[float, float] | None]:
+    """Per robot, the table point of its colour-seek target (None when it has none).
+
+    A target ``Blob`` gives bearing and distance of its ground point from the camera,
+    which sits on the robot's centre line at the hull's front face.
+    """
+    geom = RobotGeometry.from_config(sim.config)
+    state = sim.state()
+    out: list[tuple[float, float] | None] = []
+    for i, c in enumerate(sim.controllers):
+        blob = getattr(c, "target", None)
+        if blob is None:
+            out.append(None)
+            continue
+        u = geom.front + blob.distance * math.cos(blob.bearing)
+        v = blob.distance * math.sin(blob.bearing)
+        x, y = (float(a) for a in state.robot_xy[i])
+        h = float(state.robot_heading[i])
+        out.append((x + math.cos(h) * u - math.sin(h) * v, y + math.sin(h) * u + math.cos(h) * v))
+    return out
+
+
+# ---- the camera panel ---------------------------------------------------------
+def label_palette(colours: Sequence[str]) -> np.ndarray:
+    """(256, 3) uint8 RGB per label code: the SPEC's colour view of a label image."""
+    pal = np.zeros((256, 3), dtype=np.uint8)
+    pal[:] = MASKED_RGB
+    pal[lab.FLOOR], pal[lab.WALL], pal[lab.ROBOT] = FLOOR_RGB, WALL_RGB, ROBOT_RGB
+    for k, name in enumerate(colours):
+        pal[lab.puck_label(k)] = puck_rgb(name, k)
+    return pal
+
+
+def labels_rgb(labels: np.ndarray, colours: Sequence[str], magnify: int = 1) -> np.ndarray:
+    """The colour view of a label image, each pixel a ``magnify`` x ``magnify`` square."""
+    rgb = label_palette(colours)[labels]
+    if magnify > 1:
+        rgb = rgb.repeat(magnify, axis=0).repeat(magnify, axis=1)
+    return rgb
+
+
+def camera_panel(sim: Simulation, selected: int, opt: ViewOptions) -> np.ndarray:
+    """The selected robot's camera view, as the paper's figures draw it."""
+    cam = sim.config.camera
+    if not camera_available() or not 0 <= selected < len(sim.controllers):
+        return _placeholder(cam.width * opt.magnify, cam.height * opt.magnify,
+                            "no camera view (patchsort.vision not installed)")
+    percepts = sim.percepts()
+    labels = np.asarray(sim.sensor.labels[selected])
+    if not opt.overlays:
+        return labels_rgb(labels, sim.state().colours, opt.magnify)
+    try:
+        from patchsort.draw.camera import draw_camera
+    except ModuleNotFoundError as err:
+        if err.name != "patchsort.draw.camera":
+            raise
+        return labels_rgb(labels, sim.state().colours, opt.magnify)
+    target = getattr(sim.controllers[selected], "target", None)
+    return np.asarray(draw_camera(labels, sim.sensor.calibration, percepts[selected],
+                                  magnify=opt.magnify, target=target), dtype=np.uint8)
+
+
+def _placeholder(width: int, height: int, text: str) -> np.ndarray:
+    img = Image.new("RGB", (width, height), MASKED_RGB)
+    ImageDraw.Draw(img).text((8, height // 2 - 6), text, fill=STATUS_RGB)
+    return np.asarray(img, dtype=np.uint8)
+
+
+# ---- writers ------------------------------------------------------------------
+class FrameSink(Protocol):
+    """Somewhere frames go, one RGB array at a time."""
+
+    def append(self, rgb: np.ndarray) -> None: ...
+
+    def close(self) -> None: ...
+
+
+class FfmpegWriter:
+    """An mp4 (or other ffmpeg container) written frame by frame through imageio-ffmpeg."""
+
+    def __init__(self, path: Path, fps: float) -> None:
+        try:
+            import imageio_ffmpeg
+        except ModuleNotFoundError:
+            raise OutputError("--video: mp4 needs imageio-ffmpeg: "
+                              "pip install 'patchsort[viz]'") from None
+        self._ffmpeg = imageio_ffmpeg
+        self.path, self.fps = path, fps
+        self._gen: Any = None
+        self._size: tuple[int, int] | None = None
+
+    def append(self, rgb: np.ndarray) -> None:
+        h, w = rgb.shape[:2]
+        if self._gen is None:
+            self._size = (w, h)
+            # macro_block_size=2: keep the frame size (yuv420p needs even sides only)
+            self._gen = self._ffmpeg.write_frames(
+                str(self.path), (w, h), fps=self.fps, codec="libx264", quality=7,
+                macro_block_size=2, ffmpeg_log_level="error")
+            self._gen.send(None)
+        if (w, h) != self._size:
+            raise OutputError(f"--video: frame size changed from {self._size} to {(w, h)}")
+        self._gen.send(np.ascontiguousarray(rgb[:, :, :3]))
+
+    def close(self) -> None:
+        if self._gen is not None:
+            self._gen.close()
+            self._gen = None
+
+
+class GifWriter:
+    """An animated GIF. Pillow writes a GIF at once, so frames wait in memory (palette
+    images, one byte a pixel): meant for short clips; use mp4 for long recordings."""
+
+    def __init__(self, path: Path, fps: float) -> None:
+        self.path, self.fps = path, fps
+        self._frames: list[Image.Image] = []
+
+    def append(self, rgb: np.ndarray) -> None:
+        img = Image.fromarray(np.ascontiguousarray(rgb[:, :, :3]))
+        self._frames.append(img.quantize(colors=256, method=Image.Quantize.FASTOCTREE))
+
+    def close(self) -> None:
+        if not self._frames:
+            return
+        first, *rest = self._frames
+        first.save(self.path, save_all=True, append_images=rest, loop=0,
+                   duration=max(20, int(round(1000 / self.fps))), optimize=False)
+        self._frames = []
+
+
+class PngFrames:
+    """Numbered PNG files ``frame_000000.png``, ... in a folder."""
+
+    def __init__(self, folder: Path, force: bool = False) -> None:
+        prepare_out_dir(folder, force, flag="--frames")
+        self.folder = folder
+        self.count = 0
+
+    def append(self, rgb: np.ndarray) -> None:
+        Image.fromarray(np.ascontiguousarray(rgb[:, :, :3])).save(
+            self.folder / f"frame_{self.count:06d}.png", compress_level=1)
+        self.count += 1
+
+    def close(self) -> None:
+        pass
+
+
+def open_video(path: str | Path, fps: float = 30.0) -> FrameSink:
+    """A writer chosen by the file's suffix: ``.gif`` or an ffmpeg container (``.mp4``)."""
+    p = Path(path)
+    suffix = p.suffix.lower()
+    if fps <= 0:
+        raise OutputError(f"--fps: must be > 0, got {fps:g}")
+    if suffix != ".gif" and suffix not in VIDEO_SUFFIXES:
+        raise OutputError(f"--video: {p.name}: use a .mp4 or .gif file name "
+                          f"(also {', '.join(VIDEO_SUFFIXES[1:])})")
+    if p.is_dir():
+        raise OutputError(f"--video: {p} is a folder; give a file name such as out.mp4")
+    p.parent.mkdir(parents=True, exist_ok=True)
+    return GifWriter(p, fps) if suffix == ".gif" else FfmpegWriter(p, fps)
+
+
+# ---- recording a running simulation ---------------------------------------------
+class Recorder:
+    """An observer that sends a frame to its sinks every ``every`` steps.
+
+    Call ``start`` for the frame of the current state (step 0 for a new trial); after
+    ``n`` more steps a recording holds ``1 + n // every`` frames.
+    """
+
+    def __init__(self, sinks: Sequence[FrameSink], every: int = 10, selected: int = 0,
+                 options: ViewOptions | None = None) -> None:
+        if every < 1:
+            raise OutputError(f"--every: must be >= 1, got {every}")
+        self.sinks = list(sinks)
+        self.every = every
+        self.selected = selected
+        self.options = options or ViewOptions()
+        self.frames = 0
+
+    def start(self, sim: Simulation) -> None:
+        """Record the current state and watch ``sim`` from now on."""
+        self._record(sim)
+        sim.observers.append(self)
+
+    def __call__(self, sim: Simulation) -> None:
+        if sim.steps_done % self.every == 0:
+            self._record(sim)
+
+    def _record(self, sim: Simulation) -> None:
+        rgb = compose_frame(sim, self.selected, self.options)
+        for sink in self.sinks:
+            sink.append(rgb)
+        self.frames += 1
+
+    def close(self) -> None:
+        for sink in self.sinks:
+            sink.close()
