@@ -1,0 +1,23 @@
+"""``patchsort report DIR``: rebuild tables, figures and report.md from stored trials alone."""
+
+from __future__ import annotations
+
+import argparse
+from pathlib import Path
+
+from patchsort.report import build_report
+
+HELP = "rebuild trials.csv, summary.csv, the figures and report.md of a results folder"
+
+
+def add_arguments(p: argparse.ArgumentParser) -> None:
+    p.add_argument("folder", metavar="DIR", help="a folder written by reproduce or sweep")
+
+
+def run(args: argparse.Namespace) -> int:
+    out = Path(args.folder)
+    data = build_report(out)
+    done = sum(c.verdict == "reproduced" for c in data["claims"])
+    tested = sum(c.verdict != "not tested" for c in data["claims"])
+    print(f"report: {out / 'report.md'} ({done} of {tested} tested claims reproduced)")
+    return 0

@@ -1,0 +1,70 @@
+"""``patchsort sweep``: any base config over a grid of field values, with seeds, resumable.
+
+``patchsort sweep --config base.toml --grid robots=2,3,4,5 --grid
+controller.colour_back_up.tau_match=0.2,0.25 --trials 20 --out DIR`` runs every combination
+``--trials`` times into the same kind of store as ``reproduce`` and writes the same tables,
+figures and report (the paper's claims are evaluated when only controller and robots vary).
+"""
+
+from __future__ import annotations
+
+import argparse
+from pathlib import Path
+from typing import Any
+
+from patchsort.commands.common import parse_value
+from patchsort.config import Config, ConfigError
+from patchsort.experiments.flags import add_run_flags, run_options, whole
+from patchsort.experiments.grid import ExperimentSpec, check_axes, parse_grid
+from patchsort.experiments.runner import run_experiment
+
+HELP = "run a base config over a grid of values (--grid FIELD=V1,V2) with seeds; resumable"
+
+
+def add_arguments(p: argparse.ArgumentParser) -> None:
+    p.add_argument("--config", metavar="FILE", help="base TOML config (default: the paper's)")
+    p.add_argument("--grid", action="append", default=[], metavar="FIELD=V1,V2,...",
+                   help="a grid axis (repeatable); robots = robots.count, "
+                   "controller = controller.name")
+    p.add_argument("--set", action="append", default=[], metavar="FIELD=VALUE",
+                   help="override a base config field (repeatable)")
+    p.add_argument("--trials", metavar="N", help="trials per grid cell (default 5)")
+    p.add_argument("--steps", metavar="N", help="control steps per trial (experiment.steps)")
+    p.add_argument("--out", required=True, metavar="DIR", help="results folder (resumed)")
+    add_run_flags(p)
+
+
+def base_config(args: argparse.Namespace) -> Config:
+    """The base config file (or the paper's) with ``--set`` and ``--steps`` applied."""
+    config = Config.load(args.config) if args.config else Config.paper()
+    overrides: dict[str, Any] = {}
+    for item in args.set:
+        if "=" not in item:
+            raise ConfigError(f"--set: {item!r} must look like FIELD=VALUE")
+        key, value = item.split("=", 1)
+        overrides[key.strip()] = parse_value(value.strip())
+    steps = whole(args.steps, "--steps", 1)
+    if steps is not None:
+        overrides["experiment.steps"] = steps
+    if not overrides:
+        return config
+    try:
+        return config.with_overrides(overrides)
+    except ConfigError as err:
+        raise ConfigError("--set " + str(err).removeprefix("flags: ")) from None
+
+
+def run(args: argparse.Namespace) -> int:
+    trials = whole(args.trials, "--trials", 1, 100_000) or 5
+    seed_base = whole(args.seed_base, "--seed-base", 0, 2**62) or 0
+    options = run_options(args)
+    base = base_config(args)
+    axes = parse_grid(args.grid)
+    check_axes(base, axes)
+    spec = ExperimentSpec(base_toml=base.to_toml(), axes=tuple(axes), trials=trials,
+                          seed_base=seed_base)
+    out = Path(args.out)
+    counts = run_experiment(spec, out, **options)  # type: ignore[arg-type]
+    print(f"{counts['ran']} trials run, {counts['stored']} already stored, "
+          f"{counts['total']} in all -> {out / 'report.md'}")
+    return 0

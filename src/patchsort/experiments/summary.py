@@ -1,0 +1,138 @@
+"""Tables from stored trials: ``trials.csv`` (long form) and ``summary.csv`` (per cell).
+
+A *cell* is one combination of grid values (controller, robot count, and any other grid
+fields). Per cell, ``summary.csv`` gives completion at the end and at half-time (mean,
+sample standard deviation, min, max), the time to 40 % completion over the trials that
+reached it (mean, std, max, how many reached it) and how many trials reached 100 % at any
+logged step (the paper does not require 100 % to be maintained). Undefined values (the std
+of one trial, the time to 40 % of a cell where no trial reached it) are empty fields.
+"""
+
+from __future__ import annotations
+
+import csv
+import io
+import math
+from collections.abc import Sequence
+from dataclasses import dataclass, field
+from typing import Any
+
+import numpy as np
+
+from patchsort.experiments.grid import value_text
+from patchsort.experiments.store import StoredTrial
+from patchsort.metrics import time_to
+from patchsort.outputs import fmt
+
+#: the completion level the paper compares speeds at (its Fig. 7b)
+LEVEL = 40.0
+
+SUMMARY_STATS = ["trials", "steps",
+                 "final_mean", "final_std", "final_min", "final_max",
+                 "half_mean", "half_std", "half_min", "half_max",
+                 "t40_mean", "t40_std", "t40_max", "t40_reached", "reached_100"]
+
+
+@dataclass(frozen=True)
+class TrialStats:
+    """The numbers of one trial that the summary and the claims use."""
+
+    seed: int
+    steps: int
+    final: float
+    half: float
+    t40: int | None
+    reached_100: bool
+    peak: float
+    series: tuple[np.ndarray, np.ndarray] = field(repr=False, compare=False)
+
+
+def trial_stats(trial: StoredTrial) -> TrialStats:
+    r = trial.result
+    i = r.columns.index("completion")
+    rows = np.asarray(r.rows, dtype=float).reshape(-1, len(r.columns))
+    steps, completion = rows[:, 0], rows[:, i]
+    final = r.layouts[-1].metrics[i - 1]
+    half = r.layouts[1].metrics[i - 1]
+    peak = max(float(completion.max()) if len(completion) else 0.0, final)
+    return TrialStats(seed=r.seed, steps=r.steps, final=final, half=half,
+                      t40=time_to(steps, completion, LEVEL),
+                      reached_100=peak >= 100.0 - 1e-9, peak=peak,
+                      series=(steps, completion))
+
+
+@dataclass(frozen=True)
+class Cell:
+    """One grid cell's trials: ``group`` holds the values of the group columns."""
+
+    group: tuple[Any, ...]
+    trials: tuple[TrialStats, ...]
+
+    def label(self, names: Sequence[str], skip: Sequence[str] = ("robots",)) -> str:
+        """A series label: the controller and any other grid values, without ``skip``."""
+        parts = [value_text(v) if n == "controller" else f"{n.split('.')[-1]}={value_text(v)}"
+                 for n, v in zip(names, self.group, strict=True) if n not in skip]
+        return " ".join(parts)
+
+
+def _std(x: Sequence[float]) -> float:
+    return float(np.std(x, ddof=1)) if len(x) >= 2 else math.nan
+
+
+def cell_row(cell: Cell) -> list[float]:
+    """The statistics of ``SUMMARY_STATS`` for one cell (nan where undefined)."""
+    final = [t.final for t in cell.trials]
+    half = [t.half for t in cell.trials]
+    t40 = [float(t.t40) for t in cell.trials if t.t40 is not None]
+    nan = math.nan
+    return [len(cell.trials), max(t.steps for t in cell.trials),
+            float(np.mean(final)), _std(final), min(final), max(final),
+            float(np.mean(half)), _std(half), min(half), max(half),
+            float(np.mean(t40)) if t40 else nan, _std(t40), max(t40) if t40 else nan,
+            len(t40), sum(t.reached_100 for t in cell.trials)]
+
+
+def cells(trials: list[StoredTrial], group_names: Sequence[str]) -> list[Cell]:
+    """Trials grouped by cell, in the order cells first appear (the task order)."""
+    groups: dict[tuple[Any, ...], list[TrialStats]] = {}
+    for t in trials:
+        key = tuple(t.params[n] for n in group_names)
+        groups.setdefault(key, []).append(trial_stats(t))
+    return [Cell(k, tuple(v)) for k, v in groups.items()]
+
+
+def _field(v: Any) -> str:
+    if isinstance(v, float) and math.isnan(v):
+        return ""
+    if isinstance(v, bool | int | float):
+        return fmt(v) if not isinstance(v, bool) else str(v).lower()
+    return str(v)
+
+
+def _csv(header: Sequence[str], rows: list[list[Any]]) -> str:
+    buf = io.StringIO()
+    w = csv.writer(buf, lineterminator="\n")
+    w.writerow(header)
+    for row in rows:
+        w.writerow([_field(v) for v in row])
+    return buf.getvalue()
+
+
+def summary_csv_text(cell_list: list[Cell], group_names: Sequence[str]) -> str:
+    rows = [[*c.group, *cell_row(c)] for c in cell_list]
+    return _csv([*group_names, *SUMMARY_STATS], rows)
+
+
+def trials_csv_text(trials: list[StoredTrial], group_names: Sequence[str]) -> str:
+    """Every logged row of every trial: group columns, seed, then the metric columns."""
+    if not trials:
+        return ",".join([*group_names, "seed", "step", "completion"]) + "\n"
+    columns = list(trials[0].result.columns)
+    rows = [[*(t.params[n] for n in group_names), t.result.seed, *r]
+            for t in trials for r in t.result.rows]
+    return _csv([*group_names, "seed", *columns], rows)
+
+
+def read_summary_csv(text: str) -> list[dict[str, str]]:
+    """``summary.csv`` back as dicts of text (for tests and other tools)."""
+    return list(csv.DictReader(io.StringIO(text)))

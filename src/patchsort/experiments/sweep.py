@@ -1,0 +1,267 @@
+"""Run an experiment's missing trials serially, on a local process pool or on Dask.
+
+The runner sends each ``Task`` (its resolved config as TOML and its seed) to a worker,
+which calls the pure ``run_trial``; the result comes back to this process, which writes the
+trial file the moment it arrives. Workers never touch the store, so a killed run leaves
+only whole trial files, and a rerun runs only the missing ones.
+
+Backends:
+
+* ``workers == 1`` and no scheduler: in this process, one trial after another.
+* ``workers > 1``: a ``concurrent.futures.ProcessPoolExecutor`` (spawned processes). Worker
+  processes live for the whole run, so compiled kernels (numba, cached on disk with
+  ``cache=True``) are compiled or loaded once per worker, not per trial; each worker uses
+  one numba thread so that N workers use N cores.
+* ``scheduler="tcp://host:8786"``: a running Dask distributed scheduler; the trials run on
+  its workers (which need ``patchsort`` installed, the same version). Start one by hand::
+
+      dask scheduler                                  # on the head node
+      dask worker tcp://HEAD:8786 --nworkers 8 --nthreads 1   # on each compute node
+      patchsort reproduce --out results/paper --scheduler tcp://HEAD:8786
+
+  or, on a SLURM or PBS cluster, with ``dask-jobqueue`` (``pip install dask-jobqueue``)::
+
+      # cluster.py -- keep this running while patchsort uses it
+      from dask_jobqueue import SLURMCluster     # or PBSCluster
+      cluster = SLURMCluster(cores=8, processes=8, memory="16GB", walltime="04:00:00",
+                             job_extra_directives=["--partition=compute"],
+                             scheduler_options={"port": 8786})
+      cluster.scale(jobs=4)                      # 4 batch jobs x 8 single-thread workers
+      print(cluster.scheduler_address)           # pass this to --scheduler
+      input("press Enter to shut the cluster down")
+
+  ``processes == cores`` gives single-threaded workers (one trial per core). Each batch
+  job must see the same Python environment (``job_script_prologue=["source venv/bin/activate"]``).
+  Results come back to the machine that runs ``patchsort``, which alone writes the store.
+
+Per-trial progress reaches the bar through a multiprocessing queue (pool) or Dask worker
+events (``log_event``/``subscribe_topic``); the bar counts trials done, with the running
+trials' fractions, and an ETA.
+"""
+
+from __future__ import annotations
+
+import os
+import socket
+import threading
+import time
+from collections.abc import Callable
+from concurrent.futures import FIRST_COMPLETED, Future, ProcessPoolExecutor, wait
+from dataclasses import dataclass
+from typing import Any
+
+from tqdm import tqdm
+
+from patchsort.config import ConfigError
+from patchsort.experiments.grid import Task
+from patchsort.experiments.store import Store
+from patchsort.experiments.trial import TrialResult, run_trial
+
+PROGRESS_TOPIC = "patchsort-progress"
+_QUEUE: Any = None  # the pool worker's progress queue (set by the initializer)
+
+
+class SchedulerError(ConfigError):
+    """The Dask scheduler cannot be reached or used (a one-line user error)."""
+
+
+@dataclass(frozen=True)
+class TaskOutput:
+    """What a worker sends back: the result, plus wall time and host for ``run.log`` only."""
+
+    key: str
+    result: TrialResult
+    seconds: float
+    host: str
+
+
+def execute_task(task: Task, channel: str = "none") -> TaskOutput:
+    """Run one task on whatever worker this is; report progress on ``channel``
+    (``"none"``, ``"queue"`` for the pool's queue, ``"dask"`` for Dask worker events)."""
+    report: Callable[[int, int], None] | None = None
+    if channel == "queue" and _QUEUE is not None:
+        queue = _QUEUE
+
+        def report(done: int, total: int) -> None:
+            queue.put((task.key, done / max(total, 1)))
+    elif channel == "dask":
+        from distributed import get_worker
+
+        worker = get_worker()
+
+        def report(done: int, total: int) -> None:
+            worker.log_event(PROGRESS_TOPIC, {"key": task.key, "frac": done / max(total, 1)})
+
+    t0 = time.perf_counter()
+    result = run_trial(task.config(), task.seed, report)
+    return TaskOutput(task.key, result, time.perf_counter() - t0,
+                      f"{socket.gethostname()}:{os.getpid()}")
+
+
+def _init_pool_worker(queue: Any) -> None:
+    """Pool initializer: keep the progress queue; one numba thread per worker process."""
+    global _QUEUE
+    _QUEUE = queue
+    try:
+        import numba
+
+        numba.set_num_threads(1)
+    except Exception:  # noqa: BLE001 - numba missing or without threading layer: harmless
+        pass
+
+
+class Progress:
+    """A tqdm bar over trials: finished trials plus the fractions of running ones."""
+
+    def __init__(self, total: int, enabled: bool) -> None:
+        self.bar = tqdm(total=total, unit="trial", disable=not enabled or None,
+                        desc="trials", bar_format="{desc}: {percentage:3.0f}%|{bar}| "
+                        "{n:.1f}/{total} [{elapsed}<{remaining}] {postfix}", smoothing=0.1)
+        self.done = 0
+        self.running: dict[str, float] = {}
+        self.finished_keys: set[str] = set()
+        self.lock = threading.Lock()
+
+    def partial(self, key: str, frac: float) -> None:
+        with self.lock:
+            if key not in self.finished_keys:
+                self.running[key] = min(frac, 0.999)
+
+    def finish(self, key: str) -> None:
+        with self.lock:
+            self.finished_keys.add(key)
+            self.running.pop(key, None)
+            self.done += 1
+
+    def refresh(self) -> None:
+        with self.lock:
+            self.bar.n = self.done + sum(self.running.values())
+            self.bar.set_postfix_str(f"done {self.done}, running {len(self.running)}",
+                                     refresh=False)
+        self.bar.refresh()
+
+    def close(self) -> None:
+        self.refresh()
+        self.bar.close()
+
+
+def connect(address: str, timeout: float = 8.0) -> Any:
+    """A ``distributed.Client`` for ``address``, or a one-line error within ``timeout``."""
+    try:
+        from distributed import Client
+    except ImportError:
+        raise SchedulerError("--scheduler: needs the 'distributed' package "
+                             "(pip install 'patchsort[dist]')") from None
+    try:
+        return Client(address, timeout=f"{timeout}s", set_as_default=False)
+    except (OSError, TimeoutError, ValueError, TypeError) as err:
+        reason = str(err).splitlines()[0] if str(err) else type(err).__name__
+        raise SchedulerError(f"--scheduler: cannot reach a Dask scheduler at {address!r} "
+                             f"({reason[:160]})") from None
+
+
+def run_tasks(tasks: list[Task], store: Store, *, workers: int = 1, client: Any = None,
+              progress: bool = True) -> int:
+    """Run ``tasks`` and save each result to ``store`` as it finishes; returns how many ran.
+
+    Args:
+        tasks: the trials to run (already filtered to the missing ones).
+        store: an opened store.
+        workers: local processes (1: in this process); ignored with ``client``.
+        client: a ``distributed.Client``: run on its cluster instead.
+        progress: show a progress bar on stderr.
+    """
+    if not tasks:
+        return 0
+    where = "dask " + str(client.scheduler.address) if client is not None else (
+        f"pool of {workers}" if workers > 1 else "serial")
+    store.log(f"{time.strftime('%Y-%m-%dT%H:%M:%S')} {socket.gethostname()} run "
+              f"{len(tasks)} trials on {where}")
+    bar = Progress(len(tasks), progress)
+    t0 = time.perf_counter()
+
+    def finished(out: TaskOutput, task: Task) -> None:
+        store.save(task, out.result)
+        bar.finish(task.key)
+        bar.refresh()
+        store.log(f"trial {task.key} {out.seconds:.2f}s on {out.host}")
+
+    try:
+        if client is not None:
+            _run_dask(tasks, client, bar, finished)
+        elif workers > 1:
+            _run_pool(tasks, workers, bar, finished)
+        else:
+            for task in tasks:
+                def report(done: int, total: int, key: str = task.key) -> None:
+                    bar.partial(key, done / max(total, 1))
+                    bar.refresh()
+                t1 = time.perf_counter()
+                result = run_trial(task.config(), task.seed, report)
+                finished(TaskOutput(task.key, result, time.perf_counter() - t1, "local"), task)
+    finally:
+        bar.close()
+    store.log(f"ran {len(tasks)} trials in {time.perf_counter() - t0:.2f}s on {where}")
+    return len(tasks)
+
+
+def _run_pool(tasks: list[Task], workers: int, bar: Progress,
+              finished: Callable[[TaskOutput, Task], None]) -> None:
+    import multiprocessing as mp
+    import queue as queue_mod
+
+    ctx = mp.get_context("spawn")
+    q = ctx.Queue()
+    with ProcessPoolExecutor(max_workers=min(workers, len(tasks)), mp_context=ctx,
+                             initializer=_init_pool_worker, initargs=(q,)) as pool:
+        pending: dict[Future[TaskOutput], Task] = {
+            pool.submit(execute_task, t, "queue"): t for t in tasks}
+        try:
+            while pending:
+                done, _ = wait(pending, timeout=0.5, return_when=FIRST_COMPLETED)
+                while True:
+                    try:
+                        key, frac = q.get_nowait()
+                    except queue_mod.Empty:
+                        break
+                    bar.partial(key, frac)
+                for fut in done:
+                    finished(fut.result(), pending.pop(fut))
+                bar.refresh()
+        except BaseException:
+            for fut in pending:
+                fut.cancel()
+            raise
+
+
+def _run_dask(tasks: list[Task], client: Any, bar: Progress,
+              finished: Callable[[TaskOutput, Task], None]) -> None:
+    import hashlib
+
+    from distributed import as_completed
+
+    def on_event(event: Any) -> None:
+        msg = event[1] if isinstance(event, tuple) else event
+        if isinstance(msg, dict) and "key" in msg:
+            bar.partial(str(msg["key"]), float(msg["frac"]))
+            bar.refresh()
+
+    try:
+        client.subscribe_topic(PROGRESS_TOPIC, on_event)
+    except Exception:  # noqa: BLE001 - progress is a nicety; trials still run
+        pass
+    by_future = {}
+    for t in tasks:
+        digest = hashlib.sha1(f"{t.config_toml}{t.seed}".encode()).hexdigest()[:12]
+        fut = client.submit(execute_task, t, "dask", key=f"patchsort-{t.key}-{digest}")
+        by_future[fut] = t
+    try:
+        for fut in as_completed(list(by_future)):
+            finished(fut.result(), by_future[fut])
+    finally:
+        try:
+            client.unsubscribe_topic(PROGRESS_TOPIC)
+        except Exception:  # noqa: BLE001
+            pass
+        for fut in by_future:
+            fut.release()
