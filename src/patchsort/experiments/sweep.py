@@ -145,7 +145,7 @@ class Progress:
         self.bar.close()
 
 
-def connect(address: str, timeout: float = 8.0) -> Any:
+def connect(address: str, timeout: float = 5.0) -> Any:
     """A ``distributed.Client`` for ``address``, or a one-line error within ``timeout``."""
     try:
         from distributed import Client
@@ -256,7 +256,7 @@ def _run_dask(tasks: list[Task], client: Any, bar: Progress,
         fut = client.submit(execute_task, t, "dask", key=f"patchsort-{t.key}-{digest}")
         by_future[fut] = t
     try:
-        for fut in as_completed(list(by_future)):
+        for fut in as_completed(list(by_future), loop=client.loop):
             finished(fut.result(), by_future[fut])
     finally:
         try:

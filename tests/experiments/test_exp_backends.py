@@ -1,0 +1,54 @@
+"""The same seeds give byte-identical trial files serially, on a 2-process pool and on a
+real Dask LocalCluster (scheduler and workers on loopback, started here)."""
+
+from __future__ import annotations
+
+import re
+import time
+from pathlib import Path
+
+import pytest
+from exp_helpers import tiny_spec, trial_bytes
+
+from patchsort.experiments.runner import run_experiment
+from patchsort.experiments.sweep import SchedulerError, connect
+
+
+def test_serial_pool_and_dask_give_identical_trial_files(tmp_path: Path) -> None:
+    distributed = pytest.importorskip("distributed")
+    spec = tiny_spec(steps=800, trials=2, robots=(2, 3))
+    run_experiment(spec, tmp_path / "serial", workers=1, progress=False, report=False)
+    run_experiment(spec, tmp_path / "pool", workers=2, progress=False, report=False)
+    with distributed.LocalCluster(n_workers=2, threads_per_worker=1, processes=True,
+                                  host="127.0.0.1", dashboard_address=None) as cluster:
+        counts = run_experiment(spec, tmp_path / "dask", scheduler=cluster.scheduler_address,
+                                progress=False, report=False)
+    assert counts == {"total": 4, "stored": 0, "ran": 4}
+    serial = trial_bytes(tmp_path / "serial")
+    assert len(serial) == 4
+    assert trial_bytes(tmp_path / "pool") == serial
+    assert trial_bytes(tmp_path / "dask") == serial
+    # the manifests agree too; times and hosts live only in run.log
+    manifest = (tmp_path / "serial" / "experiment.json").read_bytes()
+    assert (tmp_path / "pool" / "experiment.json").read_bytes() == manifest
+    assert (tmp_path / "dask" / "experiment.json").read_bytes() == manifest
+    assert "dask tcp://127.0.0.1" in (tmp_path / "dask" / "run.log").read_text()
+
+
+def test_pool_workers_live_for_the_whole_run(tmp_path: Path) -> None:
+    """Kernels compile once per worker process: 6 trials on 2 workers use 2 processes."""
+    spec = tiny_spec(steps=300, trials=3, robots=(2, 3))
+    run_experiment(spec, tmp_path / "pool", workers=2, progress=False, report=False)
+    log = (tmp_path / "pool" / "run.log").read_text()
+    hosts = set(re.findall(r"^trial \S+ \S+ on (\S+)$", log, re.M))
+    assert len(re.findall(r"^trial ", log, re.M)) == 6
+    assert len(hosts) <= 2
+
+
+def test_unreachable_scheduler_fails_fast_with_one_line() -> None:
+    t0 = time.monotonic()
+    with pytest.raises(SchedulerError) as info:
+        connect("tcp://127.0.0.1:9", timeout=5)
+    assert time.monotonic() - t0 < 10
+    msg = str(info.value)
+    assert "\n" not in msg and msg.startswith("--scheduler: cannot reach")
