@@ -173,6 +173,8 @@ class ColourBackUpConfig(_Section):
                          "command (ours: full)")
     turn: float = Field(1.0, gt=0, le=1, description="turn command of the cycles' on-the-spot "
                         "turn; its steps follow from the angle and robots.max_turn_rate (ours)")
+    turn_forward: float = Field(0.1, ge=0, le=1, description="forward command during that "
+                                "turn: a pure spin slides a held puck out of the scoop (ours)")
 
     @model_validator(mode="after")
     def _ranges(self) -> ColourBackUpConfig:
@@ -192,6 +194,8 @@ class SteerAwayConfig(_Section):
     big_turn_max_steps: int = Field(10, ge=0, description="big turn lasts 0..this steps")
     turn: float = Field(1.0, gt=0, le=1, description="turn command while steering and in "
                         "the big turn (ours: full)")
+    big_turn_forward: float = Field(0.1, ge=0, le=1, description="forward command in the big "
+                                    "turn: a pure spin slides a held puck out (ours)")
 
 
 class ColourSeekConfig(_Section):

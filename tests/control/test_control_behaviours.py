@@ -119,7 +119,7 @@ def test_deposit_cycle_forward_back_up_then_turn_away_from_wall() -> None:
     assert commands[:3] == [(1.0, 0.0)] * 3
     assert commands[3:8] == [(-1.0, 0.0)] * 5
     turn = commands[8:]
-    assert turn and all(c == (0.0, -1.0) for c in turn)
+    assert turn and all(c == (0.1, -1.0) for c in turn)
     assert ctl.layer("colour_back_up").deposits == 1
 
 
@@ -179,10 +179,10 @@ def test_big_turn_happens_at_about_5_percent_of_triggers() -> None:
     while sa.triggers < 20000:
         assert sa.ready(wall)
         first = sa.act(wall)
-        if first[0] == 0.0:
+        if first[0] != 0.5:
             spins += 1
         while sa.busy:
-            assert sa.act(wall)[0] == 0.0  # on the spot
+            assert sa.act(wall)[0] == 0.1  # (nearly) on the spot
         n_steps += 1
     assert binomial_ok(sa.big_turns, sa.triggers, 0.05)
     # a big turn of 0 steps is no turn: about 10/11 of the big turns are visible spins

@@ -101,6 +101,9 @@ class ColourBackUp(_Timed):
 
     The random turn is on the spot by an angle uniform in [turn_min_deg, turn_max_deg], away
     from the wall zone's side with more wall if any wall is seen there, else to a random side.
+    It is timed open loop (steps = angle / settled turn per step), so a robot pushing a puck
+    turns somewhat less; a slight forward command (``turn_forward``) keeps a carried puck in
+    the scoop, out of which a pure spin would slide it.
     tau_match (one puck wholly in BZ exceeds it) and tau_no_match = 2 * tau_match (two pucks
     exceed it, one does not) are derived from the camera unless the config sets them.
     """
@@ -165,7 +168,7 @@ class ColourBackUp(_Timed):
         side = away_from_wall(percept, self.rng) if _sees_wall(percept) else _random_side(
             self.rng)
         steps = max(1, round(angle / self._turn_rate))
-        return [(0.0, side * p.turn)] * steps
+        return [(p.turn_forward, side * p.turn)] * steps
 
 
 class SteerAway(_Timed):
@@ -175,7 +178,8 @@ class SteerAway(_Timed):
     toward the side with fewer of them at reduced forward speed, walls before robots. On
     every trigger, with probability ``big_turn_probability``, it instead turns on the spot
     to a random side for a random 0..``big_turn_max_steps`` steps (0: a turn of no length,
-    so the robot steers as usual), which stops it tracing the rim for long.
+    so the robot steers as usual), which stops it tracing the rim for long. As in the
+    cycles' turns, a slight forward command (``big_turn_forward``) keeps a carried puck.
     """
 
     name = "steer_away"
@@ -197,7 +201,7 @@ class SteerAway(_Timed):
             self.big_turns += 1
             steps = int(self.rng.integers(0, p.big_turn_max_steps + 1))
             side = _random_side(self.rng)
-            self._plan = deque([(0.0, side * p.turn)] * steps)
+            self._plan = deque([(p.big_turn_forward, side * p.turn)] * steps)
         self._side = self._steer_side(percept) if not self._plan else 0.0
         return True
 
