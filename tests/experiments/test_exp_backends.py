@@ -10,20 +10,35 @@ from pathlib import Path
 import pytest
 from exp_helpers import tiny_spec, trial_bytes
 
+from patchsort.experiments import sweep
 from patchsort.experiments.runner import run_experiment
 from patchsort.experiments.sweep import SchedulerError, connect
 
 
-def test_serial_pool_and_dask_give_identical_trial_files(tmp_path: Path) -> None:
+def test_serial_pool_and_dask_give_identical_trial_files(
+        tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
     distributed = pytest.importorskip("distributed")
-    spec = tiny_spec(steps=800, trials=2, robots=(2, 3))
+    seen: list[tuple[str, float]] = []
+    partial = sweep.Progress.partial
+    monkeypatch.setattr(sweep.Progress, "partial",
+                        lambda self, k, f: (seen.append((k, f)), partial(self, k, f)))
+    spec = tiny_spec(steps=1000, trials=2, robots=(2, 3))
+    progress = {}
     run_experiment(spec, tmp_path / "serial", workers=1, progress=False, report=False)
+    progress["serial"], seen[:] = set(seen), []
     run_experiment(spec, tmp_path / "pool", workers=2, progress=False, report=False)
+    progress["pool"], seen[:] = set(seen), []
     with distributed.LocalCluster(n_workers=2, threads_per_worker=1, processes=True,
                                   host="127.0.0.1", dashboard_address=None) as cluster:
         counts = run_experiment(spec, tmp_path / "dask", scheduler=cluster.scheduler_address,
                                 progress=False, report=False)
+    progress["dask"] = set(seen)
     assert counts == {"total": 4, "stored": 0, "ran": 4}
+    # per-trial progress reaches the bar from every backend (every 500 steps of each trial;
+    # Dask events travel apart from results, so only some need to have arrived)
+    assert ("wander_r3_s1", 0.5) in progress["serial"] and len(progress["serial"]) == 8
+    assert progress["pool"] == progress["serial"]
+    assert progress["dask"] and progress["dask"] <= progress["serial"]
     serial = trial_bytes(tmp_path / "serial")
     assert len(serial) == 4
     assert trial_bytes(tmp_path / "pool") == serial

@@ -116,7 +116,7 @@ class Progress:
     def __init__(self, total: int, enabled: bool) -> None:
         self.bar = tqdm(total=total, unit="trial", disable=not enabled or None,
                         desc="trials", bar_format="{desc}: {percentage:3.0f}%|{bar}| "
-                        "{n:.1f}/{total} [{elapsed}<{remaining}] {postfix}", smoothing=0.1)
+                        "{n:.1f}/{total} [{elapsed}<{remaining}{postfix}]", smoothing=0.1)
         self.done = 0
         self.running: dict[str, float] = {}
         self.finished_keys: set[str] = set()
