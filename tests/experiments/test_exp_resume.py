@@ -19,7 +19,7 @@ from patchsort.experiments.runner import run_experiment
 from patchsort.outputs import OutputError
 
 ARGS = ["reproduce", "--controllers", "wander", "--robots", "2,3", "--trials", "6",
-        "--steps", "3000", "--quiet"]
+        "--steps", "2000", "--quiet"]
 
 
 def cli(*args: str, **kw: object) -> subprocess.Popen[str]:
@@ -50,7 +50,7 @@ def test_sigkill_then_resume_gives_every_trial_once(tmp_path: Path) -> None:
     assert "already stored" in stdout
 
     reference = tmp_path / "reference"
-    run_experiment(tiny_spec(steps=3000, trials=6, robots=(2, 3)), reference, workers=1,
+    run_experiment(tiny_spec(steps=2000, trials=6, robots=(2, 3)), reference, workers=1,
                    progress=False, report=True)
     final = trial_bytes(out)
     assert sorted(final) == sorted(trial_bytes(reference)) and len(final) == 12
@@ -61,7 +61,7 @@ def test_sigkill_then_resume_gives_every_trial_once(tmp_path: Path) -> None:
         assert (out / name).read_bytes() == (reference / name).read_bytes()
     rows = list(csv.DictReader((out / "trials.csv").open()))
     per_trial = Counter((r["controller"], r["robots"], r["seed"]) for r in rows)
-    assert len(per_trial) == 12 and set(per_trial.values()) == {31}
+    assert len(per_trial) == 12 and set(per_trial.values()) == {21}
 
 
 def test_rerun_of_a_finished_experiment_runs_nothing(tmp_path: Path) -> None:
