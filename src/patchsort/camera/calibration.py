@@ -1,0 +1,349 @@
+"""Per-pixel tables of one camera, computed once per camera config (paper III-A, SPEC 2).
+
+The paper calibrated its lens with OCamCalib "so as to determine the three-dimensional ray
+corresponding to each image pixel", intersected the rays with the ground plane, and used the
+ground points for distances and the ground area of every pixel. This module builds those
+tables from a lens model and the mounting, plus the image regions the behaviours read:
+the backup zone BZ, the two avoidance zones split left/right at the meridian, the
+gripper-centre sample and the gripper rows.
+
+Robot frame: x forward, y left, z up, origin at the hull centre on the floor. The camera
+sits on the centre line at the hull's front face, ``mount_height`` up, pitched down.
+
+Ground area of a pixel: the area of the floor quadrilateral whose corners are the ground
+points of the pixel's four corner rays (corner rays that miss the floor are cut at
+``GROUND_RANGE``). Summed over a blob this is the blob's size in the paper's sense; it is
+exact for flat objects, and for pucks of real height it overestimates with distance,
+because the puck's top face is imaged where the ground plane lies farther away (for the
+default 0.6 cm puck about 1.3x at 8 cm and 2.5x at 40 cm ahead of the camera).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from patchsort.camera import render
+from patchsort.camera.labels import FLOOR, MASKED
+from patchsort.camera.lens import Lens, lens_for
+from patchsort.config import Config, ConfigError
+from patchsort.world.bodies import RobotGeometry
+
+GROUND_RANGE = 1000.0  # cm: corner rays beyond the horizon are cut here for pixel areas
+
+
+@dataclass(frozen=True, eq=False)
+class Calibration:
+    """Every per-pixel table of one camera config. Arrays are (H, W) unless noted.
+
+    Attributes:
+        ray: (H, W, 3) unit ray of each pixel centre in the robot frame.
+        valid: inside the image circle (theta <= fov/2).
+        has_ground: the ray hits the floor in front of the camera.
+        ground: (H, W, 2) ground point (x, y) in the robot frame, NaN without one.
+        ground_area: cm^2 of floor imaged by the pixel, 0 without a ground point.
+        kind: (H*W,) the renderer's static pixel class (``render.KIND_*``).
+        bz: the backup zone BZ; ``bz_index`` its flat pixel indices.
+        wall_left, wall_right, robot_left, robot_right: flat indices of the avoidance
+            zones' pixels, split at the meridian (left = image left = the robot's left).
+        gripper_centre: flat indices of the pixels sampled for the carried colour.
+        gripper_rows: (H,) rows in which a puck held in the own scoop is imaged.
+        meridian: column of the principal point (the image's vertical centre line).
+        robot_filter_px: blob-to-ROBOT distance below which blobs are dropped, px.
+        hysteresis_px: colour-seek's target shift limit, px (scaled with resolution).
+        colours: the puck colour names (label ``PUCK0 + k`` is ``colours[k]``).
+        params, coef, boxes, flat_*: the renderer's flat inputs.
+    """
+
+    width: int
+    height: int
+    lens: Lens
+    camera_x: float
+    camera_height: float
+    pitch: float
+    ray: np.ndarray
+    valid: np.ndarray
+    has_ground: np.ndarray
+    ground: np.ndarray
+    ground_area: np.ndarray
+    kind: np.ndarray
+    bz: np.ndarray
+    bz_index: np.ndarray
+    wall_zone: np.ndarray
+    robot_zone: np.ndarray
+    wall_left: np.ndarray
+    wall_right: np.ndarray
+    robot_left: np.ndarray
+    robot_right: np.ndarray
+    gripper_centre: np.ndarray
+    gripper_rows: np.ndarray
+    meridian: float
+    robot_filter_px: float
+    hysteresis_px: float
+    colours: tuple[str, ...]
+    params: np.ndarray
+    coef: np.ndarray
+    boxes: np.ndarray
+    flat_ray: np.ndarray
+    flat_ground: np.ndarray
+    flat_grho: np.ndarray
+    flat_area: np.ndarray
+    flat_has_ground: np.ndarray
+    spheres: np.ndarray
+    base: np.ndarray
+    far_order: np.ndarray
+    up_index: np.ndarray
+
+    @property
+    def shape(self) -> tuple[int, int]:
+        return (self.height, self.width)
+
+    @property
+    def ground_distance(self) -> np.ndarray:
+        """Distance of each ground point from the camera, cm (inf without one)."""
+        d = np.hypot(self.ground[..., 0] - self.camera_x, self.ground[..., 1])
+        return np.where(self.has_ground, d, np.inf)
+
+    def to_camera(self, xyz: np.ndarray) -> np.ndarray:
+        """Camera-frame directions of robot-frame points (..., 3)."""
+        p = np.asarray(xyz, float) - (self.camera_x, 0.0, self.camera_height)
+        sp, cp = math.sin(self.pitch), math.cos(self.pitch)
+        return np.stack([-p[..., 1], -sp * p[..., 0] - cp * p[..., 2],
+                         cp * p[..., 0] - sp * p[..., 2]], axis=-1)
+
+    def project(self, xyz: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Pixel (row, col) where robot-frame points (..., 3) are imaged."""
+        return self.lens.project(self.to_camera(xyz))
+
+
+_CACHE: dict[str, Calibration] = {}
+
+
+def _key(config: Config) -> str:
+    c = config.controller
+    parts = [config.camera, config.robots, config.pucks, config.table, c.colour_back_up,
+             c.steer_away, c.colour_seek]
+    return "|".join(p.model_dump_json() for p in parts)
+
+
+def calibration_for(config: Config) -> Calibration:
+    """The calibration of ``config``'s camera (computed on first use, then cached)."""
+    key = _key(config)
+    if key not in _CACHE:
+        if len(_CACHE) > 16:
+            _CACHE.clear()
+        _CACHE[key] = build_calibration(config)
+    return _CACHE[key]
+
+
+def check_mounting(config: Config) -> None:
+    """The camera must sit on the robot: above the floor and no higher than the hull."""
+    cam, rob = config.camera, config.robots
+    if cam.mount_height > rob.height:
+        raise ConfigError(f"camera.mount_height: {cam.mount_height:g} puts the camera above "
+                          f"the robot (robots.height = {rob.height:g}); allowed 0 < "
+                          f"mount_height <= robots.height")
+
+
+def robot_frame_rays(lens: Lens, rows: np.ndarray, cols: np.ndarray, pitch: float) -> np.ndarray:
+    """Unit rays in the robot frame for pixel coordinates (any shape)."""
+    r = lens.rays(rows, cols)
+    sp, cp = math.sin(pitch), math.cos(pitch)
+    xc, yc, zc = r[..., 0], r[..., 1], r[..., 2]
+    return np.stack([-sp * yc + cp * zc, -xc, -cp * yc - sp * zc], axis=-1)
+
+
+def _ground_points(ray: np.ndarray, cam_x: float, cam_h: float,
+                   limit: float = np.inf) -> tuple[np.ndarray, np.ndarray]:
+    """Floor intersections (..., 2) of rays from the camera; rays missing the floor within
+    ``limit`` are cut at that horizontal range (their flag is False)."""
+    down = ray[..., 2] < 0
+    t = np.where(down, cam_h / np.where(down, -ray[..., 2], 1.0), np.inf)
+    horiz = np.hypot(ray[..., 0], ray[..., 1])
+    t = np.minimum(t, limit / np.maximum(horiz, 1e-12))
+    pts = np.stack([cam_x + t * ray[..., 0], t * ray[..., 1]], axis=-1)
+    return pts, down
+
+
+def _quad_area(g: np.ndarray) -> np.ndarray:
+    """Shoelace area of the quads formed by a (H+1, W+1, 2) grid of corner points."""
+    a, b, c, d = g[:-1, :-1], g[:-1, 1:], g[1:, 1:], g[1:, :-1]
+    x = [a[..., 0], b[..., 0], c[..., 0], d[..., 0]]
+    y = [a[..., 1], b[..., 1], c[..., 1], d[..., 1]]
+    s = sum(x[i] * y[(i + 1) % 4] - x[(i + 1) % 4] * y[i] for i in range(4))
+    return 0.5 * np.abs(s)
+
+
+def _edge_range(lo: float, hi: float, n: int) -> np.ndarray:
+    """Pixel indices whose centres lie in [lo, hi) (continuous coordinates, centre = i)."""
+    idx = np.arange(n)
+    return (idx + 0.5 > lo) & (idx + 0.5 <= hi)
+
+
+def build_calibration(config: Config) -> Calibration:
+    """Compute every table of ``config``'s camera (use ``calibration_for``: it caches)."""
+    check_mounting(config)
+    cam = config.camera
+    lens = lens_for(cam)
+    geom = RobotGeometry.from_config(config)
+    h, w, s = cam.height, cam.width, cam.scale
+    pitch = math.radians(cam.pitch_deg)
+    cam_x, cam_h = geom.front, cam.mount_height
+    rows, cols = np.mgrid[0:h, 0:w].astype(float)
+    ray = robot_frame_rays(lens, rows, cols, pitch)
+    cam_ray = lens.rays(rows, cols)
+    back_r, back_c = lens.project(cam_ray)  # beyond the lens's range the inverse folds over
+    valid = ((np.arccos(np.clip(cam_ray[..., 2], -1, 1)) <= lens.fov / 2 + 1e-12)
+             & (np.hypot(back_r - rows, back_c - cols) < 1e-3))
+    # a central camera on the hull's front face: rays pointing back go into the own hull
+    into_hull = ray[..., 0] < 0
+    ground, down = _ground_points(ray, cam_x, cam_h)
+    has_ground = valid & down & ~into_hull
+    ground = np.where(has_ground[..., None], ground, np.nan)
+    cr, cc = np.mgrid[0:h + 1, 0:w + 1].astype(float) - 0.5
+    corners, _ = _ground_points(robot_frame_rays(lens, cr, cc, pitch), cam_x, cam_h,
+                                GROUND_RANGE)
+    area = np.where(has_ground, _quad_area(corners), 0.0)
+
+    kind = np.full((h, w), render.KIND_MASKED, dtype=np.uint8)
+    kind[has_ground] = render.KIND_FLOOR_RAY
+    up = valid & ~into_hull & ~down
+    kind[up] = render.KIND_UP_RAY if cam_h <= config.table.wall_height else render.KIND_SKY
+    meridian = lens.projection.col0
+
+    bz = _backup_zone(config, h, w, meridian) & valid
+    zx = geom.front + config.controller.steer_away.zone_offset
+    dist = np.hypot(ground[..., 0] - zx, ground[..., 1])
+    sa = config.controller.steer_away
+    wall_zone = has_ground & (dist <= sa.wall_zone_radius)
+    robot_zone = has_ground & (dist <= sa.robot_zone_radius)
+    left, right = cols < meridian, cols > meridian
+
+    def flat(mask: np.ndarray) -> np.ndarray:
+        return np.flatnonzero(mask).astype(np.int64)
+
+    gripper_centre, gripper_rows = _gripper(config, geom, lens, ray, valid, pitch)
+    grho = np.where(has_ground, np.hypot(ground[..., 0] - cam_x, ground[..., 1]), np.inf)
+    prm = _render_params(config, geom, lens, pitch)
+    return Calibration(
+        width=w, height=h, lens=lens, camera_x=cam_x, camera_height=cam_h, pitch=pitch,
+        ray=ray, valid=valid, has_ground=has_ground, ground=ground, ground_area=area,
+        kind=kind.ravel(), bz=bz, bz_index=flat(bz), wall_zone=wall_zone,
+        robot_zone=robot_zone, wall_left=flat(wall_zone & left),
+        wall_right=flat(wall_zone & right), robot_left=flat(robot_zone & left),
+        robot_right=flat(robot_zone & right), gripper_centre=gripper_centre,
+        gripper_rows=gripper_rows, meridian=float(meridian),
+        robot_filter_px=config.controller.colour_seek.robot_filter_px * s,
+        hysteresis_px=config.controller.colour_seek.hysteresis_px * s,
+        colours=tuple(config.pucks.colours), params=prm,
+        coef=np.ascontiguousarray(lens.projection.coef, dtype=float),
+        boxes=robot_boxes(geom),
+        flat_ray=np.ascontiguousarray(ray.reshape(-1, 3)),
+        flat_ground=np.ascontiguousarray(np.nan_to_num(ground).reshape(-1, 2)),
+        flat_grho=np.ascontiguousarray(grho.ravel()),
+        flat_area=np.ascontiguousarray(area.ravel()),
+        flat_has_ground=np.ascontiguousarray(has_ground.ravel()),
+        spheres=box_spheres(robot_boxes(geom)),
+        base=np.where(kind.ravel() == render.KIND_FLOOR_RAY, FLOOR, MASKED).astype(np.uint8),
+        far_order=_far_first(grho.ravel()),
+        up_index=np.flatnonzero(kind.ravel() == render.KIND_UP_RAY).astype(np.int64))
+
+
+def _backup_zone(config: Config, h: int, w: int, meridian: float) -> np.ndarray:
+    """BZ: a bz_width-wide rectangle on the meridian, rows bz_row_start..bz_row_end at
+    160 x 120, scaled with the resolution by its pixel edges."""
+    cb, s = config.controller.colour_back_up, config.camera.scale
+    in_rows = _edge_range(cb.bz_row_start * s, (cb.bz_row_end + 1) * s, h)
+    col = np.arange(w)
+    in_cols = np.abs(col - meridian) < cb.bz_width * s / 2
+    return in_rows[:, None] & in_cols[None, :]
+
+
+def robot_boxes(geom: RobotGeometry) -> np.ndarray:
+    """Solid parts of a robot as seen by others: hull and the two scoop arms (B, 6)."""
+    hull = (*geom.hull, 0.0, geom.height)
+    arms = [(*arm, 0.0, geom.scoop_height) for arm in geom.scoop_arms]
+    return np.array([hull, *arms], dtype=float)
+
+
+def box_spheres(boxes: np.ndarray) -> np.ndarray:
+    """Bounding sphere (centre x, y, z and radius) of each box (B, 6)."""
+    lo, hi = boxes[:, [0, 1, 4]], boxes[:, [2, 3, 5]]
+    return np.column_stack([(lo + hi) / 2, np.linalg.norm(hi - lo, axis=1) / 2])
+
+
+def _far_first(grho: np.ndarray) -> np.ndarray:
+    """Floor-ray pixels ordered from the farthest ground point (stable, so deterministic)."""
+    idx = np.flatnonzero(np.isfinite(grho))
+    return idx[np.argsort(-grho[idx], kind="stable")].astype(np.int64)
+
+
+def _render_params(config: Config, geom: RobotGeometry, lens: Lens, pitch: float) -> np.ndarray:
+    prm = np.zeros(render.N_PARAMS)
+    p = lens.projection
+    values = {
+        render.P_CAM_X: geom.front, render.P_CAM_H: config.camera.mount_height,
+        render.P_SIN: math.sin(pitch), render.P_COS: math.cos(pitch),
+        render.P_THETA0: p.theta0, render.P_ROW0: p.row0, render.P_COL0: p.col0,
+        render.P_C: p.c, render.P_D: p.d, render.P_E: p.e, render.P_THETA_MAX: lens.fov / 2,
+        render.P_H: config.camera.height, render.P_W: config.camera.width,
+        render.P_PUCK_R: config.pucks.radius, render.P_PUCK_H: config.pucks.height,
+        render.P_END_CENTRE: config.table.end_centre,
+        render.P_END_RADIUS: config.table.end_radius, render.P_WALL_H: config.table.wall_height,
+    }
+    for i, v in values.items():
+        prm[i] = v
+    return prm
+
+
+def held_centre_range(config: Config, geom: RobotGeometry) -> tuple[float, float, float]:
+    """Where a held puck's centre can lie: x from, x to (robot frame), and |y| max.
+
+    ``RobotGeometry.holds`` bounds it by the scoop; a real puck also cannot reach into the
+    hull or the arms, which narrows it to [front + radius, front + depth] and |y| <=
+    opening/2 - radius.
+    """
+    r = config.pucks.radius
+    x_lo = geom.front + min(r, geom.scoop_depth)
+    return x_lo, geom.front + geom.scoop_depth, max(0.0, geom.scoop_opening / 2 - r)
+
+
+def _gripper(config: Config, geom: RobotGeometry, lens: Lens, ray: np.ndarray,
+             valid: np.ndarray, pitch: float) -> tuple[np.ndarray, np.ndarray]:
+    """Gripper-centre pixels (their rays hit a held puck's top near the middle of where a
+    held puck can be) and the gripper rows (where any held puck is imaged)."""
+    cam = config.camera
+    ph, pr = config.pucks.height, config.pucks.radius
+    x_lo, x_hi, y_max = held_centre_range(config, geom)
+    cam_x, cam_h = geom.front, cam.mount_height
+    xs = 0.5 * (x_lo + x_hi)
+    t = np.where(ray[..., 2] < 0, (ph - cam_h) / np.where(ray[..., 2] < 0, ray[..., 2], -1), -1)
+    px, py = cam_x + t * ray[..., 0], t * ray[..., 1]
+    sample = valid & (t > 0) & (np.hypot(px - xs, py) <= cam.gripper_sample_radius)
+    # rows: project the rims of held pucks at the corners of the held range
+    ang = np.linspace(0, 2 * np.pi, 64, endpoint=False)
+    pts = []
+    for cx in (x_lo, x_hi):
+        for cy in (-y_max, y_max):
+            for z in (0.0, ph):
+                pts.append(np.stack([cx + pr * np.cos(ang), cy + pr * np.sin(ang),
+                                     np.full_like(ang, z)], axis=-1))
+    p = np.concatenate(pts) - (cam_x, 0.0, cam_h)
+    sp, cp = math.sin(pitch), math.cos(pitch)
+    xyz = np.stack([-p[:, 1], -sp * p[:, 0] - cp * p[:, 2], cp * p[:, 0] - sp * p[:, 2]], -1)
+    theta = np.arctan2(np.hypot(xyz[:, 0], xyz[:, 1]), xyz[:, 2])
+    row, _ = lens.project(xyz[theta <= lens.fov / 2])
+    rows = np.zeros(cam.height, dtype=bool)
+    if row.size:
+        rows[max(0, int(math.floor(row.min()))):] = True
+    return np.flatnonzero(sample).astype(np.int64), rows
+
+
+def thresholds(config: Config) -> tuple[float, float]:
+    """(tau_match, tau_no_match): the config's values where given, else derived from the
+    camera by the paper's rule (see ``camera.thresholds``)."""
+    from patchsort.camera.thresholds import thresholds as derive
+
+    return derive(config)

@@ -1,0 +1,411 @@
+"""Label rendering: every robot's camera view of one world snapshot, in one compiled call.
+
+Each pixel's ray (fixed in the robot frame, from the calibration) is cast into the 3-D scene:
+the floor, puck cylinders, other robots' boxes (hull and scoop arms) and the table's rim, an
+opaque wall of ``wall_height``; beyond the rim, and the floor outside the table, is WALL.
+The observer's own hull masks the rays that point into it; its own scoop is invisible, so a
+puck it holds is seen.
+
+How it is fast (SPEC asks for a frame to cost little more than touching its pixels once):
+
+- The background is one pass over static per-pixel tables: masked pixels are known in
+  advance; a floor ray whose ground point is nearer than the camera's distance to the rim is
+  FLOOR without a test; only the farther ones are tested against the stadium.
+- Objects are *drawn*, not searched for: each puck and robot is culled by the field of view
+  from its bounding sphere, and only the pixels of its image's bounding box are ray-tested
+  (depth-buffered, so robots occlude pucks and each other). The box is exact geometry: the
+  annular sector of the image that holds the object's bounding cone. ``brute=True`` tests
+  every object at every pixel: the oracle the tests compare against.
+"""
+
+from __future__ import annotations
+
+import math
+from typing import TYPE_CHECKING
+
+import numba as nb
+import numpy as np
+
+from patchsort.camera.labels import MASKED, PUCK0, ROBOT, WALL
+
+if TYPE_CHECKING:
+    from patchsort.camera.calibration import Calibration
+
+# pixel kinds of the static table
+KIND_FLOOR_RAY = 0  # ray hits the floor in front of the camera
+KIND_MASKED = 1  # outside the image circle or into the own hull: never drawn on
+KIND_UP_RAY = 2  # at or above the horizon, may still hit the rim (camera below its top)
+KIND_SKY = 3  # at or above the horizon, over the rim: MASKED unless a robot is in the way
+
+# indices into the float parameter vector
+P_CAM_X, P_CAM_H, P_SIN, P_COS, P_THETA0, P_ROW0, P_COL0 = 0, 1, 2, 3, 4, 5, 6
+P_C, P_D, P_E, P_THETA_MAX, P_H, P_W, P_PUCK_R, P_PUCK_H = 7, 8, 9, 10, 11, 12, 13, 14
+P_END_CENTRE, P_END_RADIUS, P_WALL_H = 15, 16, 17
+N_PARAMS = 18
+
+
+@nb.njit(cache=True, nogil=True, inline="always")
+def _wall_distance(x: float, y: float, end_centre: float, end_radius: float) -> float:
+    dx = abs(x) - end_centre
+    if dx < 0.0:
+        dx = 0.0
+    return end_radius - math.sqrt(dx * dx + y * y)
+
+
+@nb.njit(cache=True, nogil=True)
+def _exit_distance(x: float, y: float, ux: float, uy: float, c: float, r: float) -> float:
+    """Horizontal distance from an inside point along unit (ux, uy) to the stadium's rim."""
+    best = 1e30
+    # the two straight sides y = +-r, for |x| <= c
+    if uy != 0.0:
+        for side in (r, -r):
+            s = (side - y) / uy
+            if s >= 0.0 and abs(x + s * ux) <= c and s < best:
+                best = s
+    # the two end circles, only their outer halves
+    for cx in (c, -c):
+        ox = x - cx
+        b = ox * ux + y * uy
+        q = ox * ox + y * y - r * r
+        disc = b * b - q
+        if disc >= 0.0:
+            s = -b + math.sqrt(disc)
+            px = x + s * ux
+            if s >= 0.0 and (px - cx) * cx >= 0.0 and s < best:
+                best = s
+    return best
+
+
+@nb.njit(cache=True, nogil=True, inline="always")
+def _radius(theta: float, prm: np.ndarray, coef: np.ndarray) -> float:
+    u = theta - prm[P_THETA0]
+    r = 0.0
+    for i in range(coef.shape[0] - 1, -1, -1):
+        r = r * u + coef[i]
+    return r
+
+
+@nb.njit(cache=True, nogil=True)
+def _image_box(cx: float, cy: float, cz: float, rb: float, prm: np.ndarray,
+               coef: np.ndarray, brute: bool) -> tuple[int, int, int, int]:
+    """Pixel box (r0, r1, c0, c1), half-open, holding the image of a sphere (camera-relative
+    robot-frame centre, radius ``rb``); empty if the sphere is outside the field of view.
+
+    The sphere's directions lie within angle alpha of its centre's direction, so their
+    off-axis angles lie in [theta_c - alpha, theta_c + alpha] and their azimuths within
+    asin(sin alpha / sin theta_c) of the centre's: the image lies in that annular sector of
+    the (radially monotonic) lens, whose box is exact arithmetic, no sampling.
+    """
+    h, w = int(prm[P_H]), int(prm[P_W])
+    dist = math.sqrt(cx * cx + cy * cy + cz * cz)
+    if brute or dist <= rb:
+        return 0, h, 0, w
+    sp, cp = prm[P_SIN], prm[P_COS]
+    xc = -cy
+    yc = -sp * cx - cp * cz
+    zc = cp * cx - sp * cz
+    alpha = math.asin(rb / dist)
+    theta_c = math.atan2(math.sqrt(xc * xc + yc * yc), zc)
+    tmax = prm[P_THETA_MAX]
+    if theta_c - alpha > tmax:
+        return 0, 0, 0, 0
+    r1 = _radius(min(theta_c + alpha, tmax), prm, coef)
+    if theta_c <= alpha:  # the cone holds the optical axis: a disc round the centre
+        r0 = 0.0
+        phi_c, dphi = 0.0, math.pi
+    else:
+        r0 = _radius(theta_c - alpha, prm, coef)
+        phi_c = math.atan2(yc, xc)
+        q = math.sin(alpha) / math.sin(theta_c)
+        dphi = math.asin(q) if q < 1.0 else math.pi
+    lo_a, hi_a, lo_b, hi_b = 1e30, -1e30, 1e30, -1e30
+    # corners of the sector, then its outer arc's extremes along the image axes
+    for k in range(8):
+        if k < 4:
+            rr = r0 if k < 2 else r1
+            ph = phi_c - dphi if k % 2 == 0 else phi_c + dphi
+        else:
+            ph = 0.5 * math.pi * (k - 4)
+            off = (ph - phi_c + math.pi) % (2.0 * math.pi) - math.pi
+            if abs(off) > dphi:
+                continue
+            rr = r1
+        a, b = rr * math.sin(ph), rr * math.cos(ph)
+        lo_a, hi_a = min(lo_a, a), max(hi_a, a)
+        lo_b, hi_b = min(lo_b, b), max(hi_b, b)
+    c, d, e = prm[P_C], prm[P_D], prm[P_E]
+    # the affine part maps the (a, b) box; bound it by its four corners
+    rlo, rhi, clo, chi = 1e30, -1e30, 1e30, -1e30
+    for a in (lo_a, hi_a):
+        for b in (lo_b, hi_b):
+            row, col = c * a + d * b, e * a + b
+            rlo, rhi = min(rlo, row), max(rhi, row)
+            clo, chi = min(clo, col), max(chi, col)
+    m = 0.5
+    i0 = max(0, int(math.ceil(rlo + prm[P_ROW0] - m)))
+    i1 = min(h, int(math.floor(rhi + prm[P_ROW0] + m)) + 1)
+    j0 = max(0, int(math.ceil(clo + prm[P_COL0] - m)))
+    j1 = min(w, int(math.floor(chi + prm[P_COL0] + m)) + 1)
+    if i0 >= i1 or j0 >= j1:
+        return 0, 0, 0, 0
+    return i0, i1, j0, j1
+
+
+@nb.njit(cache=True, nogil=True, inline="always")
+def _hit_cylinder(dx: float, dy: float, dz: float, cx: float, cy: float, z0: float,
+                  z1: float, r: float) -> float:
+    """Distance along a unit ray from the camera to a vertical cylinder (inf if missed);
+    centre (cx, cy) and heights z0..z1 relative to the camera."""
+    best = np.inf
+    if dz != 0.0:
+        zt = z1 if dz < 0.0 else z0
+        t = zt / dz
+        if t > 0.0:
+            ex, ey = t * dx - cx, t * dy - cy
+            if ex * ex + ey * ey <= r * r:
+                best = t
+    a = dx * dx + dy * dy
+    if a > 0.0:
+        b = dx * cx + dy * cy
+        q = cx * cx + cy * cy - r * r
+        disc = b * b - a * q
+        if disc >= 0.0:
+            t = (b - math.sqrt(disc)) / a
+            if t > 0.0 and t < best:
+                z = t * dz
+                if z0 <= z <= z1:
+                    best = t
+    return best
+
+
+@nb.njit(cache=True, nogil=True, inline="always")
+def _slab(o: float, d: float, lo: float, hi: float, tn: float, tf: float
+          ) -> tuple[float, float]:
+    if d == 0.0:
+        if o < lo or o > hi:
+            return 1.0, 0.0  # empty
+        return tn, tf
+    inv = 1.0 / d
+    t0 = (lo - o) * inv
+    t1 = (hi - o) * inv
+    if t0 > t1:
+        t0, t1 = t1, t0
+    return max(tn, t0), min(tf, t1)
+
+
+@nb.njit(cache=True, nogil=True, inline="always")
+def _hit_box(ox: float, oy: float, oz: float, dx: float, dy: float, dz: float,
+             box: np.ndarray) -> float:
+    """Slab test: distance along a unit ray from o to box (x0, y0, x1, y1, z0, z1)."""
+    tn, tf = _slab(ox, dx, box[0], box[2], 0.0, np.inf)
+    if tn > tf:
+        return np.inf
+    tn, tf = _slab(oy, dy, box[1], box[3], tn, tf)
+    if tn > tf:
+        return np.inf
+    tn, tf = _slab(oz, dz, box[4], box[5], tn, tf)
+    if tn > tf:
+        return np.inf
+    return tn
+
+
+@nb.njit(cache=True, nogil=True)
+def _background(lab: np.ndarray, ox: float, oy: float, c: float, s: float, base: np.ndarray,
+                far_order: np.ndarray, up_index: np.ndarray, ray: np.ndarray,
+                ground: np.ndarray, grho: np.ndarray, prm: np.ndarray) -> int:
+    """Floor, wall and masked pixels of one frame; returns the number of unmasked ones.
+
+    ``base`` is FLOOR on floor rays and MASKED elsewhere; floor rays are visited from the
+    farthest ground point inward and only while it lies beyond the camera's distance to the
+    rim (nearer ones are inside the table); ``up_index`` are rays that may hit the rim from
+    below its top.
+    """
+    ec, er, wh = prm[P_END_CENTRE], prm[P_END_RADIUS], prm[P_WALL_H]
+    camx = ox + c * prm[P_CAM_X]
+    camy = oy + s * prm[P_CAM_X]
+    safe = _wall_distance(camx, camy, ec, er)
+    lab[:] = base
+    active = far_order.shape[0]
+    for k in range(far_order.shape[0]):
+        p = far_order[k]
+        if grho[p] < safe:
+            break
+        gx, gy = ground[p, 0], ground[p, 1]
+        if _wall_distance(ox + c * gx - s * gy, oy + s * gx + c * gy, ec, er) <= 0.0:
+            lab[p] = WALL
+    for k in range(up_index.shape[0]):
+        p = up_index[k]
+        rx, ry, rz = ray[p, 0], ray[p, 1], ray[p, 2]
+        hn = math.sqrt(rx * rx + ry * ry)
+        if hn > 0.0 and safe > 0.0:
+            ux, uy = (c * rx - s * ry) / hn, (s * rx + c * ry) / hn
+            d = _exit_distance(camx, camy, ux, uy, ec, er)
+            if prm[P_CAM_H] + d * rz / hn <= wh:
+                lab[p] = WALL
+                active += 1
+    return active
+
+
+@nb.njit(cache=True, nogil=True, inline="always")
+def _put(lab: np.ndarray, p: int, value: int, st: np.ndarray) -> None:
+    """Write a label, keeping the ROBOT and active pixel counts ``st`` up to date."""
+    old = lab[p]
+    if old == MASKED:
+        st[1] += 1
+    if old == ROBOT:
+        st[0] -= 1
+    if value == ROBOT:
+        st[0] += 1
+    lab[p] = value
+
+
+@nb.njit(cache=True, nogil=True)
+def render_frames(out: np.ndarray, obs_pose: np.ndarray, obs_self: np.ndarray,
+                  puck_xy: np.ndarray, puck_lab: np.ndarray, robot_pose: np.ndarray,
+                  boxes: np.ndarray, spheres: np.ndarray, kind: np.ndarray,
+                  base: np.ndarray, far_order: np.ndarray, up_index: np.ndarray,
+                  ray: np.ndarray, ground: np.ndarray, grho: np.ndarray, prm: np.ndarray,
+                  coef: np.ndarray, brute: bool, stats: np.ndarray, spans: np.ndarray) -> None:
+    """Render label frames ``out`` (M, H*W) for M observer poses (x, y, heading).
+
+    ``obs_self[m]`` is the index in ``robot_pose`` of observer m's own body (not drawn), or
+    -1. ``boxes`` (B, 6) are a robot's solid parts in its frame: x0, y0, x1, y1, z0, z1;
+    ``spheres`` (B, 4) their bounding spheres (centre x, y, z and radius). ``kind``,
+    ``base``, ``far_order`` and ``up_index`` are the calibration's static pixel tables.
+    Also fills ``stats`` (M, 2): ROBOT and unmasked pixel counts, and ``spans`` (M, H, 4):
+    per row the column range [lo, hi) holding every puck pixel, then every ROBOT pixel, so
+    the measurements need not scan the whole frame.
+    """
+    npx = out.shape[1]
+    depth = np.full(npx, np.inf)
+    h, w = int(prm[P_H]), int(prm[P_W])
+    camx, camh = prm[P_CAM_X], prm[P_CAM_H]
+    pr, ph = prm[P_PUCK_R], prm[P_PUCK_H]
+    prb = math.sqrt(pr * pr + 0.25 * ph * ph)
+    for m in range(out.shape[0]):
+        lab = out[m]
+        sp = spans[m]
+        st = stats[m]
+        ox, oy, hd = obs_pose[m, 0], obs_pose[m, 1], obs_pose[m, 2]
+        c, s = math.cos(hd), math.sin(hd)
+        st[0] = 0
+        st[1] = _background(lab, ox, oy, c, s, base, far_order, up_index, ray, ground, grho,
+                            prm)
+        for i in range(h):
+            sp[i, 0] = w
+            sp[i, 1] = 0
+            sp[i, 2] = w
+            sp[i, 3] = 0
+        for q in range(puck_xy.shape[0]):
+            wx, wy = puck_xy[q, 0] - ox, puck_xy[q, 1] - oy
+            lx = c * wx + s * wy - camx
+            ly = -s * wx + c * wy
+            i0, i1, j0, j1 = _image_box(lx, ly, 0.5 * ph - camh, prb, prm, coef, brute)
+            lq = puck_lab[q]
+            for i in range(i0, i1):
+                row = i * w
+                for j in range(j0, j1):
+                    p = row + j
+                    if kind[p] == KIND_MASKED:
+                        continue
+                    t = _hit_cylinder(ray[p, 0], ray[p, 1], ray[p, 2], lx, ly, -camh,
+                                      ph - camh, pr)
+                    if t < depth[p]:
+                        depth[p] = t
+                        _put(lab, p, lq, st)
+                        sp[i, 0] = min(sp[i, 0], j)
+                        sp[i, 1] = max(sp[i, 1], j + 1)
+        for r in range(robot_pose.shape[0]):
+            if r == obs_self[m]:
+                continue
+            wx, wy = robot_pose[r, 0] - ox, robot_pose[r, 1] - oy
+            lx = c * wx + s * wy  # other robot's centre in the observer's frame
+            ly = -s * wx + c * wy
+            psi = robot_pose[r, 2] - hd
+            cj, sj = math.cos(psi), math.sin(psi)
+            # camera in the other robot's frame
+            ex, ey = camx - lx, -ly
+            o_x, o_y = cj * ex + sj * ey, -sj * ex + cj * ey
+            for b in range(boxes.shape[0]):  # hull and arms, each bounded on its own
+                sx, sy = spheres[b, 0], spheres[b, 1]
+                i0, i1, j0, j1 = _image_box(lx + cj * sx - sj * sy - camx,
+                                            ly + sj * sx + cj * sy, spheres[b, 2] - camh,
+                                            spheres[b, 3], prm, coef, brute)
+                box = boxes[b]
+                for i in range(i0, i1):
+                    row = i * w
+                    for j in range(j0, j1):
+                        p = row + j
+                        if kind[p] == KIND_MASKED:
+                            continue
+                        rx, ry = ray[p, 0], ray[p, 1]
+                        t = _hit_box(o_x, o_y, camh, cj * rx + sj * ry, -sj * rx + cj * ry,
+                                     ray[p, 2], box)
+                        if t < depth[p]:
+                            depth[p] = t
+                            _put(lab, p, ROBOT, st)
+                            sp[i, 2] = min(sp[i, 2], j)
+                            sp[i, 3] = max(sp[i, 3], j + 1)
+        for i in range(h):  # objects wrote only inside the spans: reset the depth there
+            for j in range(min(sp[i, 0], sp[i, 2]), max(sp[i, 1], sp[i, 3])):
+                depth[i * w + j] = np.inf
+
+
+@nb.njit(cache=True, nogil=True)
+def cover_counts(ray: np.ndarray, centres: np.ndarray, r: float, z0: float,
+                 z1: float) -> np.ndarray:
+    """For each configuration m, how many of the rays (K, 3) hit any of its pucks.
+
+    ``centres`` (M, n, 2) are camera-relative puck centres in the robot frame; z0..z1 the
+    pucks' heights relative to the camera. The same hit test as ``render_frames``, for the
+    calibration's threshold search over many puck placements.
+    """
+    out = np.zeros(centres.shape[0], dtype=np.int64)
+    for m in range(centres.shape[0]):
+        n = 0
+        for k in range(ray.shape[0]):
+            for q in range(centres.shape[1]):
+                t = _hit_cylinder(ray[k, 0], ray[k, 1], ray[k, 2], centres[m, q, 0],
+                                  centres[m, q, 1], z0, z1, r)
+                if t < np.inf:
+                    n += 1
+                    break
+        out[m] = n
+    return out
+
+
+def render_labels(calib: Calibration, obs_pose: np.ndarray, obs_self: np.ndarray,
+                  puck_xy: np.ndarray, puck_colour: np.ndarray, robot_pose: np.ndarray,
+                  *, brute: bool = False, out: np.ndarray | None = None,
+                  stats: np.ndarray | None = None, spans: np.ndarray | None = None
+                  ) -> np.ndarray:
+    """Label images (M, H, W) uint8 of M observers (x, y, heading) in one scene.
+
+    Args:
+        calib: the camera's calibration.
+        obs_pose: (M, 3) observer poses; ``obs_self`` (M,) their index in ``robot_pose``
+            (their own body is not drawn), or -1.
+        puck_xy, puck_colour: (P, 2) centres and (P,) colour codes.
+        robot_pose: (N, 3) robots drawn as obstacles.
+        brute: test every object at every pixel (the oracle of the culling).
+        out: optional (M, H, W) uint8 array to render into.
+        stats, spans: optional (M, 2) int64 and (M, H, 4) int32 arrays for the counts and
+            object spans of ``render_frames`` (for ``camera.measure``).
+    """
+    m = len(obs_pose)
+    if out is None:
+        out = np.empty((m, calib.height, calib.width), dtype=np.uint8)
+    if stats is None:
+        stats = np.empty((m, 2), dtype=np.int64)
+    if spans is None:
+        spans = np.empty((m, calib.height, 4), dtype=np.int32)
+    render_frames(out.reshape(m, calib.height * calib.width),
+                  np.ascontiguousarray(obs_pose, dtype=float).reshape(-1, 3),
+                  np.ascontiguousarray(obs_self, dtype=np.int64),
+                  np.ascontiguousarray(puck_xy, dtype=float).reshape(-1, 2),
+                  (np.asarray(puck_colour) + PUCK0).astype(np.uint8),
+                  np.ascontiguousarray(robot_pose, dtype=float).reshape(-1, 3),
+                  calib.boxes, calib.spheres, calib.kind, calib.base, calib.far_order,
+                  calib.up_index, calib.flat_ray, calib.flat_ground, calib.flat_grho,
+                  calib.params, calib.coef, brute, stats, spans)
+    return out

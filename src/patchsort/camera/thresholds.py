@@ -1,0 +1,141 @@
+"""The paper's colour-back-up thresholds, derived from the camera (SPEC 3).
+
+The paper's rule: ``tau_match`` is set so that one puck wholly inside BZ exceeds it, and
+``tau_no_match = 2 * tau_match`` so that a two-puck cluster wholly inside BZ exceeds it and a
+single puck does not. "Wholly inside" means the puck's footprint lies within the floor area
+that BZ images (the paper's figure 2 draws that area in dotted lines).
+
+How the values are found, once per camera config: every puck placement on a fine grid of
+the floor ahead is tested (by the renderer's own ray-cylinder test on the BZ rays) for the
+proportion p of BZ pixels it covers, and for whether its footprint's rim projects inside
+BZ's pixel rectangle. With
+
+- ``p1_inside``: the smallest p of a single puck wholly inside BZ,
+- ``p1_max``: the largest p of a single puck anywhere,
+- ``p2_inside``: the smallest p of two touching pucks both wholly inside BZ (any pair
+  orientation),
+
+the rule holds for any tau_match in [p1_max / 2, min(p1_inside, p2_inside / 2)); we take
+the middle of that interval. For the default camera (160 x 120, BZ rows 76-90, 50 columns)
+this gives p1_inside = 0.337, p1_max = 0.499, p2_inside = 0.677, so tau_match = 0.293 and
+tau_no_match = 0.587 (the authors' code used 0.25, the interval's lower end).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from patchsort.camera.calibration import Calibration, calibration_for
+from patchsort.camera.render import cover_counts
+from patchsort.config import Config
+
+STEP = 0.1  # cm, placement grid
+RIM_POINTS = 48
+
+
+@dataclass(frozen=True)
+class Thresholds:
+    """The derived thresholds and the evidence behind them.
+
+    ``single_inside`` (K, 2) and ``pair_inside`` (K, 2, 2) are robot-frame puck centres of
+    placements wholly inside BZ (for the tests); ``consistent`` is False if no tau can meet
+    the rule (then tau_match = the largest value that keeps one puck above it).
+    """
+
+    tau_match: float
+    tau_no_match: float
+    p1_inside: float
+    p1_max: float
+    p2_inside: float
+    single_inside: np.ndarray
+    pair_inside: np.ndarray
+    consistent: bool
+
+
+_CACHE: dict[int, Thresholds] = {}
+
+
+def derive_thresholds(config: Config) -> Thresholds:
+    """Derive tau_match and tau_no_match from ``config``'s camera (cached)."""
+    calib = calibration_for(config)
+    key = id(calib)
+    if key not in _CACHE:
+        _CACHE[key] = _derive(calib, config.pucks.radius, config.pucks.height)
+    return _CACHE[key]
+
+
+def thresholds(config: Config) -> tuple[float, float]:
+    """(tau_match, tau_no_match): the config's values where given, else derived."""
+    cb = config.controller.colour_back_up
+    tau = cb.tau_match if cb.tau_match is not None else derive_thresholds(config).tau_match
+    no = cb.tau_no_match if cb.tau_no_match is not None else min(1.0, 2.0 * tau)
+    return float(tau), float(no)
+
+
+def _bz_box(calib: Calibration) -> tuple[float, float, float, float]:
+    rows = np.flatnonzero(calib.bz.any(axis=1))
+    cols = np.flatnonzero(calib.bz.any(axis=0))
+    return rows[0] - 0.5, rows[-1] + 0.5, cols[0] - 0.5, cols[-1] + 0.5
+
+
+def _inside(calib: Calibration, centres: np.ndarray, radius: float) -> np.ndarray:
+    """Whether every footprint of each placement (M, n, 2) projects inside BZ's rectangle."""
+    r_lo, r_hi, c_lo, c_hi = _bz_box(calib)
+    ang = np.linspace(0, 2 * np.pi, RIM_POINTS, endpoint=False)
+    rim = radius * np.stack([np.cos(ang), np.sin(ang)], axis=-1)
+    pts = centres[..., None, :] + rim
+    xyz = np.concatenate([pts, np.zeros((*pts.shape[:-1], 1))], axis=-1)
+    row, col = calib.project(xyz)
+    ok = (row >= r_lo) & (row <= r_hi) & (col >= c_lo) & (col <= c_hi)
+    return np.asarray(ok.all(axis=(-1, -2)))
+
+
+def _coverage(calib: Calibration, centres: np.ndarray, radius: float, height: float
+              ) -> np.ndarray:
+    rays = calib.flat_ray[calib.bz_index]
+    rel = np.ascontiguousarray(centres - (calib.camera_x, 0.0))
+    h = calib.camera_height
+    return cover_counts(rays, rel, radius, -h, height - h) / len(rays)
+
+
+def _derive(calib: Calibration, radius: float, height: float) -> Thresholds:
+    g = calib.ground[calib.bz]
+    x0, x1 = float(np.nanmin(g[:, 0])), float(np.nanmax(g[:, 0]))
+    y1 = float(np.nanmax(np.abs(g[:, 1])))
+    near = calib.camera_x + (x0 - calib.camera_x) * (1 - height / calib.camera_height)
+    # single pucks anywhere they can touch BZ
+    xs = np.arange(near - radius - 0.5, x1 + radius + 0.5, 2 * STEP)
+    ys = np.arange(-(y1 + radius + 0.5), y1 + radius + 0.5 + 1e-9, 2 * STEP)
+    grid = np.stack(np.meshgrid(xs, ys, indexing="ij"), axis=-1).reshape(-1, 1, 2)
+    p1_max = float(_coverage(calib, grid, radius, height).max())
+    # single pucks wholly inside
+    xs = np.arange(x0 + radius - 0.5, x1 - radius + 0.5, STEP)
+    ys = np.arange(-y1, y1 + 1e-9, STEP)
+    grid = np.stack(np.meshgrid(xs, ys, indexing="ij"), axis=-1).reshape(-1, 1, 2)
+    single = grid[_inside(calib, grid, radius)] if len(grid) else grid
+    p1_in = float(_coverage(calib, single, radius, height).min()) if len(single) else math.nan
+    pair = _pairs_inside(calib, x0, x1, y1, radius)
+    p2_in = float(_coverage(calib, pair, radius, height).min()) if len(pair) else math.nan
+    lo = p1_max / 2
+    hi = min(v for v in (p1_in, p2_in / 2, 1.0) if not math.isnan(v))
+    consistent = lo < hi and not math.isnan(p1_in)
+    tau = 0.5 * (lo + hi) if consistent else hi * (1 - 1e-6)
+    return Thresholds(tau, min(1.0, 2 * tau), p1_in, p1_max, p2_in,
+                      single.reshape(-1, 2), pair.reshape(-1, 2, 2), consistent)
+
+
+def _pairs_inside(calib: Calibration, x0: float, x1: float, y1: float, radius: float
+                  ) -> np.ndarray:
+    """Placements of two touching pucks (M, 2, 2) with both footprints inside BZ."""
+    xs = np.arange(x0, x1 + 1e-9, STEP)
+    ys = np.arange(-min(y1, 1.0), min(y1, 1.0) + 1e-9, 0.25)
+    mid = np.stack(np.meshgrid(xs, ys, indexing="ij"), axis=-1).reshape(-1, 2)
+    found = []
+    for phi in np.radians(np.arange(0.0, 180.0, 7.5)):
+        off = radius * np.array([math.cos(phi), math.sin(phi)])
+        pairs = np.stack([mid - off, mid + off], axis=1)
+        found.append(pairs[_inside(calib, pairs, radius)])
+    return np.concatenate(found) if found else np.zeros((0, 2, 2))

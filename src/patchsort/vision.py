@@ -1,0 +1,153 @@
+"""The robots' eyes: world snapshot -> label images -> one ``Percept`` per robot (SPEC 2, 3).
+
+``Sensor.sense`` renders every robot's camera in one compiled call, measures every frame in
+another, and wraps the numbers in small ``Percept`` objects, the only thing the behaviours
+see. What each field means is the paper's (section II):
+
+- ``bz``: p_i, the proportion of backup-zone pixels of each puck colour (colour-back-up);
+- ``wall_*`` / ``robot_*``: WALL pixels in the wall zone and ROBOT pixels in the robot zone,
+  per image half (steer-away);
+- ``robot_fraction``: p_r, ROBOT pixels over active (unmasked) pixels (escape);
+- ``carrying``: the colour shown by more than half of the gripper-centre pixels;
+- ``blobs``: 8-connected components per colour with their ground areas (colour-seek).
+
+>>> from patchsort import Config, Simulation
+>>> sim = Simulation(Config.paper(), seed=7)
+>>> len(Sensor(sim.config).sense(sim.state()))
+3
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from patchsort.camera import measure as ms
+from patchsort.camera.calibration import Calibration, calibration_for
+from patchsort.camera.render import render_labels
+from patchsort.config import Config
+from patchsort.percept import Blob, Percept
+from patchsort.world.state import WorldState
+
+
+class Sensor:
+    """All robots' cameras and vision for one config (the calibration is shared and cached).
+
+    Attributes:
+        calibration: the per-pixel tables of the camera.
+        labels: the last rendered label images, (N, H, W) uint8.
+    """
+
+    def __init__(self, config: Config) -> None:
+        self.config = config
+        self.calibration: Calibration = calibration_for(config)
+        self.n_colours = len(config.pucks.colours)
+        self.labels = np.zeros((0, *self.calibration.shape), dtype=np.uint8)
+        self._blobs = np.zeros((0, ms.N_BLOB))
+        self._ids = np.zeros((1, 1), dtype=np.int32)
+        self._stats = np.zeros((0, 2), dtype=np.int64)
+        self._spans = np.zeros((0, self.calibration.height, 4), dtype=np.int32)
+
+    def render(self, state: WorldState) -> np.ndarray:
+        """Every robot's label image of ``state`` (N, H, W), also kept as ``labels``."""
+        n = state.n_robots
+        if self.labels.shape[0] != n:
+            self.labels = np.empty((n, *self.calibration.shape), dtype=np.uint8)
+            self._stats = np.empty((n, 2), dtype=np.int64)
+            self._spans = np.empty((n, self.calibration.height, 4), dtype=np.int32)
+        pose = np.column_stack([state.robot_xy, state.robot_heading])
+        render_labels(self.calibration, pose, np.arange(n), state.puck_xy, state.puck_colour,
+                      pose, out=self.labels, stats=self._stats, spans=self._spans)
+        return self.labels
+
+    def sense(self, state: WorldState) -> list[Percept]:
+        """Render all robots' views of ``state`` and turn each into a ``Percept``."""
+        labels = self.render(state)
+        counts, blobs = self.measure(labels, spans=(self._stats, self._spans))
+        return [self._percept(counts[m], blobs) for m in range(len(labels))]
+
+    def percepts(self, labels: np.ndarray) -> list[Percept]:
+        """Percepts of any label images (N, H, W) of this camera."""
+        counts, blobs = self.measure(labels)
+        return [self._percept(counts[m], blobs) for m in range(len(labels))]
+
+    def measure(self, labels: np.ndarray, ids: np.ndarray | None = None,
+                spans: tuple[np.ndarray, np.ndarray] | None = None
+                ) -> tuple[np.ndarray, np.ndarray]:
+        """Raw count and blob tables of label images (see ``camera.measure``).
+
+        ``spans``: the renderer's (stats, spans) of these very images; without them a full
+        scan finds them.
+        """
+        cal = self.calibration
+        m = labels.shape[0]
+        flat = np.ascontiguousarray(labels).reshape(m, -1)
+        if spans is None:
+            stats = np.empty((m, 2), dtype=np.int64)
+            rows = np.empty((m, cal.height, 4), dtype=np.int32)
+            ms.scan_frames(flat, cal.height, cal.width, stats, rows)
+        else:
+            stats, rows = spans
+        cap = m * cal.width * cal.height
+        if self._blobs.shape[0] < cap:
+            self._blobs = np.empty((cap, ms.N_BLOB))
+        counts = np.empty((m, ms.N_FIXED + 2 * self.n_colours), dtype=np.int64)
+        write = ids is not None
+        ms.measure_frames(flat, cal.height, cal.width,
+                          self.n_colours, cal.bz_index, cal.wall_left, cal.wall_right,
+                          cal.robot_left, cal.robot_right, cal.gripper_centre, cal.gripper_rows,
+                          cal.flat_area, cal.flat_ground, cal.flat_has_ground, cal.camera_x,
+                          cal.robot_filter_px, stats, rows, counts, self._blobs,
+                          self._ids if ids is None else ids.reshape(m, -1), write)
+        return counts, self._blobs
+
+    def _percept(self, row: np.ndarray, blobs: np.ndarray) -> Percept:
+        nc = self.n_colours
+        cal = self.calibration
+        bz = row[ms.N_FIXED:ms.N_FIXED + nc] / max(1, len(cal.bz_index))
+        grip = row[ms.N_FIXED + nc:ms.N_FIXED + 2 * nc]
+        carrying = None
+        if nc and len(cal.gripper_centre):
+            k = int(np.argmax(grip))
+            if grip[k] * 2 > len(cal.gripper_centre):
+                carrying = k
+        first, n = int(row[ms.C_FIRST_BLOB]), int(row[ms.C_BLOBS])
+        found = tuple(_blob(rec) for rec in blobs[first:first + n].tolist())
+        active = int(row[ms.C_ACTIVE])
+        return Percept(bz=bz, wall_left=int(row[ms.C_WALL_L]), wall_right=int(row[ms.C_WALL_R]),
+                       robot_left=int(row[ms.C_ROBOT_L]), robot_right=int(row[ms.C_ROBOT_R]),
+                       robot_fraction=row[ms.C_ROBOT] / active if active else 0.0,
+                       carrying=carrying, blobs=found)
+
+    def components(self, labels: np.ndarray) -> np.ndarray:
+        """Blob number (1-based, the order of ``Percept.blobs``) of every pixel of label
+        images (N, H, W); 0 off the pucks. For drawings and tests."""
+        ids = np.zeros(labels.shape, dtype=np.int32)
+        self.measure(labels, ids)
+        return ids
+
+
+def _blob(rec: list[float]) -> Blob:
+    return Blob(colour=int(rec[ms.B_COLOUR]), pixels=int(rec[ms.B_PIXELS]), area=rec[ms.B_AREA],
+                row=rec[ms.B_ROW], col=rec[ms.B_COL], bearing=rec[ms.B_BEARING],
+                distance=rec[ms.B_DIST], near_robot=rec[ms.B_NEAR] != 0.0,
+                touches_gripper=rec[ms.B_GRIP] != 0.0)
+
+
+def percept_dict(p: Percept, colours: tuple[str, ...] | list[str]) -> dict[str, object]:
+    """A percept as plain JSON-ready data (colour codes and names)."""
+    def num(x: float) -> float | None:
+        return None if math.isnan(x) else float(x)
+
+    return {
+        "bz": {name: float(v) for name, v in zip(colours, p.bz, strict=True)},
+        "wall_left": p.wall_left, "wall_right": p.wall_right,
+        "robot_left": p.robot_left, "robot_right": p.robot_right,
+        "robot_fraction": float(p.robot_fraction),
+        "carrying": None if p.carrying is None else colours[p.carrying],
+        "blobs": [{"colour": colours[b.colour], "pixels": b.pixels, "area": float(b.area),
+                   "row": float(b.row), "col": float(b.col), "bearing": num(b.bearing),
+                   "distance": num(b.distance), "near_robot": b.near_robot,
+                   "touches_gripper": b.touches_gripper} for b in p.blobs],
+    }
