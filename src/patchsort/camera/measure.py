@@ -60,10 +60,11 @@ def measure_frames(labels: np.ndarray, h: int, w: int, n_col: int, bz_index: np.
     """Measure frames ``labels`` (M, H*W) into ``counts`` (M, 8 + 2 n_col) and ``blobs``.
 
     ``wall_l`` .. ``robot_r`` are the flat pixel indices of the avoidance zones. Frame m's
-    blobs are rows ``counts[m, C_FIRST_BLOB]`` onwards of ``blobs`` (capacity M*H*W). ``stats`` and ``spans`` are the renderer's (or ``scan_frames``'s):
-    ROBOT and unmasked counts, and per row the columns holding the puck and ROBOT pixels.
-    With ``write_ids`` the 1-based blob number of every puck pixel goes to
-    ``ids_out`` (M, H*W), which must be zero-filled.
+    blobs are rows ``counts[m, C_FIRST_BLOB]`` onwards of ``blobs`` (capacity M*H*W).
+    ``stats`` and ``spans`` are the renderer's (or ``scan_frames``'s): ROBOT and unmasked
+    counts, and per row the columns holding the puck and ROBOT pixels. With ``write_ids``
+    the 1-based blob number of every puck pixel goes to ``ids_out`` (M, H*W), which must be
+    zero-filled.
     """
     npx = h * w
     ids = np.empty(npx, dtype=np.int32)
