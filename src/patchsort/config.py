@@ -213,7 +213,8 @@ class WanderConfig(_Section):
 class ControllerConfig(_Section):
     """Which controller the robots run and the constants of every behaviour (SPEC 3)."""
 
-    name: str = Field("wander", min_length=1, description="registered controller name")
+    name: str = Field("seeker", min_length=1, description="registered controller name "
+                      "(the paper's method; proximal, wander)")
     straight_forward: float = Field(1.0, ge=-1, le=1, description="forward command when no "
                                     "behaviour is ready (SPEC: full speed)")
     escape: EscapeConfig = Field(default_factory=EscapeConfig)

@@ -54,3 +54,9 @@ def test_target_is_exposed_while_colour_seek_drives() -> None:
     ctl.act(percept(wall_left=4))
     assert ctl.behaviour == "steer_away" and ctl.target is None
 
+
+
+def test_default_controller_is_seeker() -> None:
+    from patchsort.config import Config
+
+    assert Config.paper().controller.name == "seeker"

@@ -25,7 +25,6 @@ HELD = FRONT + 3.2
 IN_BZ = FRONT + 9.75
 D = 6.3  # puck diameter
 RED, GREEN, PINK = 0, 1, 2
-TMP = {"controller.colour_back_up.tau_match": 0.3}
 
 
 def scenario(pucks: list[tuple[float, float, str]],
@@ -34,7 +33,7 @@ def scenario(pucks: list[tuple[float, float, str]],
     cfg = Config.paper().with_overrides({
         "layout.pucks": [list(p) for p in pucks],
         "layout.robots": [list(r) for r in robots],
-        "robots.count": len(robots), "controller.name": controller, **TMP, **overrides})
+        "robots.count": len(robots), "controller.name": controller, **overrides})
     return Simulation(cfg, seed=0)
 
 
