@@ -1,0 +1,78 @@
+"""The camera panel: the selected robot's label image, magnified, under its overlays."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from patchsort import Config, Simulation
+from patchsort.camera import labels as lab
+from patchsort.draw.palette import FLOOR_RGB, MASKED_RGB, ROBOT_RGB, WALL_RGB, puck_rgb
+from patchsort.simulation import camera_available
+from patchsort.video import ViewOptions, render_frame
+
+pytestmark = pytest.mark.skipif(not camera_available(), reason="the camera is not built yet")
+SEEKER = Config.paper().with_overrides({"controller.name": "seeker", "robots.count": 3})
+
+
+def scaled_up(labels: np.ndarray, colours: tuple[str, ...], m: int) -> np.ndarray:
+    """The oracle: every label pixel an m x m square of the SPEC's colour for its label."""
+    table = {lab.FLOOR: FLOOR_RGB, lab.WALL: WALL_RGB, lab.ROBOT: ROBOT_RGB,
+             lab.MASKED: MASKED_RGB}
+    table.update({lab.puck_label(k): puck_rgb(c, k) for k, c in enumerate(colours)})
+    rgb = np.zeros((*labels.shape, 3), dtype=np.uint8)
+    for code, colour in table.items():
+        rgb[labels == code] = colour
+    return np.kron(rgb, np.ones((m, m, 1), dtype=np.uint8))
+
+
+@pytest.fixture(scope="module")
+def sim() -> Simulation:
+    s = Simulation(SEEKER, seed=8)
+    s.step(30)
+    return s
+
+
+def _panel(sim: Simulation, selected: int, opt: ViewOptions) -> tuple[np.ndarray, np.ndarray]:
+    frame = render_frame(sim, selected, opt)
+    assert frame.layout.camera_origin is not None
+    x, y = frame.layout.camera_origin
+    w, h = frame.layout.camera_size
+    labels = sim.sensor.labels[selected].copy()
+    return frame.rgb[y:y + h, x:x + w], labels
+
+
+@pytest.mark.parametrize("selected, magnify", [(0, 3), (2, 2)])
+def test_bare_panel_equals_the_label_image_scaled_up(sim: Simulation, selected: int,
+                                                     magnify: int) -> None:
+    opt = ViewOptions(scale=2, magnify=magnify, overlays=False)
+    panel, labels = _panel(sim, selected, opt)
+    assert np.array_equal(panel, scaled_up(labels, sim.state().colours, magnify))
+
+
+def test_panel_shows_the_current_state(sim: Simulation) -> None:
+    _, labels = _panel(sim, 1, ViewOptions(scale=2, magnify=2, overlays=False))
+    fresh = sim.sensor.render(sim.state())[1]
+    assert np.array_equal(labels, fresh)
+    assert len(np.unique(labels)) >= 3  # a real view: floor, wall or pucks, masked corners
+
+
+def test_panel_with_overlays_matches_the_label_image_away_from_them(sim: Simulation) -> None:
+    m = 4
+    panel, labels = _panel(sim, 0, ViewOptions(scale=2, magnify=m))
+    oracle = scaled_up(labels, sim.state().colours, m)
+    same = (panel == oracle).all(axis=-1)
+    # overlays cover zones, blobs and the target: most of the view is untouched
+    assert same.mean() > 0.5
+    # the masked corners outside the image circle carry no overlay
+    assert same[:m * 4, :m * 4].all() and same[-m * 4:, -m * 4:].all()
+
+
+def test_drawing_with_the_camera_does_not_change_the_trial() -> None:
+    a, b = Simulation(SEEKER, seed=5), Simulation(SEEKER, seed=5)
+    for _ in range(4):
+        a.step(3)
+        b.step(3)
+        render_frame(b, 1, ViewOptions(scale=1, magnify=1))
+    assert np.array_equal(a.state().robot_xy, b.state().robot_xy)
+    assert a.behaviours() == b.behaviours()
