@@ -125,3 +125,14 @@ def test_sweep_runs_a_grid(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -
     capsys.readouterr()
     assert main(argv) == 0
     assert "0 trials run, 8 already stored" in capsys.readouterr().out
+
+
+def test_quick_defaults_to_its_own_folder(tmp_path: Path, monkeypatch: pytest.MonkeyPatch,
+                                          capsys: pytest.CaptureFixture[str]) -> None:
+    """--quick never lands in (and so never blocks) the full run's results/paper."""
+    monkeypatch.chdir(tmp_path)
+    argv = ["reproduce", "--quick", "--controllers", "wander", "--robots", "2", "--trials", "1",
+            "--steps", "100", "--workers", "1", "--quiet"]
+    assert main(argv) == 0
+    assert (tmp_path / "results" / "quick" / "report.md").is_file()
+    assert not (tmp_path / "results" / "paper").exists()

@@ -22,8 +22,8 @@ HELP = ("run the paper's experiment (PROXIMAL vs SEEKER, 2-5 robots) and write f
 
 
 def add_arguments(p: argparse.ArgumentParser) -> None:
-    p.add_argument("--out", default="results/paper", metavar="DIR",
-                   help="results folder (default results/paper); resumed if it exists")
+    p.add_argument("--out", metavar="DIR", help="results folder (default results/paper, or "
+                   "results/quick with --quick); resumed if it holds this experiment")
     p.add_argument("--trials", metavar="N", help=f"trials per cell (default {PAPER.trials})")
     p.add_argument("--steps", metavar="N", help=f"control steps per trial (default {PAPER.steps})")
     p.add_argument("--robots", metavar="LIST", help="robot counts (default 2,3,4,5)")
@@ -47,7 +47,7 @@ def run(args: argparse.Namespace) -> int:
     spec = paper_spec(preset)
     check_axes(spec.base, list(spec.axes),
                {"controller.name": "--controllers", "robots.count": "--robots"})
-    out = Path(args.out)
+    out = Path(args.out or ("results/quick" if args.quick else "results/paper"))
     counts = run_experiment(spec, out, **options)  # type: ignore[arg-type]
     print(f"{counts['ran']} trials run, {counts['stored']} already stored, "
           f"{counts['total']} in all -> {out / 'report.md'}")

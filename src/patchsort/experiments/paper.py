@@ -28,7 +28,7 @@ class Preset:
 PAPER = Preset(controllers=("proximal", "seeker"), robots=(2, 3, 4, 5), trials=5, steps=60_000)
 
 #: a first look in about a minute on 2 cores: every robot count, 2 trials, a short run
-QUICK = Preset(controllers=("proximal", "seeker"), robots=(2, 3, 4, 5), trials=2, steps=3_000)
+QUICK = Preset(controllers=("proximal", "seeker"), robots=(2, 3, 4, 5), trials=2, steps=4_000)
 
 
 def paper_spec(preset: Preset, base: Config | None = None) -> ExperimentSpec:

@@ -228,9 +228,8 @@ def _run_pool(tasks: list[Task], workers: int, bar: Progress,
                 for fut in done:
                     finished(fut.result(), pending.pop(fut))
                 bar.refresh()
-        except BaseException:
-            for fut in pending:
-                fut.cancel()
+        except BaseException:  # Ctrl-C or a failed trial: finished trials are already saved
+            pool.shutdown(wait=False, cancel_futures=True)
             raise
 
 
