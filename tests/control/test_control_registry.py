@@ -60,3 +60,17 @@ def test_default_controller_is_seeker() -> None:
     from patchsort.config import Config
 
     assert Config.paper().controller.name == "seeker"
+
+
+def test_module_docstring_example_runs() -> None:
+    """The README copies this example: it must run as written."""
+    import textwrap
+
+    import patchsort.control.controllers as module
+
+    code = textwrap.dedent(module.__doc__.split("::", 1)[1])
+    code = code.replace('"timid"', '"timid-doc"')  # a name of its own in this process
+    namespace: dict[str, object] = {}
+    exec(compile(code, "controllers-docstring", "exec"), namespace)
+    sim = namespace["sim"]
+    assert sim.steps_done == 100 and sim.config.controller.name == "timid-doc"
