@@ -151,3 +151,23 @@ def percept_dict(p: Percept, colours: tuple[str, ...] | list[str]) -> dict[str, 
                    "distance": num(b.distance), "near_robot": b.near_robot,
                    "touches_gripper": b.touches_gripper} for b in p.blobs],
     }
+
+
+def blob_ids(labels: np.ndarray, calibration: Calibration) -> np.ndarray:
+    """Blob number of every pixel of label images (N, H, W) (1-based, in the order of
+    ``Percept.blobs``; 0 off the pucks), for drawings and tests."""
+    n_colours = len(calibration.colours)
+    cal = calibration
+    m = labels.shape[0]
+    flat = np.ascontiguousarray(labels, dtype=np.uint8).reshape(m, -1)
+    stats = np.empty((m, 2), dtype=np.int64)
+    rows = np.empty((m, cal.height, 4), dtype=np.int32)
+    ms.scan_frames(flat, cal.height, cal.width, stats, rows)
+    counts = np.empty((m, ms.N_FIXED + 2 * n_colours), dtype=np.int64)
+    ids = np.zeros((m, cal.height * cal.width), dtype=np.int32)
+    ms.measure_frames(flat, cal.height, cal.width, n_colours, cal.bz_index, cal.wall_left,
+                      cal.wall_right, cal.robot_left, cal.robot_right, cal.gripper_centre,
+                      cal.gripper_rows, cal.flat_area, cal.flat_ground, cal.flat_has_ground,
+                      cal.camera_x, cal.robot_filter_px, stats, rows, counts,
+                      np.empty((m * cal.height * cal.width, ms.N_BLOB)), ids, True)
+    return ids.reshape(labels.shape)

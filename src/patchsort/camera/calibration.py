@@ -196,7 +196,7 @@ def build_calibration(config: Config) -> Calibration:
     cam_ray = lens.rays(rows, cols)
     back_r, back_c = lens.project(cam_ray)  # beyond the lens's range the inverse folds over
     valid = ((np.arccos(np.clip(cam_ray[..., 2], -1, 1)) <= lens.fov / 2 + 1e-12)
-             & (np.hypot(back_r - rows, back_c - cols) < 1e-3))
+             & (np.hypot(back_r - rows, back_c - cols) < 0.1))
     # a central camera on the hull's front face: rays pointing back go into the own hull
     into_hull = ray[..., 0] < 0
     ground, down = _ground_points(ray, cam_x, cam_h)

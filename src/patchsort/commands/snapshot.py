@@ -1,0 +1,98 @@
+"""``patchsort snapshot``: what every robot sees at one step, as pictures and data.
+
+Runs a trial to ``--step`` and writes ``world.png`` (top view, robots numbered) and, per
+robot i, ``camera_<i>.png`` (colour view with BZ, avoidance zones and blobs, as in the
+paper's figures 1, 3 and 4), ``camera_<i>.npy`` (the label image) and ``percept_<i>.json``.
+"""
+
+from __future__ import annotations
+
+import argparse
+import io
+import os
+import tempfile
+from pathlib import Path
+
+import numpy as np
+from PIL import Image
+
+from patchsort.camera.labels import FLOOR, MASKED, PUCK0, ROBOT, WALL
+from patchsort.commands.common import add_config_flags, config_from_args
+from patchsort.config import ConfigError
+from patchsort.outputs import atomic_write, json_text, prepare_out_dir
+from patchsort.simulation import Simulation
+
+HELP = "run a trial to a step and write each robot's camera view, labels and percept"
+
+
+def add_arguments(p: argparse.ArgumentParser) -> None:
+    add_config_flags(p, steps=False)
+    p.add_argument("--step", type=int, default=500, metavar="N",
+                   help="control step to stop at (default 500)")
+    p.add_argument("--out", required=True, metavar="DIR", help="output folder (created)")
+    p.add_argument("--force", action="store_true", help="write into a non-empty folder")
+    p.add_argument("--magnify", type=int, default=4, metavar="K",
+                   help="pixel size of camera_<i>.png (default 4)")
+
+
+def atomic_bytes(path: Path, data: bytes) -> None:
+    """Write bytes so the file appears whole or not at all."""
+    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
+    try:
+        with os.fdopen(fd, "wb") as fh:
+            fh.write(data)
+        os.replace(tmp, path)
+    except BaseException:
+        Path(tmp).unlink(missing_ok=True)
+        raise
+
+
+def _png(rgb: np.ndarray) -> bytes:
+    buf = io.BytesIO()
+    Image.fromarray(rgb).save(buf, format="PNG")
+    return buf.getvalue()
+
+
+def _npy(a: np.ndarray) -> bytes:
+    buf = io.BytesIO()
+    np.save(buf, a, allow_pickle=False)
+    return buf.getvalue()
+
+
+def run(args: argparse.Namespace) -> int:
+    from patchsort.draw.camera import draw_camera
+    from patchsort.draw.world import draw_world
+    from patchsort.vision import blob_ids, percept_dict
+
+    if args.step < 0:
+        raise ConfigError(f"--step: must be >= 0 (got {args.step})")
+    if args.magnify < 1 or args.magnify > 16:
+        raise ConfigError(f"--magnify: must be 1..16 (got {args.magnify})")
+    config = config_from_args(args)
+    sim = Simulation(config)
+    sensor = sim.sensor  # builds the calibration: bad camera input fails before running
+    out = Path(args.out)
+    prepare_out_dir(out, args.force)
+    atomic_write(out / "config.toml", config.to_toml())
+    sim.step(args.step)
+    state = sim.state()
+    percepts = sim.percepts()
+    labels = sensor.labels
+    ids = blob_ids(labels, sensor.calibration)
+    behaviours = sim.behaviours()
+    atomic_bytes(out / "world.png", _png(draw_world(state, config, behaviours=behaviours)))
+    colours = state.colours
+    legend = {"FLOOR": FLOOR, "WALL": WALL, "ROBOT": ROBOT, "MASKED": MASKED,
+              **{f"PUCK_{c}": PUCK0 + k for k, c in enumerate(colours)}}
+    for i, p in enumerate(percepts):
+        atomic_bytes(out / f"camera_{i}.png",
+                     _png(draw_camera(labels[i], sensor.calibration, p, magnify=args.magnify,
+                                      ids=ids[i])))
+        atomic_bytes(out / f"camera_{i}.npy", _npy(labels[i]))
+        data = {"robot": i, "step": state.step, "behaviour": behaviours[i],
+                "pose": {"x": float(state.robot_xy[i, 0]), "y": float(state.robot_xy[i, 1]),
+                         "heading": float(state.robot_heading[i])},
+                "labels": legend, **percept_dict(p, colours)}
+        atomic_write(out / f"percept_{i}.json", json_text(data))
+    print(f"step {state.step}: {len(percepts)} robots -> {out}")
+    return 0
