@@ -108,6 +108,7 @@ class Viewer:
         self._fps = _Rate()
         self._frame: Frame | None = None
         self._fit = (1.0, 0, 0)  # scale and offset of the picture in the window
+        self._drawn_at = 0.0
         self._open_window()
 
     # ---- window --------------------------------------------------------------
@@ -121,7 +122,8 @@ class Viewer:
             pg.display.quit()
             raise ViewerError(f"patchsort view cannot open a window ({err}): "
                               f"{DISPLAY_HINT}") from None
-        pg.display.set_caption("patchsort")
+        c = self.config
+        pg.display.set_caption(f"patchsort: {c.controller.name}, {c.robots.count} robots")
         self.clock = pg.time.Clock()
 
     def close(self) -> None:
@@ -140,8 +142,13 @@ class Viewer:
         return 0
 
     def frame(self) -> None:
-        """One iteration: handle events, advance the simulation, draw, wait for the clock."""
-        for event in self.pg.event.get():
+        """One iteration: handle events, advance the simulation, draw, wait for the clock.
+
+        While paused the picture is redrawn only after an event or every quarter second
+        (for the status line), so an idle window costs little.
+        """
+        events = self.pg.event.get()
+        for event in events:
             self.handle(event)
         if not self.running:
             return
@@ -149,7 +156,8 @@ class Viewer:
             self._advance(self.speed)
         else:
             self._rate.add(0)
-        self.draw()
+        if not self.paused or events or time.monotonic() - self._drawn_at > 0.25:
+            self.draw()
         self.frames += 1
         self._fps.add(1)
         self.clock.tick(self.fps)
@@ -259,6 +267,7 @@ class Viewer:
             self.window.fill((0, 0, 0))
         self.window.blit(surface, (ox, oy))
         pg.display.flip()
+        self._drawn_at = time.monotonic()
 
     def _fit_to(self, window: tuple[int, int]) -> None:
         if self._frame is None:

@@ -175,3 +175,19 @@ def test_display_problem_only_where_a_display_server_is_needed() -> None:
     assert display_problem({"DISPLAY": ":0"}, "linux") is None
     assert display_problem({"SDL_VIDEODRIVER": "dummy"}, "linux") is None
     assert display_problem({}, "win32") is None and display_problem({}, "darwin") is None
+
+
+def test_paused_window_without_events_is_not_redrawn_every_frame(viewer: Viewer,
+                                                                 monkeypatch: pytest.MonkeyPatch
+                                                                 ) -> None:
+    key(pygame.K_SPACE)
+    viewer.frame()
+    draws: list[int] = []
+    real_draw = viewer.draw
+    monkeypatch.setattr(viewer, "draw", lambda: (draws.append(1), real_draw()))
+    for _ in range(5):
+        viewer.frame()
+    assert draws == []
+    key(pygame.K_TAB)
+    viewer.frame()
+    assert draws == [1]

@@ -48,4 +48,5 @@ def run(args: argparse.Namespace) -> int:
     except ViewerError as err:
         print(f"error: {err}", file=sys.stderr)
         return 2
+    print(KEYS)
     return viewer.run(args.max_frames)
