@@ -78,6 +78,7 @@ def _robot_axes(ax: Any, robots: Sequence[int], ylabel: str) -> None:
     ax.set_xticks(sorted(set(robots)))
     ax.grid(alpha=0.3)
     ax.legend(loc="best", fontsize=8)
+    ax.figure.tight_layout()
 
 
 def plot_fig5(cell_list: list[Cell], names: Sequence[str], path: Path) -> Series:
@@ -127,13 +128,15 @@ def plot_fig7b(cell_list: list[Cell], names: Sequence[str], path: Path) -> Serie
         std = [row[_col("t40_std")] for _, row in pts]
         top = [row[_col("t40_max")] for _, row in pts]
         reached = [row[_col("t40_reached")] for _, row in pts]
-        line = ax.errorbar(np.array(x) + 0.06 * (k - 0.5), mean, yerr=np.nan_to_num(std),
-                           marker="o", capsize=3, label=f"{label} (mean ± std)")
-        ax.plot(x, top, linestyle="none", marker="v", color=line.lines[0].get_color(),
-                label=f"{label} (max)")
-        for xi, yi, n, row in zip(x, mean, reached, (r for _, r in pts), strict=True):
-            if n < row[_col("trials")] and not math.isnan(yi):
-                ax.annotate(f"{int(n)}/{int(row[_col('trials')])}", (xi, yi), fontsize=7)
+        xs = np.array(x) + 0.06 * (k - 0.5)
+        line = ax.errorbar(xs, mean, yerr=np.nan_to_num(std), marker="o", capsize=3,
+                           label=f"{label} (mean ± std)")
+        colour = line.lines[0].get_color()
+        ax.plot(xs, top, linestyle="none", marker="v", color=colour, label=f"{label} (max)")
+        for xi, yi, n, row in zip(xs, mean, reached, (r for _, r in pts), strict=True):
+            if n < row[_col("trials")]:  # say how many reached it where not all did
+                ax.annotate(f"{int(n)}/{int(row[_col('trials')])} reached",
+                            (xi, 0.0 if math.isnan(yi) else yi), fontsize=7, color=colour)
         data[label] = {"robots": x, "mean": mean, "std": std, "max": top, "reached": reached}
     ax.set_title(f"Fig. 7b: time to {LEVEL:.0f} % completion")
     ax.set_ylim(bottom=0)
