@@ -1,0 +1,157 @@
+"""Renderer: occlusion, own scoop, culling against the brute-force oracle, determinism,
+golden label images, the paper's thresholds."""
+
+from __future__ import annotations
+
+import os
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from patchsort.camera.calibration import calibration_for, thresholds
+from patchsort.camera.labels import MASKED, PUCK0, ROBOT, WALL
+from patchsort.camera.render import render_labels
+from patchsort.camera.thresholds import derive_thresholds
+from patchsort.config import Config
+from patchsort.vision import Sensor
+
+from .conftest import config, scene
+
+GOLDEN = Path(__file__).parent / "golden"
+
+
+def test_puck_behind_a_robot_is_invisible(sensor: Sensor, front: float) -> None:
+    seen = sensor.sense(scene([(60.0, 0.0, 0)]))[0]
+    assert seen.blobs and seen.blobs[0].pixels > 5
+    hidden = scene([(60.0, 0.0, 0)], robots=[(0, 0, 0), (40.0, 0.0, np.pi / 2)])
+    sensor.sense(hidden)
+    assert not (sensor.labels[0] == PUCK0).any()
+    assert (sensor.labels[0] == ROBOT).sum() > 300
+
+
+def test_robot_in_front_of_the_rim_hides_the_rim(sensor: Sensor) -> None:
+    near_rim = [(60.0, 0.0, 0.0)]  # the rim is at x = 88.5, 22 cm ahead of the camera
+    sensor.sense(scene(robots=near_rim))
+    centre = sensor.labels[0][:, 70:90]
+    assert (centre == WALL).sum() > 100
+    sensor.sense(scene(robots=[*near_rim, (76.0, 0.0, np.pi / 2)]))
+    centre = sensor.labels[0][:, 70:90]
+    assert (centre == WALL).sum() == 0
+    assert (centre == ROBOT).sum() > 500
+
+
+def test_own_body_and_scoop_are_invisible_a_held_puck_is_visible(sensor: Sensor,
+                                                                  front: float) -> None:
+    empty = sensor.sense(scene())[0]
+    assert empty.blobs == () and empty.carrying is None
+    assert not (sensor.labels[0] == ROBOT).any()  # not its own hull, nor its scoop arms
+    held = sensor.sense(scene([(front + 3.3, 0.0, 2)]))[0]
+    assert held.carrying == 2
+    assert any(b.touches_gripper and b.colour == 2 for b in held.blobs)
+
+
+def test_robots_see_each_other_sky_is_masked(sensor: Sensor) -> None:
+    sensor.sense(scene(robots=[(0, 0, 0), (30, 0, np.pi)]))
+    a, b = sensor.labels
+    assert (a == ROBOT).sum() > 200 and (b == ROBOT).sum() > 200
+    assert (a[:40] == MASKED).mean() > 0.8  # above the horizon and over the rim
+
+
+def random_scene(rng: np.random.Generator, near: bool) -> tuple[np.ndarray, np.ndarray,
+                                                                np.ndarray]:
+    n = int(rng.integers(2, 6))
+    spread = 25 if near else 70
+    rob = np.column_stack([rng.uniform(-spread, spread, n), rng.uniform(-40, 40, n),
+                           rng.uniform(-np.pi, np.pi, n)])
+    p = int(rng.integers(1, 40))
+    c, s = np.cos(rob[0, 2]), np.sin(rob[0, 2])
+    local = np.column_stack([rng.uniform(-5, 45, p), rng.uniform(-30, 30, p)])
+    if near:
+        local[0] = (9.4, 0.0)  # in robot 0's scoop
+    pucks = rob[0, :2] + local @ np.array([[c, s], [-s, c]])
+    return rob, pucks, rng.integers(0, 3, p)
+
+
+@pytest.mark.parametrize("width", [80, 160, 320])
+def test_culling_agrees_with_brute_force(width: int) -> None:
+    cal = calibration_for(config(width=width, height=width * 3 // 4))
+    rng = np.random.default_rng(width)
+    for trial in range(40):
+        rob, pucks, colour = random_scene(rng, near=trial % 2 == 0)
+        own = np.arange(len(rob))
+        fast = render_labels(cal, rob, own, pucks, colour, rob)
+        slow = render_labels(cal, rob, own, pucks, colour, rob, brute=True)
+        assert np.array_equal(fast, slow), trial
+
+
+def test_same_state_renders_the_same_bytes() -> None:
+    rng = np.random.default_rng(3)
+    rob, pucks, colour = random_scene(rng, near=True)
+    a = Sensor(Config.paper())
+    b = Sensor(Config.paper())
+    cal = a.calibration
+    first = render_labels(cal, rob, np.arange(len(rob)), pucks, colour, rob)
+    again = render_labels(b.calibration, rob, np.arange(len(rob)), pucks, colour, rob)
+    assert first.tobytes() == again.tobytes()
+
+
+GOLDEN_SCENES = {
+    "cluster_ahead": scene([(20.0, 0.0, 0), (20.0, 6.4, 0), (26.0, -3.0, 1), (40.0, 15.0, 2),
+                            (9.5, 0.0, 1)], robots=[(0, 0, 0), (45.0, -20.0, 2.0)]),
+    "near_rim": scene([(70.0, 10.0, 2), (80.0, -20.0, 0)],
+                      robots=[(60.0, 0.0, 0.3), (75.0, 25.0, -1.0), (-20.0, 0.0, 0.0)]),
+    "crowd": scene([(x, y, (i % 3)) for i, (x, y) in enumerate(
+        [(-30, 10), (-20, -15), (-10, 30), (0, -35), (10, 5), (25, 20), (35, -10), (50, 40)])],
+        robots=[(-40.0, 0.0, 0.2), (15.0, 15.0, -2.5), (5.0, -20.0, 1.4), (40.0, 25.0, 3.0)]),
+}
+
+
+@pytest.mark.parametrize("name", sorted(GOLDEN_SCENES))
+@pytest.mark.parametrize("width", [80, 160])
+def test_golden_label_images(name: str, width: int) -> None:
+    """Fixed scenes' label images, stored and compared exactly. Regenerate after an
+    intended change with ``PATCHSORT_REGEN_GOLDEN=1 pytest tests/camera``."""
+    sensor = Sensor(config(width=width, height=width * 3 // 4))
+    labels = sensor.render(GOLDEN_SCENES[name])
+    path = GOLDEN / f"{name}_{width}.npy"
+    if os.environ.get("PATCHSORT_REGEN_GOLDEN"):
+        np.save(path, labels)
+    assert np.array_equal(labels, np.load(path))
+
+
+# ---- the paper's thresholds (SPEC 3) -------------------------------------------------
+
+
+@pytest.mark.parametrize("width", [160, 320])
+def test_thresholds_follow_the_paper_rule(width: int) -> None:
+    cfg = config(width=width, height=width * 3 // 4)
+    sensor = Sensor(cfg)
+    tau_match, tau_no_match = thresholds(cfg)
+    t = derive_thresholds(cfg)
+    assert t.consistent and tau_no_match == pytest.approx(2 * tau_match)
+    # one puck wholly inside BZ exceeds tau_match (a spread of placements, rendered)
+    single = t.single_inside[:: max(1, len(t.single_inside) // 25)]
+    for x, y in single:
+        p = sensor.sense(scene([(x, y, 0)]))[0]
+        assert p.bz[0] > tau_match
+    # a single puck anywhere does not exceed tau_no_match
+    for x in np.arange(8.0, 26.0, 0.5):
+        for y in np.arange(-6.0, 6.1, 1.0):
+            p = sensor.sense(scene([(x, y, 1)]))[0]
+            assert p.bz[1] <= tau_no_match
+    # two touching pucks wholly inside BZ do
+    assert len(t.pair_inside) > 0
+    for (x1, y1), (x2, y2) in t.pair_inside:
+        assert np.hypot(x1 - x2, y1 - y2) == pytest.approx(6.3)
+        p = sensor.sense(scene([(x1, y1, 2), (x2, y2, 2)]))[0]
+        assert p.bz[2] > tau_no_match
+
+
+def test_default_thresholds_and_config_overrides() -> None:
+    tau, no = thresholds(Config.paper())
+    assert 0.25 <= tau < 0.337 and no == pytest.approx(2 * tau)
+    cfg = Config.paper().with_overrides({"controller.colour_back_up.tau_match": 0.25})
+    assert thresholds(cfg) == (0.25, 0.5)
+    cfg = cfg.with_overrides({"controller.colour_back_up.tau_no_match": 0.7})
+    assert thresholds(cfg) == (0.25, 0.7)
