@@ -1,0 +1,123 @@
+"""Vision: label images -> percepts, with scipy as the oracle of the compiled kernels."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+from scipy import ndimage
+
+from patchsort.camera.labels import MASKED, PUCK0, ROBOT, WALL
+from patchsort.config import Config
+from patchsort.percept import Percept
+from patchsort.simulation import Simulation
+from patchsort.vision import Sensor, blob_ids
+from patchsort.world.state import WorldState
+
+EIGHT = np.ones((3, 3), dtype=int)
+
+
+@pytest.fixture(scope="module")
+def sensor() -> Sensor:
+    return Sensor(Config.paper())
+
+
+def random_labels(rng: np.random.Generator, n: int, shape: tuple[int, int]) -> np.ndarray:
+    """Clumpy random label images: smoothed noise thresholded into every label code."""
+    noise = ndimage.uniform_filter(rng.random((n, *shape)), size=(1, 3, 3))
+    noise = (noise - noise.min()) / (np.ptp(noise) + 1e-12)
+    codes = np.array([0, 1, 2, 3, PUCK0, PUCK0 + 1, PUCK0 + 2], dtype=np.uint8)
+    labels = codes[np.minimum((noise * len(codes) * rng.uniform(0.6, 1.4)).astype(int),
+                              len(codes) - 1)]
+    flip = rng.random(labels.shape) < 0.05  # salt: single-pixel blobs and diagonal joins
+    labels[flip] = codes[rng.integers(0, len(codes), flip.sum())]
+    return labels
+
+
+def test_blob_finder_agrees_with_scipy(sensor: Sensor) -> None:
+    """Property test: the same 8-connected components as ``scipy.ndimage.label``, the same
+    pixel counts and ground areas, on random label images."""
+    cal = sensor.calibration
+    rng = np.random.default_rng(11)
+    for _ in range(6):
+        labels = random_labels(rng, 3, cal.shape)
+        ids = blob_ids(labels, cal)
+        percepts = sensor.percepts(labels)
+        for m in range(len(labels)):
+            blobs = percepts[m].blobs
+            n_scipy = 0
+            for k in range(3):
+                comp, n = ndimage.label(labels[m] == PUCK0 + k, structure=EIGHT)
+                n_scipy += n
+                for c in range(1, n + 1):
+                    mine = np.unique(ids[m][comp == c])
+                    assert len(mine) == 1 and mine[0] > 0  # one blob, not split
+                    blob = blobs[mine[0] - 1]
+                    assert blob.colour == k and blob.pixels == (comp == c).sum()
+                    assert blob.area == pytest.approx(cal.ground_area[comp == c].sum())
+                    rows, cols = np.nonzero(comp == c)
+                    assert (blob.row, blob.col) == pytest.approx((rows.mean(), cols.mean()))
+            assert len(blobs) == n_scipy  # and none merged
+
+
+def test_near_robot_agrees_with_a_distance_transform(sensor: Sensor) -> None:
+    cal = sensor.calibration
+    rng = np.random.default_rng(5)
+    for _ in range(4):
+        labels = random_labels(rng, 2, cal.shape)
+        ids = blob_ids(labels, cal)
+        for m, p in enumerate(sensor.percepts(labels)):
+            dist = ndimage.distance_transform_edt(labels[m] != ROBOT)
+            for k, blob in enumerate(p.blobs, start=1):
+                near = dist[ids[m] == k].min() <= cal.robot_filter_px
+                assert blob.near_robot == near
+
+
+def test_counts_agree_with_numpy(sensor: Sensor) -> None:
+    cal = sensor.calibration
+    labels = random_labels(np.random.default_rng(2), 3, cal.shape)
+    for m, p in enumerate(sensor.percepts(labels)):
+        lab = labels[m].ravel()
+        for k in range(3):
+            assert p.bz[k] == pytest.approx((lab[cal.bz_index] == PUCK0 + k).mean())
+        assert p.wall_left == (lab[cal.wall_left] == WALL).sum()
+        assert p.wall_right == (lab[cal.wall_right] == WALL).sum()
+        assert p.robot_left == (lab[cal.robot_left] == ROBOT).sum()
+        assert p.robot_right == (lab[cal.robot_right] == ROBOT).sum()
+        assert p.robot_fraction == pytest.approx((lab == ROBOT).sum() / (lab != MASKED).sum())
+        grip = lab[cal.gripper_centre]
+        best = max(range(3), key=lambda k: (grip == PUCK0 + k).sum())
+        expect = best if 2 * (grip == PUCK0 + best).sum() > len(grip) else None
+        assert p.carrying == expect
+
+
+def test_renderer_spans_give_the_same_percepts_as_a_full_scan() -> None:
+    sim = Simulation(Config.paper().with_overrides({"robots.count": 5,
+                                                    "controller.name": "wander"}), seed=4)
+    sim.step(30)
+    sensor = Sensor(sim.config)
+    fast = sensor.sense(sim.state())
+    slow = sensor.percepts(sensor.labels.copy())
+    for a, b in zip(fast, slow, strict=True):
+        assert np.array_equal(a.bz, b.bz) and a.blobs == b.blobs
+        assert (a.robot_fraction, a.carrying, a.wall_left, a.robot_right) == (
+            b.robot_fraction, b.carrying, b.wall_left, b.robot_right)
+
+
+def test_simulation_percepts_and_carrying() -> None:
+    front = 6.25
+    cfg = Config.from_dict({"robots": {"count": 2}, "controller": {"name": "wander"},
+                            "layout": {"pucks": [[front + 3.3, 0.0, "green"], [30, 0, "red"]],
+                                       "robots": [[0, 0, 0], [-40, 30, 90]]}})
+    sim = Simulation(cfg, seed=1)
+    percepts = sim.percepts()
+    assert all(isinstance(p, Percept) for p in percepts) and len(percepts) == 2
+    assert sim.carrying() == sim.carrying_truth() == [1, None]
+    assert sim.sensor.labels.shape == (2, 120, 160)
+
+
+def test_blob_bearing_and_distance(sensor: Sensor) -> None:
+    st = WorldState(0, np.array([[30.0, 12.0]]), np.array([0]), np.zeros((1, 2)), np.zeros(1),
+                    ("red", "green", "pink"))
+    blob = sensor.sense(st)[0].blobs[0]
+    assert blob.bearing == pytest.approx(np.arctan2(12, 30), abs=0.05)  # left is positive
+    assert blob.distance == pytest.approx(np.hypot(30 - 6.25, 12), rel=0.15)
