@@ -128,11 +128,20 @@ class Sensor:
         return ids
 
 
+_new = object.__new__
+_set = object.__setattr__
+
+
 def _blob(rec: list[float]) -> Blob:
-    return Blob(colour=int(rec[ms.B_COLOUR]), pixels=int(rec[ms.B_PIXELS]), area=rec[ms.B_AREA],
-                row=rec[ms.B_ROW], col=rec[ms.B_COL], bearing=rec[ms.B_BEARING],
-                distance=rec[ms.B_DIST], near_robot=rec[ms.B_NEAR] != 0.0,
-                touches_gripper=rec[ms.B_GRIP] != 0.0)
+    """A ``Blob`` from a kernel row. Fills the frozen dataclass's ``__dict__`` in one step
+    (a third of the cost of its generated ``__init__``; a frame has dozens of blobs)."""
+    b = _new(Blob)
+    _set(b, "__dict__", {
+        "colour": int(rec[ms.B_COLOUR]), "pixels": int(rec[ms.B_PIXELS]),
+        "area": rec[ms.B_AREA], "row": rec[ms.B_ROW], "col": rec[ms.B_COL],
+        "bearing": rec[ms.B_BEARING], "distance": rec[ms.B_DIST],
+        "near_robot": rec[ms.B_NEAR] != 0.0, "touches_gripper": rec[ms.B_GRIP] != 0.0})
+    return b
 
 
 def percept_dict(p: Percept, colours: tuple[str, ...] | list[str]) -> dict[str, object]:

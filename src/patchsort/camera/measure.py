@@ -40,6 +40,22 @@ def _find(parent: np.ndarray, a: int) -> int:
     return root
 
 
+@nb.njit(cache=True, nogil=True, inline="always")
+def _union(parent: np.ndarray, cur: int, other: int) -> int:
+    """Join the component ``other`` to ``cur`` (0: none yet); the smaller root wins."""
+    rb = _find(parent, other)
+    if cur == 0:
+        return rb
+    ra = _find(parent, cur)
+    if ra == rb:
+        return ra
+    if ra < rb:
+        parent[rb] = ra
+        return ra
+    parent[ra] = rb
+    return rb
+
+
 @nb.njit(cache=True, nogil=True)
 def _count(lab: np.ndarray, idx: np.ndarray, value: int) -> int:
     n = 0
@@ -121,20 +137,15 @@ def measure_frames(labels: np.ndarray, h: int, w: int, n_col: int, bz_index: np.
                 if v < PUCK0:
                     continue
                 cur = 0
-                for q_ok, q in ((j > 0, p - 1), (i > 0 and j > 0, p - w - 1), (i > 0, p - w),
-                                (i > 0 and j < w - 1, p - w + 1)):
-                    if q_ok and lab[q] == v:
-                        other = ids[q]
-                        if cur == 0:
-                            cur = _find(parent, other)
-                        else:
-                            ra, rb = _find(parent, cur), _find(parent, other)
-                            if ra != rb:
-                                if ra < rb:
-                                    parent[rb] = ra
-                                else:
-                                    parent[ra] = rb
-                                cur = min(ra, rb)
+                if j > 0 and lab[p - 1] == v:
+                    cur = _union(parent, cur, ids[p - 1])
+                if i > 0:
+                    if j > 0 and lab[p - w - 1] == v:
+                        cur = _union(parent, cur, ids[p - w - 1])
+                    if lab[p - w] == v:
+                        cur = _union(parent, cur, ids[p - w])
+                    if j < w - 1 and lab[p - w + 1] == v:
+                        cur = _union(parent, cur, ids[p - w + 1])
                 if cur == 0:
                     n_prov += 1
                     parent[n_prov] = n_prov
@@ -157,22 +168,23 @@ def measure_frames(labels: np.ndarray, h: int, w: int, n_col: int, bz_index: np.
                 b = n_blob
                 final[root] = b
                 n_blob += 1
-                rec = blobs[first + b]
-                rec[:] = 0.0
-                rec[B_COLOUR] = lab[p] - PUCK0
-            rec = blobs[first + b]
+                for f in range(N_BLOB):
+                    blobs[first + b, f] = 0.0
+                blobs[first + b, B_COLOUR] = lab[p] - PUCK0
+            k_b = first + b
             i, j = p // w, p % w
-            rec[B_PIXELS] += 1.0
-            rec[B_AREA] += area[p]
-            rec[B_GX] += area[p] * ground[p, 0]
-            rec[B_GY] += area[p] * ground[p, 1]
-            rec[B_ROW] += i
-            rec[B_COL] += j
+            blobs[k_b, B_PIXELS] += 1.0
+            a_p = area[p]
+            blobs[k_b, B_AREA] += a_p
+            blobs[k_b, B_GX] += a_p * ground[p, 0]
+            blobs[k_b, B_GY] += a_p * ground[p, 1]
+            blobs[k_b, B_ROW] += i
+            blobs[k_b, B_COL] += j
             if grip_rows[i]:
-                rec[B_GRIP] = 1.0
+                blobs[k_b, B_GRIP] = 1.0
             if write_ids:
                 ids_out[m, p] = b + 1
-            if n_robot == 0 or rec[B_NEAR] != 0.0 or not _on_edge(lab, p, i, j, h, w):
+            if n_robot == 0 or blobs[k_b, B_NEAR] != 0.0 or not _on_edge(lab, p, i, j, h, w):
                 continue
             for di in range(-ri, ri + 1):
                 ii = i + di
@@ -181,9 +193,9 @@ def measure_frames(labels: np.ndarray, h: int, w: int, n_col: int, bz_index: np.
                 for r in range(runs_n[ii]):
                     dc = max(0, runs_a[ii, r] - j, j - runs_b[ii, r])
                     if dc * dc + di * di <= r2:
-                        rec[B_NEAR] = 1.0
+                        blobs[k_b, B_NEAR] = 1.0
                         break
-                if rec[B_NEAR] != 0.0:
+                if blobs[k_b, B_NEAR] != 0.0:
                     break
         for b in range(n_blob):
             _finish_blob(blobs[first + b], w, ground, has_ground, cam_x)
