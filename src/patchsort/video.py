@@ -19,6 +19,8 @@ from __future__ import annotations
 
 import functools
 import math
+import queue
+import threading
 from collections.abc import Sequence
 from dataclasses import dataclass
 from pathlib import Path
@@ -366,6 +368,43 @@ class PngFrames:
         pass
 
 
+class Threaded:
+    """Feeds a sink from a background thread, so encoding and writing (which release the
+    GIL) overlap the simulation. At most ``depth`` frames wait; errors surface on the next
+    ``append`` or on ``close``."""
+
+    def __init__(self, sink: FrameSink, depth: int = 4) -> None:
+        self.sink = sink
+        self._queue: queue.Queue[np.ndarray | None] = queue.Queue(maxsize=depth)
+        self._error: BaseException | None = None
+        self._thread = threading.Thread(target=self._work, name="frame-writer", daemon=True)
+        self._thread.start()
+
+    def _work(self) -> None:
+        while (rgb := self._queue.get()) is not None:
+            if self._error is None:
+                try:
+                    self.sink.append(rgb)
+                except BaseException as err:  # handed to the caller's thread
+                    self._error = err
+
+    def _raise(self) -> None:
+        if self._error is not None:
+            err, self._error = self._error, None
+            raise err
+
+    def append(self, rgb: np.ndarray) -> None:
+        self._raise()
+        self._queue.put(rgb)
+
+    def close(self) -> None:
+        if self._thread.is_alive():
+            self._queue.put(None)
+            self._thread.join()
+        self.sink.close()
+        self._raise()
+
+
 def open_video(path: str | Path, fps: float = 30.0) -> FrameSink:
     """A writer chosen by the file's suffix: ``.gif`` or an ffmpeg container (``.mp4``)."""
     p = Path(path)
@@ -378,7 +417,7 @@ def open_video(path: str | Path, fps: float = 30.0) -> FrameSink:
     if p.is_dir():
         raise OutputError(f"--video: {p} is a folder; give a file name such as out.mp4")
     p.parent.mkdir(parents=True, exist_ok=True)
-    return GifWriter(p, fps) if suffix == ".gif" else FfmpegWriter(p, fps)
+    return GifWriter(p, fps) if suffix == ".gif" else Threaded(FfmpegWriter(p, fps))
 
 
 # ---- recording a running simulation ---------------------------------------------

@@ -10,7 +10,15 @@ import pytest
 from patchsort import Config, Simulation
 from patchsort.cli import main
 from patchsort.outputs import OutputError
-from patchsort.video import GifWriter, PngFrames, Recorder, ViewOptions, compose_frame, open_video
+from patchsort.video import (
+    GifWriter,
+    PngFrames,
+    Recorder,
+    Threaded,
+    ViewOptions,
+    compose_frame,
+    open_video,
+)
 
 iio = pytest.importorskip("imageio.v3")
 RUN = ["run", "--controller", "wander", "--robots", "3", "--seed", "2", "--quiet"]
@@ -90,3 +98,29 @@ def test_open_video_refuses_a_folder(tmp_path: Path) -> None:
     (tmp_path / "d.mp4").mkdir()
     with pytest.raises(OutputError, match="folder"):
         open_video(tmp_path / "d.mp4", 30)
+
+
+def test_threaded_writer_keeps_order_and_hands_errors_back() -> None:
+    class Sink:
+        def __init__(self) -> None:
+            self.seen: list[int] = []
+            self.closed = False
+
+        def append(self, rgb: np.ndarray) -> None:
+            if int(rgb[0, 0, 0]) == 99:
+                raise OSError("disk full")
+            self.seen.append(int(rgb[0, 0, 0]))
+
+        def close(self) -> None:
+            self.closed = True
+
+    good = Sink()
+    t = Threaded(good, depth=2)
+    for i in range(10):
+        t.append(np.full((2, 2, 3), i, dtype=np.uint8))
+    t.close()
+    assert good.seen == list(range(10)) and good.closed
+    bad = Threaded(Sink())
+    bad.append(np.full((2, 2, 3), 99, dtype=np.uint8))
+    with pytest.raises(OSError, match="disk full"):
+        bad.close()
