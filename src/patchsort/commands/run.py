@@ -80,7 +80,7 @@ def make_recorder(args: argparse.Namespace, sim: Simulation) -> Recorder | None:
     anything is written; ``start`` it to record."""
     if not (getattr(args, "video", None) or getattr(args, "frames", None)):
         return None
-    from patchsort.video import PngFrames, Recorder, ViewOptions, open_video
+    from patchsort.video import PngFrames, Recorder, Threaded, ViewOptions, open_video
 
     if args.every < 1:
         raise OutputError(f"--every: must be >= 1, got {args.every}")
@@ -94,7 +94,7 @@ def make_recorder(args: argparse.Namespace, sim: Simulation) -> Recorder | None:
     if args.video:
         sinks.append(open_video(args.video, args.fps))
     if args.frames:
-        sinks.append(PngFrames(Path(args.frames), args.force))
+        sinks.append(Threaded(PngFrames(Path(args.frames), args.force)))
     magnify = max(1, round(args.video_scale))
     return Recorder(sinks, args.every, args.video_robot,
                     ViewOptions(scale=args.video_scale, magnify=magnify))
