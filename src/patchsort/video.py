@@ -43,6 +43,7 @@ from patchsort.metrics import sorting_metrics
 from patchsort.outputs import OutputError, prepare_out_dir
 from patchsort.simulation import Simulation, camera_available
 from patchsort.world.bodies import RobotGeometry
+from patchsort.world.state import WorldState
 
 STATUS_RGB = (230, 230, 230)
 VIDEO_SUFFIXES = (".mp4", ".mkv", ".mov", ".avi", ".webm")
@@ -114,23 +115,28 @@ class Frame:
 
 
 def render_frame(sim: Simulation, selected: int = 0, options: ViewOptions | None = None,
-                 *, steps_per_second: float | None = None, note: str = "") -> Frame:
+                 *, sight: LastSight | None = None, steps_per_second: float | None = None,
+                 note: str = "") -> Frame:
     """The view of ``sim`` now: table, the camera panel of robot ``selected``, status line.
 
     Args:
-        sim: the simulation to draw (its camera is rendered if no percept is cached yet;
-            the next step reuses that render, so drawing never changes the trial).
+        sim: the simulation to draw. Drawing never changes the trial: a camera render it
+            needs is the one the next step would make, and that step reuses it.
         selected: index of the robot whose camera is shown and outlined.
         options: sizes and what to show.
+        sight: an observer attached to ``sim``; with it the camera panel shows the frame
+            the robots decided on in the last step, and the seek targets are placed from
+            the poses they had then (without it: the current view and poses).
         steps_per_second: shown in the status line when given.
         note: extra text at the end of the status line (e.g. "paused").
     """
     opt = options or ViewOptions()
     state = sim.state()
-    targets = seek_targets(sim) if opt.overlays else None
+    sensed = None if sight is None else sight.sensed_state(sim)
+    targets = seek_targets(sim, sensed) if opt.overlays else None
     table = draw_world(state, sim.config, scale=opt.scale, behaviours=sim.behaviours(),
                        targets=targets, selected=selected)
-    panel = camera_panel(sim, selected, opt) if opt.camera else None
+    panel = camera_panel(sim, selected, opt, sensed is not None) if opt.camera else None
     view = TableView(sim.config, opt.scale)
     layout = frame_layout(view, None if panel is None else panel.shape, opt)
     rgb = _canvas(layout.size, BACKGROUND_RGB)
@@ -217,26 +223,76 @@ def status_text(sim: Simulation, selected: int, steps_per_second: float | None =
 
 
 # ---- seek targets on the table ------------------------------------------------
-def seek_targets(sim: Simulation) -> list[tuple[float, float] | None]:
+class LastSight:
+    """An observer remembering the world state the robots sensed for their latest decision.
+
+    In a step, each robot senses the state left by the previous step and chooses its
+    colour-seek target in that camera frame; one step later the robot has moved and turned
+    (up to 0.3 rad, some 15 camera pixels). Drawing the target from the sensed state keeps
+    it on the blob and the puck it was chosen from. The state is kept only before steps
+    that end on a multiple of ``every`` (the steps a recording draws); the simulation
+    needs that snapshot for its own sensing anyway.
+    """
+
+    def __init__(self, every: int = 1) -> None:
+        self.every = every
+        self._pending: WorldState | None = None  # the state the next step will sense
+        self._sensed: WorldState | None = None  # the state the last step sensed
+
+    def attach(self, sim: Simulation) -> LastSight:
+        """Watch ``sim`` from now on (returns self)."""
+        self._pending = sim.state() if self.every == 1 else None
+        self._sensed = None
+        sim.observers.append(self)
+        return self
+
+    def __call__(self, sim: Simulation) -> None:
+        k = sim.steps_done
+        if self._pending is not None and self._pending.step == k - 1:
+            self._sensed = self._pending
+        if (k + 1) % self.every == 0:
+            self._pending = sim.state()
+
+    def sensed_state(self, sim: Simulation) -> WorldState | None:
+        """The state ``sim``'s robots sensed in the last step (None if not kept)."""
+        st = self._sensed
+        return st if st is not None and st.step == sim.steps_done - 1 else None
+
+
+def seek_targets(sim: Simulation, sensed: WorldState | None = None
+                 ) -> list[tuple[float, float] | None]:
     """Per robot, the table point of its colour-seek target (None when it has none).
 
-    A target ``Blob`` gives bearing and distance of its ground point from the camera,
-    which sits on the robot's centre line at the hull's front face.
+    Args:
+        sim: the simulation.
+        sensed: the state the targets were seen in (``LastSight``); default: now.
     """
-    geom = RobotGeometry.from_config(sim.config)
-    state = sim.state()
+    front = RobotGeometry.from_config(sim.config).front
+    state = sim.state() if sensed is None else sensed
     out: list[tuple[float, float] | None] = []
     for i, c in enumerate(sim.controllers):
         blob = getattr(c, "target", None)
-        if blob is None:
+        if blob is None or not (math.isfinite(blob.bearing) and math.isfinite(blob.distance)):
             out.append(None)
             continue
-        u = geom.front + blob.distance * math.cos(blob.bearing)
-        v = blob.distance * math.sin(blob.bearing)
+        u, v = blob_ground_point(blob.bearing, blob.distance, front)
         x, y = (float(a) for a in state.robot_xy[i])
         h = float(state.robot_heading[i])
         out.append((x + math.cos(h) * u - math.sin(h) * v, y + math.sin(h) * u + math.cos(h) * v))
     return out
+
+
+def blob_ground_point(bearing: float, distance: float, camera_x: float) -> tuple[float, float]:
+    """A blob's ground point (x, y) in the robot frame (origin at the body centre).
+
+    Vision reports ``bearing = atan2(y, x)`` in the robot frame and ``distance`` from the
+    camera at ``(camera_x, 0)``; the point is the ray's intersection with that circle
+    ahead: r^2 - 2 r c cos(b) + c^2 - d^2 = 0.
+    """
+    c = camera_x
+    cb, sb = math.cos(bearing), math.sin(bearing)
+    r = c * cb + math.sqrt(max(0.0, distance * distance - (c * sb) ** 2))
+    return (r * cb, r * sb)
 
 
 # ---- the camera panel ---------------------------------------------------------
@@ -258,14 +314,22 @@ def labels_rgb(labels: np.ndarray, colours: Sequence[str], magnify: int = 1) -> 
     return rgb
 
 
-def camera_panel(sim: Simulation, selected: int, opt: ViewOptions) -> np.ndarray:
-    """The selected robot's camera view, as the paper's figures draw it."""
+def camera_panel(sim: Simulation, selected: int, opt: ViewOptions,
+                 last_decision: bool = False) -> np.ndarray:
+    """The selected robot's camera view, as the paper's figures draw it.
+
+    Args:
+        sim: the simulation.
+        selected: the robot.
+        opt: magnification and overlays.
+        last_decision: show the frame the robot decided on in the last step (the label
+            images the step rendered) instead of rendering the current state.
+    """
     cam = sim.config.camera
     if not camera_available() or not 0 <= selected < len(sim.controllers):
         return _placeholder(cam.width * opt.magnify, cam.height * opt.magnify,
                             "no camera view (patchsort.vision not installed)")
-    percepts = sim.percepts()
-    labels = np.asarray(sim.sensor.labels[selected])
+    labels, percept = _view_of(sim, selected, last_decision)
     if not opt.overlays:
         return labels_rgb(labels, sim.state().colours, opt.magnify)
     try:
@@ -275,8 +339,19 @@ def camera_panel(sim: Simulation, selected: int, opt: ViewOptions) -> np.ndarray
             raise
         return labels_rgb(labels, sim.state().colours, opt.magnify)
     target = getattr(sim.controllers[selected], "target", None)
-    return np.asarray(draw_camera(labels, sim.sensor.calibration, percepts[selected],
+    return np.asarray(draw_camera(labels, sim.sensor.calibration, percept,
                                   magnify=opt.magnify, target=target), dtype=np.uint8)
+
+
+def _view_of(sim: Simulation, selected: int, last_decision: bool) -> tuple[np.ndarray, Any]:
+    """Label image and percept of one robot: of the last step's render when asked and there
+    is one (controllers that read percepts render every step), else of the state now."""
+    rendered = any(getattr(c, "needs_percept", False) for c in sim.controllers)
+    if last_decision and rendered and len(sim.sensor.labels) == len(sim.controllers):
+        labels = np.array(sim.sensor.labels[selected])
+        return labels, sim.sensor.percepts(labels[None])[0]
+    percept = sim.percepts()[selected]
+    return np.array(sim.sensor.labels[selected]), percept
 
 
 def _placeholder(width: int, height: int, text: str) -> np.ndarray:
@@ -436,11 +511,13 @@ class Recorder:
         self.every = every
         self.selected = selected
         self.options = options or ViewOptions()
+        self.sight = LastSight(every)
         self.frames = 0
 
     def start(self, sim: Simulation) -> None:
         """Record the current state and watch ``sim`` from now on."""
         self._record(sim)
+        self.sight.attach(sim)
         sim.observers.append(self)
 
     def __call__(self, sim: Simulation) -> None:
@@ -448,7 +525,7 @@ class Recorder:
             self._record(sim)
 
     def _record(self, sim: Simulation) -> None:
-        rgb = compose_frame(sim, self.selected, self.options)
+        rgb = compose_frame(sim, self.selected, self.options, sight=self.sight)
         for sink in self.sinks:
             sink.append(rgb)
         self.frames += 1

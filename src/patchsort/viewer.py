@@ -25,7 +25,7 @@ import numpy as np
 
 from patchsort.config import Config
 from patchsort.simulation import Simulation
-from patchsort.video import Frame, ViewOptions, render_frame
+from patchsort.video import Frame, LastSight, ViewOptions, render_frame
 
 #: steps per frame that ``+`` and ``-`` move between
 SPEEDS = (1, 2, 5, 10, 20, 50, 100, 200, 500, 1000)
@@ -97,6 +97,7 @@ class Viewer:
         self.fps = fps
         self.screenshots = Path(screenshots)
         self.sim = Simulation(config, seed)
+        self.sight = LastSight().attach(self.sim)
         self.selected = 0
         self.paused = False
         self.speed = _nearest_speed(steps_per_frame)
@@ -221,6 +222,7 @@ class Viewer:
     def restart(self) -> None:
         """A new trial with the next seed, same config."""
         self.sim = Simulation(self.config, self.sim.seed + 1)
+        self.sight = LastSight().attach(self.sim)
         self.selected = min(self.selected, self.config.robots.count - 1)
         self._rate = _Rate()
         self._show(f"restarted with seed {self.sim.seed}")
@@ -248,7 +250,7 @@ class Viewer:
             notes.insert(0, "PAUSED")
         if self.note and time.monotonic() < self._note_until:
             notes.append(self.note)
-        self._frame = render_frame(self.sim, self.selected, self.options,
+        self._frame = render_frame(self.sim, self.selected, self.options, sight=self.sight,
                                    steps_per_second=self._rate.value(), note="   ".join(notes))
         return self._frame
 

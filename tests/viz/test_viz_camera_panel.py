@@ -9,7 +9,7 @@ from patchsort import Config, Simulation
 from patchsort.camera import labels as lab
 from patchsort.draw.palette import FLOOR_RGB, MASKED_RGB, ROBOT_RGB, WALL_RGB, puck_rgb
 from patchsort.simulation import camera_available
-from patchsort.video import ViewOptions, render_frame
+from patchsort.video import LastSight, ViewOptions, render_frame
 
 pytestmark = pytest.mark.skipif(not camera_available(), reason="the camera is not built yet")
 SEEKER = Config.paper().with_overrides({"controller.name": "seeker", "robots.count": 3})
@@ -57,6 +57,20 @@ def test_panel_shows_the_current_state(sim: Simulation) -> None:
     assert len(np.unique(labels)) >= 3  # a real view: floor, wall or pucks, masked corners
 
 
+def test_with_last_sight_the_panel_is_the_frame_the_robot_decided_on() -> None:
+    s = Simulation(SEEKER, seed=8)
+    sight = LastSight().attach(s)
+    s.step(25)
+    frame = render_frame(s, 1, ViewOptions(scale=2, magnify=2, overlays=False), sight=sight)
+    assert frame.layout.camera_origin is not None
+    x, y = frame.layout.camera_origin
+    w, h = frame.layout.camera_size
+    sensed = sight.sensed_state(s)
+    assert sensed is not None and sensed.step == 24
+    seen = s.sensor.render(sensed)[1].copy()
+    assert np.array_equal(frame.rgb[y:y + h, x:x + w], scaled_up(seen, sensed.colours, 2))
+
+
 def test_panel_with_overlays_matches_the_label_image_away_from_them(sim: Simulation) -> None:
     m = 4
     panel, labels = _panel(sim, 0, ViewOptions(scale=2, magnify=m))
@@ -69,10 +83,13 @@ def test_panel_with_overlays_matches_the_label_image_away_from_them(sim: Simulat
 
 
 def test_drawing_with_the_camera_does_not_change_the_trial() -> None:
-    a, b = Simulation(SEEKER, seed=5), Simulation(SEEKER, seed=5)
+    a, b, c = (Simulation(SEEKER, seed=5) for _ in range(3))
+    sight = LastSight().attach(c)
     for _ in range(4):
-        a.step(3)
-        b.step(3)
+        for s in (a, b, c):
+            s.step(3)
         render_frame(b, 1, ViewOptions(scale=1, magnify=1))
+        render_frame(c, 1, ViewOptions(scale=1, magnify=1), sight=sight)
+    assert np.array_equal(a.state().robot_xy, c.state().robot_xy)
     assert np.array_equal(a.state().robot_xy, b.state().robot_xy)
     assert a.behaviours() == b.behaviours()

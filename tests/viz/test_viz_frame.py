@@ -10,7 +10,7 @@ import pytest
 from patchsort import Config, Simulation
 from patchsort.draw.palette import BEHAVIOUR_RGB, ROBOT_RGB, puck_rgb
 from patchsort.percept import Blob
-from patchsort.video import ViewOptions, render_frame, seek_targets, status_text
+from patchsort.video import LastSight, ViewOptions, render_frame, seek_targets, status_text
 from patchsort.world.bodies import RobotGeometry
 
 WANDER = Config.paper().with_overrides({"controller.name": "wander", "robots.count": 3})
@@ -92,26 +92,58 @@ def test_status_line_reports_simulated_time_and_completion(sim: Simulation) -> N
     assert (strip == (230, 230, 230)).all(axis=-1).any()  # some text was drawn
 
 
-def test_seek_target_lies_at_bearing_and_distance_from_the_camera() -> None:
+@pytest.mark.parametrize("bearing, distance", [(0.0, 30.0), (math.pi / 2, 20.0),
+                                               (-0.6, 45.0)])
+def test_seek_target_lies_at_the_blobs_bearing_and_camera_distance(bearing: float,
+                                                                   distance: float) -> None:
+    """Vision's convention: bearing atan2(y, x) in the robot frame (origin at the body
+    centre), distance from the camera on the front face."""
     s = Simulation(WANDER, seed=3)
     st = s.state()
     front = RobotGeometry.from_config(WANDER).front
-    blob = Blob(colour=0, pixels=10, area=5.0, row=70.0, col=80.0, bearing=math.pi / 2,
-                distance=20.0, near_robot=False, touches_gripper=False)
+    blob = Blob(colour=0, pixels=10, area=5.0, row=70.0, col=80.0, bearing=bearing,
+                distance=distance, near_robot=False, touches_gripper=False)
     s.controllers[1].target = blob  # type: ignore[attr-defined]
     targets = seek_targets(s)
-    assert targets[0] is None and targets[2] is None
+    assert targets[0] is None and targets[2] is None and targets[1] is not None
     x, y = st.robot_xy[1]
     h = st.robot_heading[1]
-    expected = (x + math.cos(h) * front - math.sin(h) * 20.0,
-                y + math.sin(h) * front + math.cos(h) * 20.0)
-    assert np.allclose(targets[1], expected)
+    dx, dy = targets[1][0] - x, targets[1][1] - y
+    u, v = math.cos(h) * dx + math.sin(h) * dy, -math.sin(h) * dx + math.cos(h) * dy
+    assert math.atan2(v, u) == pytest.approx(bearing)
+    assert math.hypot(u - front, v) == pytest.approx(distance)
     # and the frame marks it (target ring colour near that point)
     frame = render_frame(s, options=ViewOptions(camera=False))
-    col, row = frame.layout.table_px(*expected)
+    col, row = frame.layout.table_px(*targets[1])
     r = int(WANDER.pucks.radius * 4 * 1.4)
     ring = frame.rgb[int(row) - r - 2:int(row) + r + 3, int(col) - r - 2:int(col) + r + 3]
     assert (ring == (0, 170, 170)).all(axis=-1).any()
+
+
+def test_seek_target_lands_on_a_puck_of_its_colour_when_placed_from_the_sensed_pose(
+        ) -> None:
+    """On a real SEEKER trial, placing the target from the pose the robot had when it saw
+    it (``LastSight``) puts it near a puck of the blob's colour, nearer than the pose now."""
+    pytest.importorskip("patchsort.vision")
+    s = Simulation(Config.paper().with_overrides({"robots.count": 3}), seed=3)
+    sight = LastSight().attach(s)
+    sensed_err, now_err = [], []
+    for _ in range(200):
+        s.step(1)
+        st = s.state()
+        sensed = sight.sensed_state(s)
+        assert sensed is not None and sensed.step == st.step - 1
+        for c, t, t_now in zip(s.controllers, seek_targets(s, sensed), seek_targets(s),
+                               strict=True):
+            if t is None or c.target.near_robot:  # type: ignore[attr-defined]
+                continue
+            same = st.puck_xy[st.puck_colour == c.target.colour]  # type: ignore[attr-defined]
+            sensed_err.append(np.hypot(*(same - np.array(t)).T).min())
+            now_err.append(np.hypot(*(same - np.array(t_now)).T).min())
+    d = WANDER.pucks.diameter
+    assert len(sensed_err) > 50
+    assert max(sensed_err) < 2 * d and np.median(sensed_err) < d / 2
+    assert np.mean(sensed_err) < np.mean(now_err)
 
 
 def test_drawing_does_not_change_the_trial() -> None:
