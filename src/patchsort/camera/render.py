@@ -302,11 +302,19 @@ def render_frames(out: np.ndarray, obs_pose: np.ndarray, obs_self: np.ndarray,
             ly = -s * wx + c * wy
             i0, i1, j0, j1 = _image_box(lx, ly, 0.5 * ph - camh, prb, prm, coef, brute)
             lq = puck_lab[q]
+            # a ray meets the puck at a horizontal distance s in [d - r, d + r] and a height
+            # z in [0, ph], so its ground point lies at s * camh / (camh - z) from the camera
+            d = math.sqrt(lx * lx + ly * ly)
+            g_lo = d - pr
+            g_hi = (d + pr) * camh / (camh - ph) if camh > ph else np.inf
+            if brute:
+                g_lo, g_hi = -np.inf, np.inf
             for i in range(i0, i1):
                 row = i * w
                 for j in range(j0, j1):
                     p = row + j
-                    if kind[p] == KIND_MASKED:
+                    g = grho[p]
+                    if kind[p] == KIND_MASKED or g < g_lo or (g > g_hi and g_hi < np.inf):
                         continue
                     t = _hit_cylinder(ray[p, 0], ray[p, 1], ray[p, 2], lx, ly, -camh,
                                       ph - camh, pr)
