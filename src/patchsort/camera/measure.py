@@ -25,7 +25,8 @@ N_FIXED = 8
 # columns of the blob table
 B_COLOUR, B_PIXELS, B_AREA, B_ROW, B_COL, B_NEAR, B_GRIP, B_BEARING, B_DIST = range(9)
 B_GX, B_GY = 9, 10  # area-weighted ground point sums (the fallback centre)
-N_BLOB = 11
+B_RMIN, B_RMAX, B_CMIN, B_CMAX = 11, 12, 13, 14  # bounding box
+N_BLOB = 15
 
 
 @nb.njit(cache=True, nogil=True, inline="always")
@@ -91,8 +92,6 @@ def measure_frames(labels: np.ndarray, h: int, w: int, n_col: int, bz_index: np.
     runs_b = np.empty((h, w // 2 + 1), dtype=np.int32)
     runs_n = np.zeros(h, dtype=np.int32)
     nb_total = 0
-    ri = int(math.floor(radius_px))
-    r2 = radius_px * radius_px
     for m in range(labels.shape[0]):
         lab = labels[m]
         row = counts[m]
@@ -171,6 +170,8 @@ def measure_frames(labels: np.ndarray, h: int, w: int, n_col: int, bz_index: np.
                 for f in range(N_BLOB):
                     blobs[first + b, f] = 0.0
                 blobs[first + b, B_COLOUR] = lab[p] - PUCK0
+                blobs[first + b, B_RMIN] = h
+                blobs[first + b, B_CMIN] = w
             k_b = first + b
             i, j = p // w, p % w
             blobs[k_b, B_PIXELS] += 1.0
@@ -184,24 +185,63 @@ def measure_frames(labels: np.ndarray, h: int, w: int, n_col: int, bz_index: np.
                 blobs[k_b, B_GRIP] = 1.0
             if write_ids:
                 ids_out[m, p] = b + 1
-            if n_robot == 0 or blobs[k_b, B_NEAR] != 0.0 or not _on_edge(lab, p, i, j, h, w):
-                continue
-            for di in range(-ri, ri + 1):
-                ii = i + di
-                if ii < 0 or ii >= h:
-                    continue
-                for r in range(runs_n[ii]):
-                    dc = max(0, runs_a[ii, r] - j, j - runs_b[ii, r])
-                    if dc * dc + di * di <= r2:
-                        blobs[k_b, B_NEAR] = 1.0
-                        break
-                if blobs[k_b, B_NEAR] != 0.0:
-                    break
+            if i < blobs[k_b, B_RMIN]:
+                blobs[k_b, B_RMIN] = i
+            blobs[k_b, B_RMAX] = max(blobs[k_b, B_RMAX], i)
+            blobs[k_b, B_CMIN] = min(blobs[k_b, B_CMIN], j)
+            blobs[k_b, B_CMAX] = max(blobs[k_b, B_CMAX], j)
+        if n_robot > 0:
+            _near_robot(lab, pix, n_pix, ids, parent, final, blobs, first, n_blob, runs_a,
+                        runs_b, runs_n, h, w, radius_px)
         for b in range(n_blob):
             _finish_blob(blobs[first + b], w, ground, has_ground, cam_x)
         row[C_BLOBS] = n_blob
         row[C_FIRST_BLOB] = first
         nb_total += n_blob
+
+
+@nb.njit(cache=True, nogil=True)
+def _near_robot(lab: np.ndarray, pix: np.ndarray, n_pix: int, ids: np.ndarray,
+                parent: np.ndarray, final: np.ndarray, blobs: np.ndarray, first: int,
+                n_blob: int, runs_a: np.ndarray, runs_b: np.ndarray, runs_n: np.ndarray,
+                h: int, w: int, radius: float) -> None:
+    """Mark blobs with a pixel within ``radius`` of a ROBOT pixel. Only blobs whose box,
+    grown by the radius, meets a ROBOT run are examined, and of those only edge pixels."""
+    ri = int(math.floor(radius))
+    r2 = radius * radius
+    cand = np.zeros(n_blob, dtype=np.bool_)
+    any_cand = False
+    for b in range(n_blob):
+        rec = blobs[first + b]
+        c0, c1 = rec[B_CMIN] - ri, rec[B_CMAX] + ri
+        for ii in range(max(0, int(rec[B_RMIN]) - ri), min(h, int(rec[B_RMAX]) + ri + 1)):
+            for r in range(runs_n[ii]):
+                if runs_a[ii, r] <= c1 and runs_b[ii, r] >= c0:
+                    cand[b] = True
+            if cand[b]:
+                any_cand = True
+                break
+    if not any_cand:
+        return
+    for k in range(n_pix):
+        p = pix[k]
+        b = final[_find(parent, ids[p])]
+        if not cand[b] or blobs[first + b, B_NEAR] != 0.0:
+            continue
+        i, j = p // w, p % w
+        if not _on_edge(lab, p, i, j, h, w):
+            continue
+        for di in range(-ri, ri + 1):
+            ii = i + di
+            if ii < 0 or ii >= h:
+                continue
+            for r in range(runs_n[ii]):
+                dc = max(0, runs_a[ii, r] - j, j - runs_b[ii, r])
+                if dc * dc + di * di <= r2:
+                    blobs[first + b, B_NEAR] = 1.0
+                    break
+            if blobs[first + b, B_NEAR] != 0.0:
+                break
 
 
 @nb.njit(cache=True, nogil=True, inline="always")
