@@ -175,8 +175,10 @@ def run_tasks(tasks: list[Task], store: Store, *, workers: int = 1, client: Any 
         return 0
     where = "dask " + str(client.scheduler.address) if client is not None else (
         f"pool of {workers}" if workers > 1 else "serial")
-    store.log(f"{time.strftime('%Y-%m-%dT%H:%M:%S')} {socket.gethostname()} run "
-              f"{len(tasks)} trials on {where}")
+    from patchsort import __version__
+
+    store.log(f"{time.strftime('%Y-%m-%dT%H:%M:%S')} {socket.gethostname()} patchsort "
+              f"{__version__}: run {len(tasks)} trials on {where}")
     bar = Progress(len(tasks), progress)
     t0 = time.perf_counter()
 
