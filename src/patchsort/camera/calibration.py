@@ -121,7 +121,8 @@ class Calibration:
 _CACHE: dict[str, Calibration] = {}
 
 
-def _key(config: Config) -> str:
+def calibration_key(config: Config) -> str:
+    """What a calibration depends on: camera, robot, pucks, table and zone settings."""
     c = config.controller
     parts = [config.camera, config.robots, config.pucks, config.table, c.colour_back_up,
              c.steer_away, c.colour_seek]
@@ -130,7 +131,7 @@ def _key(config: Config) -> str:
 
 def calibration_for(config: Config) -> Calibration:
     """The calibration of ``config``'s camera (computed on first use, then cached)."""
-    key = _key(config)
+    key = calibration_key(config)
     if key not in _CACHE:
         if len(_CACHE) > 16:
             _CACHE.clear()

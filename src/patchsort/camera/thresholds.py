@@ -28,7 +28,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from patchsort.camera.calibration import Calibration, calibration_for
+from patchsort.camera.calibration import Calibration, calibration_for, calibration_key
 from patchsort.camera.render import cover_counts
 from patchsort.config import Config
 
@@ -55,15 +55,14 @@ class Thresholds:
     consistent: bool
 
 
-_CACHE: dict[int, Thresholds] = {}
+_CACHE: dict[str, Thresholds] = {}
 
 
 def derive_thresholds(config: Config) -> Thresholds:
     """Derive tau_match and tau_no_match from ``config``'s camera (cached)."""
-    calib = calibration_for(config)
-    key = id(calib)
+    key = calibration_key(config)
     if key not in _CACHE:
-        _CACHE[key] = _derive(calib, config.pucks.radius, config.pucks.height)
+        _CACHE[key] = _derive(calibration_for(config), config.pucks.radius, config.pucks.height)
     return _CACHE[key]
 
 
