@@ -83,6 +83,20 @@ def test_final_state_at_step_0_reports_a_puck_placed_in_the_scoop(tmp_path: Path
     assert sim.final_state()["robots"][0]["behaviour"] in {"colour_seek", "straight"}
 
 
+@pytest.mark.parametrize("name", ["seeker", "proximal"])
+def test_same_seed_same_trial(name: str) -> None:
+    cfg = Config.paper().with_overrides({"controller.name": name, "robots.count": 3})
+    runs = []
+    for _ in range(2):
+        sim = Simulation(cfg, seed=11)
+        trace = []
+        for _ in range(300):
+            sim.step()
+            trace.append(sim.behaviours())
+        runs.append((json.dumps(sim.final_state()), trace, sim.log))
+    assert runs[0] == runs[1]
+
+
 def _final_completion(args: tuple[str, int, int]) -> float:
     name, seed, steps = args
     cfg = Config.paper().with_overrides({"controller.name": name, "robots.count": 3})
@@ -93,7 +107,12 @@ def _final_completion(args: tuple[str, int, int]) -> float:
 
 @pytest.mark.slow
 def test_seeker_beats_proximal() -> None:
-    """3 robots, 5 seeds, 20,000 steps: SEEKER's mean completion is higher."""
+    """3 robots, 5 seeds, 20,000 steps: SEEKER's mean completion is higher.
+
+    Recorded with the camera-derived thresholds (tau_match 0.292): SEEKER 36.7 %
+    [50.0, 26.7, 30.0, 36.7, 40.0], PROXIMAL 30.7 % [40.0, 30.0, 33.3, 26.7, 23.3]
+    (``python -m pytest tests/control -m slow -s``, about 5 minutes on 2 cores).
+    """
     seeds, steps = range(5), 20000
     jobs = [(name, s, steps) for name in ("seeker", "proximal") for s in seeds]
     with ProcessPoolExecutor(max_workers=2) as pool:
