@@ -317,14 +317,16 @@ def report_markdown(spec: ExperimentSpec, cell_list: list[Cell], names: Sequence
             f"never reached {LEVEL:.0f} % counts as reaching it one log interval after the end.",
             "", "## Results per cell", "",
             "| " + " | ".join(names) + " | trials | end (mean ± std) | end min | end max | "
-            "half-time (mean ± std) | time to 40 % (mean ± std) | reached 40 % | reached 100 % |",
-            "|" + "---|" * (len(names) + 8)]
+            "end 95 % CI | half-time (mean ± std) | time to 40 % (mean ± std) | reached 40 % | "
+            "reached 100 % |",
+            "|" + "---|" * (len(names) + 9)]
     for c in cell_list:
         row = cell_row(c)
         v = dict(zip(SUMMARY_STATS, row, strict=True))
         out.append("| " + " | ".join(value_text(g) for g in c.group)
                    + f" | {int(v['trials'])} | {_pm(v['final_mean'], v['final_std'])} | "
                    f"{_num(v['final_min'])} | {_num(v['final_max'])} | "
+                   f"[{_num(v['final_ci_low'])}, {_num(v['final_ci_high'])}] | "
                    f"{_pm(v['half_mean'], v['half_std'])} | "
                    f"{_pm(v['t40_mean'], v['t40_std'], 0)} | {int(v['t40_reached'])} | "
                    f"{int(v['reached_100'])} |")

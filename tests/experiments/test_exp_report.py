@@ -121,6 +121,10 @@ def test_figures_plot_the_summary(tmp_path: Path) -> None:
         for key, column in (("mean", "t40_mean"), ("std", "t40_std"), ("max", "t40_max"),
                             ("reached", "t40_reached")):
             assert _same(data["fig7b"][ctrl][key], col[column]), key
+        for low, mean, high in zip(col["final_ci_low"], col["final_mean"], col["final_ci_high"],
+                                   strict=True):  # 5 trials, final + seed: std = sqrt(2.5)
+            assert math.isclose(high - mean, mean - low)
+            assert math.isclose(high - mean, 2.776445105 * math.sqrt(2.5 / 5), rel_tol=1e-8)
         ends = [data["completion"][ctrl][r]["mean"][-1] for r in (2, 3, 4, 5)]
         assert _same(ends, col["final_mean"])
         halves = [data["completion"][ctrl][r]["mean"][5] for r in (2, 3, 4, 5)]

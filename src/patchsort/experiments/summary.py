@@ -2,7 +2,8 @@
 
 A *cell* is one combination of grid values (controller, robot count, and any other grid
 fields). Per cell, ``summary.csv`` gives completion at the end and at half-time (mean,
-sample standard deviation, min, max), the time to 40 % completion over the trials that
+sample standard deviation, min, max; at the end also the 95 % confidence interval of the
+mean, Student's t), the time to 40 % completion over the trials that
 reached it (mean, std, max, how many reached it) and how many trials reached 100 % at any
 logged step (the paper does not require 100 % to be maintained). Undefined values (the std
 of one trial, the time to 40 % of a cell where no trial reached it) are empty fields.
@@ -18,6 +19,7 @@ from dataclasses import dataclass, field
 from typing import Any
 
 import numpy as np
+from scipy.stats import t as student_t
 
 from patchsort.experiments.grid import value_text
 from patchsort.experiments.store import StoredTrial
@@ -29,6 +31,7 @@ LEVEL = 40.0
 
 SUMMARY_STATS = ["trials", "steps",
                  "final_mean", "final_std", "final_min", "final_max",
+                 "final_ci_low", "final_ci_high",
                  "half_mean", "half_std", "half_min", "half_max",
                  "t40_mean", "t40_std", "t40_max", "t40_reached", "reached_100"]
 
@@ -79,6 +82,15 @@ def _std(x: Sequence[float]) -> float:
     return float(np.std(x, ddof=1)) if len(x) >= 2 else math.nan
 
 
+def _ci95(x: Sequence[float]) -> tuple[float, float]:
+    """95 % confidence interval of the mean (Student's t); nan for fewer than 2 trials."""
+    if len(x) < 2:
+        return math.nan, math.nan
+    half = float(student_t.ppf(0.975, len(x) - 1)) * _std(x) / math.sqrt(len(x))
+    m = float(np.mean(x))
+    return m - half, m + half
+
+
 def cell_row(cell: Cell) -> list[float]:
     """The statistics of ``SUMMARY_STATS`` for one cell (nan where undefined)."""
     final = [t.final for t in cell.trials]
@@ -86,7 +98,7 @@ def cell_row(cell: Cell) -> list[float]:
     t40 = [float(t.t40) for t in cell.trials if t.t40 is not None]
     nan = math.nan
     return [len(cell.trials), max(t.steps for t in cell.trials),
-            float(np.mean(final)), _std(final), min(final), max(final),
+            float(np.mean(final)), _std(final), min(final), max(final), *_ci95(final),
             float(np.mean(half)), _std(half), min(half), max(half),
             float(np.mean(t40)) if t40 else nan, _std(t40), max(t40) if t40 else nan,
             len(t40), sum(t.reached_100 for t in cell.trials)]
