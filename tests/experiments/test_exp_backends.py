@@ -67,3 +67,11 @@ def test_unreachable_scheduler_fails_fast_with_one_line() -> None:
     assert time.monotonic() - t0 < 10
     msg = str(info.value)
     assert "\n" not in msg and msg.startswith("--scheduler: cannot reach")
+
+
+@pytest.mark.parametrize("address", ["nonsense", "tcp://", "http://127.0.0.1:9", "tcp://h:x"])
+def test_malformed_scheduler_address_is_refused_at_once(address: str) -> None:
+    t0 = time.monotonic()
+    with pytest.raises(SchedulerError, match="is not a scheduler address"):
+        connect(address)
+    assert time.monotonic() - t0 < 1

@@ -42,6 +42,7 @@ trials' fractions, and an ETA.
 from __future__ import annotations
 
 import os
+import re
 import socket
 import threading
 import time
@@ -58,6 +59,8 @@ from patchsort.experiments.store import Store
 from patchsort.experiments.trial import TrialResult, run_trial
 
 PROGRESS_TOPIC = "patchsort-progress"
+#: what a Dask scheduler address looks like: [scheme://]host:port (IPv6 hosts in brackets)
+ADDRESS = re.compile(r"^((tcp|tls|ws|wss|ucx)://)?(\[[0-9a-fA-F:.]+\]|[A-Za-z0-9_.-]+):\d{1,5}$")
 _QUEUE: Any = None  # the pool worker's progress queue (set by the initializer)
 
 
@@ -147,6 +150,9 @@ class Progress:
 
 def connect(address: str, timeout: float = 5.0) -> Any:
     """A ``distributed.Client`` for ``address``, or a one-line error within ``timeout``."""
+    if not ADDRESS.match(address):
+        raise SchedulerError(f"--scheduler: {address!r} is not a scheduler address; give "
+                             "tcp://HOST:PORT (or tls://, ws://, wss://), e.g. tcp://head:8786")
     try:
         from distributed import Client
     except ImportError:
