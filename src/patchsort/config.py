@@ -130,7 +130,7 @@ class CameraConfig(_Section):
     principal_point: tuple[float, float] | None = Field(
         None, description="Kannala-Brandt (col, row) at 160 x 120; None: the image centre")
     gripper_sample_radius: float = Field(
-        1.2, gt=0, le=3.0, description="cm on a held puck's top sampled for the carried colour")
+        0.5, gt=0, le=3.0, description="cm on a held puck's top sampled for the carried colour")
 
     @model_validator(mode="after")
     def _aspect(self) -> CameraConfig:

@@ -313,13 +313,20 @@ def held_centre_range(config: Config, geom: RobotGeometry) -> tuple[float, float
 
 def _gripper(config: Config, geom: RobotGeometry, lens: Lens, ray: np.ndarray,
              valid: np.ndarray, pitch: float) -> tuple[np.ndarray, np.ndarray]:
-    """Gripper-centre pixels (their rays hit a held puck's top near the middle of where a
-    held puck can be) and the gripper rows (where any held puck is imaged)."""
+    """Gripper-centre pixels and the gripper rows (where any held puck is imaged).
+
+    The sample is a small disc on the plane of a held puck's top, between the scoop's arms,
+    at ``front + depth - radius``: a puck covers its centre exactly while the puck's own
+    centre is within the scoop's depth, so "more than half of the sample shows one colour"
+    flips where ``RobotGeometry.holds`` does (a sample mid-scoop stays covered until the
+    puck is well past the scoop's end).
+    """
     cam = config.camera
     ph, pr = config.pucks.height, config.pucks.radius
     x_lo, x_hi, y_max = held_centre_range(config, geom)
     cam_x, cam_h = geom.front, cam.mount_height
-    xs = 0.5 * (x_lo + x_hi)
+    depth = geom.scoop_depth
+    xs = geom.front + (depth - pr if depth > pr else 0.5 * depth)
     t = np.where(ray[..., 2] < 0, (ph - cam_h) / np.where(ray[..., 2] < 0, ray[..., 2], -1), -1)
     px, py = cam_x + t * ray[..., 0], t * ray[..., 1]
     sample = valid & (t > 0) & (np.hypot(px - xs, py) <= cam.gripper_sample_radius)
