@@ -17,8 +17,10 @@ BZ's pixel rectangle. With
 
 the rule holds for any tau_match in [p1_max / 2, min(p1_inside, p2_inside / 2)); we take
 the middle of that interval. For the default camera (160 x 120, BZ rows 76-90, 50 columns)
-this gives p1_inside = 0.337, p1_max = 0.499, p2_inside = 0.677, so tau_match = 0.293 and
-tau_no_match = 0.587 (the authors' code used 0.25, the interval's lower end).
+this gives p1_inside = 0.339, p1_max = 0.497, p2_inside = 0.669, so tau_match = 0.292 and
+tau_no_match = 0.583 (the authors' code used 0.25, about the interval's lower end). Two
+touching pucks fit wholly inside BZ only side by side and only just; at 80 x 60 they do not
+fit at all, and the rule's two-puck half is then vacuous (tau_match = 0.301 there).
 """
 
 from __future__ import annotations
