@@ -44,6 +44,7 @@ from __future__ import annotations
 import os
 import re
 import socket
+import sys
 import threading
 import time
 from collections.abc import Callable
@@ -254,6 +255,9 @@ def _run_dask(tasks: list[Task], client: Any, bar: Progress,
             bar.refresh()
 
     try:
+        if not client.scheduler_info().get("workers"):
+            print(f"note: the scheduler {client.scheduler.address} has no workers yet; the "
+                  "trials start when workers join", file=sys.stderr)
         client.subscribe_topic(PROGRESS_TOPIC, on_event)
     except Exception:  # noqa: BLE001 - progress is a nicety; trials still run
         pass
