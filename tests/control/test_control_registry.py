@@ -68,9 +68,27 @@ def test_module_docstring_example_runs() -> None:
 
     import patchsort.control.controllers as module
 
-    code = textwrap.dedent(module.__doc__.split("::", 1)[1])
+    example = module.__doc__.split("::", 1)[1].split("\nFor ``patchsort run", 1)[0]
+    code = textwrap.dedent(example)
     code = code.replace('"timid"', '"timid-doc"')  # a name of its own in this process
     namespace: dict[str, object] = {}
     exec(compile(code, "controllers-docstring", "exec"), namespace)
     sim = namespace["sim"]
     assert sim.steps_done == 100 and sim.config.controller.name == "timid-doc"
+
+
+def test_controllers_from_entry_points(monkeypatch) -> None:
+    """An installed package can add a controller for the CLI without touching patchsort."""
+    import patchsort.control.controllers as module
+
+    class FakeEntryPoint:
+        name = "timid-plugin"
+
+        def load(self):
+            return [Escape, Spin, SteerAway]
+
+    monkeypatch.setattr(module, "entry_points", lambda group: [FakeEntryPoint()])
+    assert module.load_entry_points() == ["timid-plugin"]
+    cfg = config(**{"controller.name": "timid-plugin", "controller.escape.k": 0.0})
+    ctl = make_controller(cfg, np.random.default_rng(3))
+    assert [b.name for b in ctl.layers] == ["escape", "spin", "steer_away"]

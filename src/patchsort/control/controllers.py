@@ -36,11 +36,20 @@ class is built per robot as ``cls(config, rng)`` and has a ``name``, a ``busy`` 
     sim = Simulation(config, seed=1)
     sim.step(100)
     print(sim.behaviours())
+
+For ``patchsort run --controller timid`` the registration must happen when patchsort starts:
+a package of your own declares an entry point in the group ``patchsort.controllers`` whose
+name is the controller's and whose value is the list of behaviour classes, e.g. in its
+``pyproject.toml``::
+
+    [project.entry-points."patchsort.controllers"]
+    timid = "my_robots:TIMID"      # TIMID = [Escape, Spin, ColourBackUp, SteerAway]
 """
 
 from __future__ import annotations
 
 from collections.abc import Callable, Sequence
+from importlib.metadata import entry_points
 
 import numpy as np
 
@@ -79,5 +88,23 @@ def register_behaviours(name: str, layers: Sequence[BehaviourClass], *,
     register_controller(name, factory, replace=replace)
 
 
+def load_entry_points(group: str = "patchsort.controllers") -> list[str]:
+    """Register every controller that installed packages declare in ``group``.
+
+    Each entry point's name is the controller's name and its value a sequence of behaviour
+    classes (highest priority first). Returns the names registered.
+    """
+    names = []
+    for ep in entry_points(group=group):
+        layers = ep.load()
+        if not isinstance(layers, Sequence) or not layers:
+            raise TypeError(f"entry point {ep.name!r} in {group}: expected a list of "
+                            f"behaviour classes, got {type(layers).__name__}")
+        register_behaviours(ep.name, layers, replace=True)
+        names.append(ep.name)
+    return names
+
+
 register_behaviours("proximal", PROXIMAL)
 register_behaviours("seeker", SEEKER)
+load_entry_points()
