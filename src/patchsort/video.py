@@ -387,13 +387,13 @@ class FfmpegWriter:
         h, w = rgb.shape[:2]
         if self._gen is None:
             self._size = (w, h)
-            # macro_block_size=2: keep the frame size (yuv420p needs even sides only);
-            # preset veryfast: half the encoding time of the default, same file size for
-            # these flat-coloured pictures
+            # macro_block_size=2: keep the frame size (yuv420p needs even sides only).
+            # ultrafast at x264's default crf 23: 5 ms of CPU a frame instead of 11 for
+            # veryfast (measured at 1392 x 506), the same fidelity, files twice as large
             self._gen = self._ffmpeg.write_frames(
-                str(self.path), (w, h), fps=self.fps, codec="libx264", quality=7,
+                str(self.path), (w, h), fps=self.fps, codec="libx264", quality=None,
                 macro_block_size=2, ffmpeg_log_level="error",
-                output_params=["-preset", "veryfast"])
+                output_params=["-preset", "ultrafast", "-crf", "23"])
             self._gen.send(None)
         if (w, h) != self._size:
             raise OutputError(f"--video: frame size changed from {self._size} to {(w, h)}")

@@ -123,11 +123,12 @@ def test_seek_target_lies_at_the_blobs_bearing_and_camera_distance(bearing: floa
 def test_seek_target_lands_on_a_puck_of_its_colour_when_placed_from_the_sensed_pose(
         ) -> None:
     """On a real SEEKER trial, placing the target from the pose the robot had when it saw
-    it (``LastSight``) puts it near a puck of the blob's colour, nearer than the pose now."""
+    it (``LastSight``) puts it near a puck of the blob's colour, nearer than the pose now.
+    Far blobs are a few pixels whose ground point is coarse, so the bound is for near ones."""
     pytest.importorskip("patchsort.vision")
     s = Simulation(Config.paper().with_overrides({"robots.count": 3}), seed=3)
     sight = LastSight().attach(s)
-    sensed_err, now_err = [], []
+    near, sensed_err, now_err = [], [], []
     for _ in range(200):
         s.step(1)
         st = s.state()
@@ -135,14 +136,17 @@ def test_seek_target_lands_on_a_puck_of_its_colour_when_placed_from_the_sensed_p
         assert sensed is not None and sensed.step == st.step - 1
         for c, t, t_now in zip(s.controllers, seek_targets(s, sensed), seek_targets(s),
                                strict=True):
-            if t is None or c.target.near_robot:  # type: ignore[attr-defined]
+            blob = getattr(c, "target", None)
+            if t is None or t_now is None or blob is None or blob.near_robot:
                 continue
-            same = st.puck_xy[st.puck_colour == c.target.colour]  # type: ignore[attr-defined]
+            same = st.puck_xy[st.puck_colour == blob.colour]
             sensed_err.append(np.hypot(*(same - np.array(t)).T).min())
             now_err.append(np.hypot(*(same - np.array(t_now)).T).min())
+            if blob.distance < 60:
+                near.append(sensed_err[-1])
     d = WANDER.pucks.diameter
-    assert len(sensed_err) > 50
-    assert max(sensed_err) < 2 * d and np.median(sensed_err) < d / 2
+    assert len(near) > 30
+    assert max(near) < d and np.median(sensed_err) < d / 2
     assert np.mean(sensed_err) < np.mean(now_err)
 
 
