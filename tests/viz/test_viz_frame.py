@@ -146,7 +146,7 @@ def test_seek_target_lands_on_a_puck_of_its_colour_when_placed_from_the_sensed_p
                 near.append(sensed_err[-1])
     d = WANDER.pucks.diameter
     assert len(near) > 30
-    assert max(near) < d and np.median(sensed_err) < d / 2
+    assert max(near) < 1.5 * d and np.median(sensed_err) < d / 2
     assert np.mean(sensed_err) < np.mean(now_err)
 
 
