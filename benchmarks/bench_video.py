@@ -104,6 +104,16 @@ def bench_viewer(args: argparse.Namespace) -> None:
     print(f"  median {statistics.median(ms):.1f} ms/frame = {1000 / statistics.median(ms):.0f} fps,"
           f" 95th percentile {ms[int(0.95 * len(ms)) - 1]:.1f} ms;"
           f" {100 * under:.0f} % of frames within 33.3 ms")
+    v = Viewer(cfg, seed=1, fps=30)  # as a user sees it: clock capped at 30 fps
+    for _ in range(10):
+        v.frame()
+    t0, s0 = time.perf_counter(), v.sim.steps_done
+    for _ in range(args.frames):
+        v.frame()
+    dt = time.perf_counter() - t0
+    steps = v.sim.steps_done - s0
+    v.close()
+    print(f"  capped at 30 fps: {args.frames / dt:.1f} fps achieved, {steps / dt:.1f} steps/s")
 
 
 @functools.cache
