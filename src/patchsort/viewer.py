@@ -197,7 +197,10 @@ class Viewer:
             step = -1 if event.mod & pg.KMOD_SHIFT else 1
             self.selected = (self.selected + step) % self.sim.config.robots.count
         elif key == pg.K_s:
-            self._show(f"saved {self.screenshot()}")
+            try:
+                self._show(f"saved {self.screenshot()}")
+            except OSError as err:  # a read-only folder must not end the session
+                self._show(f"screenshot failed: {err}", seconds=5)
         elif key == pg.K_r:
             self.restart()
 
