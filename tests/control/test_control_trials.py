@@ -28,14 +28,8 @@ def test_camera_carried_colour_agrees_with_physics_over_a_long_run() -> None:
         total += len(cam)
         sim.step()
     assert carried > 0.1 * total, "the robots should carry pucks for part of the run"
-    share = agree / total
-    assert share >= 0.97, share  # guard against regressions while the issue below stands
-    if share < 0.99:
-        # Known camera issue: the gripper-centre sample sits mid-scoop (10.2 cm ahead of the
-        # robot centre) and a majority of it stays covered until a puck's centre is ~13.4 cm
-        # ahead, past the scoop's end (11.05); nearly all disagreements are "camera: carried,
-        # physics: not". A sample near front + depth - radius (~7.9 cm) gives ~99.1 %.
-        pytest.xfail(f"camera/physics carried colour agree on {share:.2%} of robot-steps")
+    # a held puck is where the physics' holds() says; the camera samples the gripper centre
+    assert agree / total >= 0.99, agree / total
 
 
 def test_behaviours_named_and_all_exercised_in_a_seeker_trial() -> None:
