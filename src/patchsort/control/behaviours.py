@@ -165,8 +165,7 @@ class ColourBackUp(_Timed):
     def _turn_plan(self, percept: Percept) -> list[Command]:
         p = self.params
         angle = math.radians(float(self.rng.uniform(p.turn_min_deg, p.turn_max_deg)))
-        side = away_from_wall(percept, self.rng) if _sees_wall(percept) else _random_side(
-            self.rng)
+        side = away_from_wall(percept, self.rng)  # no wall seen: a tie, so a random side
         steps = max(1, round(angle / self._turn_rate))
         return [(p.turn_forward, side * p.turn)] * steps
 
