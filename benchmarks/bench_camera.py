@@ -5,7 +5,9 @@ ordinary moments and crowded ones (robots face to face, pucks in scoops). For ea
 time of ``Sensor.sense`` over all robots is the median of ``--reps`` repetitions of
 ``--calls`` calls; the figure reported is the median over states, per robot frame, at
 80 x 60, 160 x 120 and 320 x 240 with 30 and 300 pucks. The physics-only step
-(``PhysicsWorld.step``) is measured in the same run, the same way.
+(``PhysicsWorld.step``) is measured in the same run, the same way. Times are this process's
+CPU time (``time.process_time``), so other work on a shared machine does not inflate them;
+everything here is single-threaded.
 
     python benchmarks/bench_camera.py [--robots 4] [--states 20] [--reps 5] [--calls 20]
 """
@@ -26,10 +28,10 @@ def median_time(fn: Callable[[], object], calls: int, reps: int) -> float:
     fn()
     out = []
     for _ in range(reps):
-        t = time.perf_counter()
+        t = time.process_time()
         for _ in range(calls):
             fn()
-        out.append((time.perf_counter() - t) / calls)
+        out.append((time.process_time() - t) / calls)
     return statistics.median(out)
 
 
