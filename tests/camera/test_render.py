@@ -155,3 +155,23 @@ def test_default_thresholds_and_config_overrides() -> None:
     assert thresholds(cfg) == (0.25, 0.5)
     cfg = cfg.with_overrides({"controller.colour_back_up.tau_no_match": 0.7})
     assert thresholds(cfg) == (0.25, 0.7)
+
+
+def test_camera_below_the_rim_top_sees_the_rim_above_its_horizon() -> None:
+    sensor = Sensor(config(mount_height=4.0))  # the rim is 5 high
+    sensor.sense(scene(robots=[(50.0, 0.0, 0.0)]))
+    cal = sensor.calibration
+    above = ~cal.has_ground & cal.valid & (cal.ray[..., 0] > 0)
+    assert (sensor.labels[0][above] == WALL).sum() > 100
+    far = scene(robots=[(-80.0, 0.0, np.pi)])  # rim 8.5 cm away: above the horizon too
+    assert (Sensor(config(mount_height=4.0)).render(far)[0][above] == WALL).any()
+
+
+def test_culling_agrees_with_brute_force_for_a_low_tilted_camera() -> None:
+    cal = calibration_for(config(mount_height=3.0, pitch_deg=-10.0))
+    rng = np.random.default_rng(9)
+    for trial in range(20):
+        rob, pucks, colour = random_scene(rng, near=trial % 2 == 0)
+        own = np.arange(len(rob))
+        assert np.array_equal(render_labels(cal, rob, own, pucks, colour, rob),
+                              render_labels(cal, rob, own, pucks, colour, rob, brute=True))
