@@ -262,7 +262,7 @@ class Viewer:
         pg = self.pg
         frame = self._render()
         h, w = frame.rgb.shape[:2]
-        surface = pg.image.frombuffer(frame.rgb.tobytes(), (w, h), "RGB")
+        surface = pg.image.frombuffer(np.ascontiguousarray(frame.rgb), (w, h), "RGB")
         win_w, win_h = self.window.get_size()
         self._fit_to((win_w, win_h))
         scale, ox, oy = self._fit

@@ -191,3 +191,12 @@ def test_paused_window_without_events_is_not_redrawn_every_frame(viewer: Viewer,
     key(pygame.K_TAB)
     viewer.frame()
     assert draws == [1]
+
+
+def test_window_shows_the_composed_frame(viewer: Viewer) -> None:
+    import numpy as np
+
+    viewer.frame()
+    assert viewer._frame is not None
+    shown = pygame.surfarray.array3d(viewer.window).transpose(1, 0, 2)
+    assert np.array_equal(shown, viewer._frame.rgb)
