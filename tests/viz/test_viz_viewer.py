@@ -7,6 +7,7 @@ import sys
 from collections.abc import Iterator
 from pathlib import Path
 
+import numpy as np
 import pytest
 
 from patchsort import Config
@@ -194,8 +195,6 @@ def test_paused_window_without_events_is_not_redrawn_every_frame(viewer: Viewer,
 
 
 def test_window_shows_the_composed_frame(viewer: Viewer) -> None:
-    import numpy as np
-
     viewer.frame()
     assert viewer._frame is not None
     shown = pygame.surfarray.array3d(viewer.window).transpose(1, 0, 2)
