@@ -9,6 +9,7 @@
 
 from __future__ import annotations
 
+import time
 from collections.abc import Callable
 from typing import Any
 
@@ -23,6 +24,26 @@ from patchsort.world.physics import PhysicsWorld, held_pucks
 from patchsort.world.state import WorldState
 
 Observer = Callable[["Simulation"], None]
+
+
+class SectionClock:
+    """Accumulates wall time per named section of the tick (for ``patchsort bench``).
+
+    ``lap(name)`` charges the time since the previous lap to ``name``.
+    """
+
+    def __init__(self) -> None:
+        self.totals: dict[str, float] = {}
+        self._last = time.perf_counter()
+
+    def lap(self, name: str) -> None:
+        now = time.perf_counter()
+        self.totals[name] = self.totals.get(name, 0.0) + now - self._last
+        self._last = now
+
+    def restart(self) -> None:
+        self.totals.clear()
+        self._last = time.perf_counter()
 
 
 def trial_generators(seed: int, n_robots: int) -> tuple[np.random.Generator,
@@ -58,6 +79,8 @@ class Simulation:
         self._sensor: Any = None
         self._percepts: list[Percept] | None = None
         self._needs_percepts = any(c.needs_percept for c in self.controllers)
+        #: set to a ``SectionClock`` to split the time of each step into its parts
+        self.clock: SectionClock | None = None
         self._log_now()
 
     # ---- the tick ------------------------------------------------------------
@@ -67,19 +90,45 @@ class Simulation:
             self._tick()
 
     def _tick(self) -> None:
-        percepts = self.percepts() if self._needs_percepts else [None] * len(self.controllers)
+        clock = self.clock
+        if clock:
+            clock.lap("rest")
+        if self._needs_percepts:
+            percepts: list[Percept] | list[None] = self._sense(clock)
+        else:
+            percepts = [None] * len(self.controllers)
         commands = np.array([c.act(p) for c, p in zip(self.controllers, percepts, strict=True)],
                             dtype=float).reshape(-1, 2)
+        if clock:
+            clock.lap("behaviours")
         self.world.set_drive(commands)
         for _ in range(self.config.physics.substeps):
             self.world.step()
         self.steps_done += 1
         self._state = None
         self._percepts = None
+        if clock:
+            clock.lap("physics")
         if self.steps_done % self.config.metrics.log_every == 0:
             self._log_now()
+            if clock:
+                clock.lap("metrics")
         for obs in self.observers:
             obs(self)
+
+    def _sense(self, clock: SectionClock | None) -> list[Percept]:
+        """This step's percepts, timing snapshot, rendering and vision apart when profiling."""
+        if self._percepts is None:
+            state = self.state()
+            if clock:
+                clock.lap("snapshot")
+            self.sensor.render(state)
+            if clock:
+                clock.lap("render")
+            self._percepts = self.sensor.perceive()
+            if clock:
+                clock.lap("vision")
+        return self._percepts
 
     # ---- reading -------------------------------------------------------------
     def state(self) -> WorldState:
@@ -99,9 +148,7 @@ class Simulation:
 
     def percepts(self) -> list[Percept]:
         """Every robot's percept of the current state (rendered once per step)."""
-        if self._percepts is None:
-            self._percepts = list(self.sensor.sense(self.state()))
-        return self._percepts
+        return self._sense(None)
 
     def carrying(self) -> list[int | None]:
         """Carried colour per robot as its camera reports it (the robot's own belief)."""

@@ -63,9 +63,13 @@ class Sensor:
 
     def sense(self, state: WorldState) -> list[Percept]:
         """Render all robots' views of ``state`` and turn each into a ``Percept``."""
-        labels = self.render(state)
-        counts, blobs = self.measure(labels, spans=(self._stats, self._spans))
-        return [self._percept(counts[m], blobs) for m in range(len(labels))]
+        self.render(state)
+        return self.perceive()
+
+    def perceive(self) -> list[Percept]:
+        """Percepts of the images the last ``render`` made (reusing its row spans)."""
+        counts, blobs = self.measure(self.labels, spans=(self._stats, self._spans))
+        return [self._percept(counts[m], blobs) for m in range(len(self.labels))]
 
     def percepts(self, labels: np.ndarray) -> list[Percept]:
         """Percepts of any label images (N, H, W) of this camera."""
