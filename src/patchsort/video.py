@@ -397,12 +397,19 @@ class FfmpegWriter:
             self._gen.send(None)
         if (w, h) != self._size:
             raise OutputError(f"--video: frame size changed from {self._size} to {(w, h)}")
-        self._gen.send(np.ascontiguousarray(rgb[:, :, :3]))
+        try:
+            self._gen.send(np.ascontiguousarray(rgb[:, :, :3]))
+        except (OSError, RuntimeError) as err:  # ffmpeg died: disk full, bad path, ...
+            self._gen = None
+            raise OutputError(f"--video: writing {self.path} failed: {err}") from None
 
     def close(self) -> None:
         if self._gen is not None:
-            self._gen.close()
-            self._gen = None
+            gen, self._gen = self._gen, None
+            try:
+                gen.close()
+            except (OSError, RuntimeError) as err:
+                raise OutputError(f"--video: finishing {self.path} failed: {err}") from None
 
 
 class GifWriter:
