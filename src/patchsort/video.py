@@ -401,7 +401,8 @@ class FfmpegWriter:
             self._gen.send(np.ascontiguousarray(rgb[:, :, :3]))
         except (OSError, RuntimeError) as err:  # ffmpeg died: disk full, bad path, ...
             self._gen = None
-            raise OutputError(f"--video: writing {self.path} failed: {err}") from None
+            raise OutputError(f"--video: writing {self.path} failed: {_first_line(err)}"
+                              ) from None
 
     def close(self) -> None:
         if self._gen is not None:
@@ -409,7 +410,12 @@ class FfmpegWriter:
             try:
                 gen.close()
             except (OSError, RuntimeError) as err:
-                raise OutputError(f"--video: finishing {self.path} failed: {err}") from None
+                raise OutputError(f"--video: finishing {self.path} failed: {_first_line(err)}"
+                                  ) from None
+
+
+def _first_line(err: BaseException) -> str:
+    return (str(err).strip().splitlines() or [type(err).__name__])[0]
 
 
 class GifWriter:
@@ -498,7 +504,11 @@ def open_video(path: str | Path, fps: float = 30.0) -> FrameSink:
                           f"(also {', '.join(VIDEO_SUFFIXES[1:])})")
     if p.is_dir():
         raise OutputError(f"--video: {p} is a folder; give a file name such as out.mp4")
-    p.parent.mkdir(parents=True, exist_ok=True)
+    try:  # fail now, in one line, rather than from inside ffmpeg after the first frame
+        p.parent.mkdir(parents=True, exist_ok=True)
+        p.open("wb").close()
+    except OSError as err:
+        raise OutputError(f"--video: cannot write {p}: {err.strerror or err}") from None
     return GifWriter(p, fps) if suffix == ".gif" else Threaded(FfmpegWriter(p, fps))
 
 

@@ -94,10 +94,13 @@ def test_bad_recording_flags_are_one_line_errors_before_any_output(
     assert not out.exists()
 
 
-def test_open_video_refuses_a_folder(tmp_path: Path) -> None:
+def test_open_video_refuses_a_folder_and_an_unwritable_place(tmp_path: Path) -> None:
     (tmp_path / "d.mp4").mkdir()
     with pytest.raises(OutputError, match="folder"):
         open_video(tmp_path / "d.mp4", 30)
+    (tmp_path / "file").write_text("")
+    with pytest.raises(OutputError, match="cannot write"):
+        open_video(tmp_path / "file" / "x.mp4", 30)  # parent is a file
 
 
 def test_threaded_writer_keeps_order_and_hands_errors_back() -> None:
