@@ -506,7 +506,10 @@ def open_video(path: str | Path, fps: float = 30.0) -> FrameSink:
         raise OutputError(f"--video: {p} is a folder; give a file name such as out.mp4")
     try:  # fail now, in one line, rather than from inside ffmpeg after the first frame
         p.parent.mkdir(parents=True, exist_ok=True)
-        p.open("wb").close()
+        existed = p.exists()
+        p.open("ab").close()  # writable? (leaves an existing file as it is)
+        if not existed:
+            p.unlink()
     except OSError as err:
         raise OutputError(f"--video: cannot write {p}: {err.strerror or err}") from None
     return GifWriter(p, fps) if suffix == ".gif" else Threaded(FfmpegWriter(p, fps))
