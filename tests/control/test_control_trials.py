@@ -103,9 +103,10 @@ def _final_completion(args: tuple[str, int, int]) -> float:
 def test_seeker_beats_proximal() -> None:
     """3 robots, 5 seeds, 20,000 steps: SEEKER's mean completion is higher.
 
-    Recorded with the camera-derived thresholds (tau_match 0.292): SEEKER 36.7 %
-    [50.0, 26.7, 30.0, 36.7, 40.0], PROXIMAL 30.7 % [40.0, 30.0, 33.3, 26.7, 23.3]
-    (``python -m pytest tests/control -m slow -s``, about 5 minutes on 2 cores).
+    Recorded with the camera-derived thresholds (tau_match 0.292) and the gripper sample
+    near the hull: SEEKER 34.0 % [36.7, 36.7, 30.0, 43.3, 23.3], PROXIMAL 31.3 %
+    [30.0, 30.0, 26.7, 30.0, 40.0] (``python -m pytest tests/control -m slow -s``, about
+    5 minutes on 2 cores). Five trials of 20,000 steps are few: the margin is small.
     """
     seeds, steps = range(5), 20000
     jobs = [(name, s, steps) for name in ("seeker", "proximal") for s in seeds]
