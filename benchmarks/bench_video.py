@@ -23,7 +23,6 @@ from pathlib import Path
 
 os.environ.setdefault("SDL_VIDEODRIVER", "dummy")
 
-import numpy as np  # noqa: E402
 
 from patchsort.cli import main  # noqa: E402
 from patchsort.config import Config  # noqa: E402
@@ -117,31 +116,6 @@ def bench_viewer(args: argparse.Namespace) -> None:
 
 
 @functools.cache
-def _lines(shape: tuple[int, int], period: int, slope: int) -> np.ndarray:
-    yy, xx = np.indices(shape)
-    return ((xx + slope * yy) % period) < max(1, period // 4)
-
-
-def _cached_hatch(img: np.ndarray, mask: np.ndarray, magnify: int,
-                  colour: tuple[int, int, int], period: int, slope: int) -> None:
-    """``draw.camera._hatch`` with its line pattern computed once per size (same pixels)."""
-    big = np.repeat(np.repeat(mask, magnify, axis=0), magnify, axis=1)
-    img[big & _lines(big.shape, period, slope)] = colour
-
-
-def use_cached_hatch() -> None:
-    """Measure the proposed fix to ``draw.camera._hatch`` (checked to draw the same)."""
-    import patchsort.draw.camera as dc
-
-    cfg = Config.paper().with_overrides({"robots.count": 3})
-    sim = Simulation(cfg, seed=3)
-    sim.step(50)
-    before = compose_frame(sim, 0)
-    dc._hatch = _cached_hatch  # type: ignore[assignment]
-    assert np.array_equal(before, compose_frame(sim, 0))
-    print("(with draw.camera._hatch's line pattern cached)")
-
-
 def main_() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--controller", default="seeker")
@@ -150,11 +124,7 @@ def main_() -> None:
     ap.add_argument("--every", type=int, default=10)
     ap.add_argument("--repeats", type=int, default=5)
     ap.add_argument("--frames", type=int, default=300)
-    ap.add_argument("--cached-hatch", action="store_true",
-                    help="measure with the proposed cache in draw.camera._hatch")
     args = ap.parse_args()
-    if args.cached_hatch:
-        use_cached_hatch()
     bench_recording(args)
     bench_viewer(args)
 

@@ -10,6 +10,8 @@ command, the viewer and videos share it.
 
 from __future__ import annotations
 
+from functools import lru_cache
+
 import numpy as np
 from PIL import Image, ImageDraw, ImageFont
 
@@ -51,9 +53,16 @@ def _hatch(img: np.ndarray, mask: np.ndarray, magnify: int, colour: tuple[int, i
            period: int, slope: int) -> None:
     """Diagonal hatching of ``mask`` (H, W) over the magnified image ``img``."""
     big = np.repeat(np.repeat(mask, magnify, axis=0), magnify, axis=1)
-    yy, xx = np.mgrid[0:big.shape[0], 0:big.shape[1]]
+    img[big & _hatch_lines(big.shape, period, slope)] = colour
+
+
+@lru_cache(maxsize=32)
+def _hatch_lines(shape: tuple[int, int], period: int, slope: int) -> np.ndarray:
+    """The diagonal line pattern of a picture size (cached: it is most of a frame's cost)."""
+    yy, xx = np.mgrid[0:shape[0], 0:shape[1]]
     lines = ((xx + slope * yy) % period) < max(1, period // 4)
-    img[big & lines] = colour
+    lines.flags.writeable = False
+    return lines
 
 
 def _outline(img: np.ndarray, mask: np.ndarray, magnify: int, colour: tuple[int, int, int]

@@ -28,6 +28,7 @@ from patchsort.world.bodies import RobotGeometry
 from patchsort.world.state import WorldState
 
 MARGIN = 3.0  # cm of background around the table
+SELECTED_RGB = (255, 0, 255)  # unlike every behaviour tint
 
 
 class TableView:
@@ -87,7 +88,7 @@ def draw_world(state: WorldState, config: Config, *, scale: float = 4.0,
             body = BEHAVIOUR_RGB.get(behaviours[i], ROBOT_RGB)
         hull, *arms = _robot_polygons(geom, float(x), float(y), float(h), view)
         width = 3 if selected == i else 1
-        d.polygon(hull, fill=body, outline=(255, 255, 0) if selected == i else (0, 0, 0),
+        d.polygon(hull, fill=body, outline=SELECTED_RGB if selected == i else (0, 0, 0),
                   width=width)
         for arm in arms:
             d.polygon(arm, fill=(30, 30, 30))
