@@ -1,0 +1,204 @@
+"""Speed figures measured side by side in one run (``patchsort bench``).
+
+Every figure is the median of several repetitions, with the min-max range: the physics-only
+ceiling of the paper's world, a full SEEKER trial, the split of its step into physics,
+rendering, vision, behaviours, metrics and the rest, the Enki peer (a C++ simulator with
+60-pixel line cameras, when Debian's ``python3-enki2`` is present) and the ratios between
+them. Scaling with robots and pucks, and the start-up time of ``patchsort run --steps 0``,
+complete the table. Speed is reported, never asserted.
+"""
+
+from __future__ import annotations
+
+import os
+import platform
+import re
+import statistics
+import subprocess
+import sys
+import time
+from collections.abc import Callable
+from dataclasses import dataclass, field
+from pathlib import Path
+
+from patchsort.config import Config
+from patchsort.simulation import SectionClock, Simulation
+
+ENKI_PYTHON = "/usr/bin/python3"
+SECTIONS = ("physics", "render", "vision", "behaviours", "metrics", "snapshot", "rest")
+
+
+@dataclass
+class Figure:
+    """One measured quantity: its repetitions and unit."""
+
+    name: str
+    unit: str
+    values: list[float] = field(default_factory=list)
+
+    @property
+    def median(self) -> float:
+        return statistics.median(self.values) if self.values else float("nan")
+
+    def row(self) -> str:
+        if not self.values:
+            return f"| {self.name} | n/a | | {self.unit} |"
+        lo, hi = min(self.values), max(self.values)
+        return f"| {self.name} | {self.median:,.1f} | {lo:,.1f} - {hi:,.1f} | {self.unit} |"
+
+
+def _config(controller: str, robots: int = 3, pucks_per_colour: int = 10,
+            width: int = 160) -> Config:
+    return Config.paper().with_overrides({
+        "controller.name": controller, "robots.count": robots,
+        "pucks.per_colour": pucks_per_colour, "camera.width": width,
+        "camera.height": width * 3 // 4})
+
+
+def steps_per_second(config: Config, steps: int, seed: int = 1, warmup: int = 20,
+                     clock: SectionClock | None = None) -> float:
+    """Control steps per second of a trial (after a short warm-up that compiles kernels)."""
+    sim = Simulation(config, seed=seed)
+    sim.step(warmup)
+    if clock is not None:
+        clock.restart()
+        sim.clock = clock
+    t0 = time.perf_counter()
+    sim.step(steps)
+    return steps / (time.perf_counter() - t0)
+
+
+def physics_steps_per_second(config: Config, steps: int, seed: int = 1) -> float:
+    """Control steps per second of the physics alone: the world stepped with fixed drive
+    commands (robots driving forward with a slight turn), no cameras, no controllers."""
+    sim = Simulation(config.with_overrides({"controller.name": "wander"}), seed=seed)
+    world = sim.world
+    import numpy as np
+
+    world.set_drive(np.tile([1.0, 0.2], (config.robots.count, 1)))
+    sub = config.physics.substeps
+    t0 = time.perf_counter()
+    for _ in range(steps):
+        for _ in range(sub):
+            world.step()
+        world.snapshot(0)
+    return steps / (time.perf_counter() - t0)
+
+
+def enki_script() -> Path | None:
+    """The shared Enki peer script, looked for beside the checkout or via PATCHSORT_ENKI_PEER."""
+    env = os.environ.get("PATCHSORT_ENKI_PEER")
+    candidates = [Path(env)] if env else []
+    here = Path(__file__).resolve()
+    candidates += [p / "shared" / "bench" / "enki_peer.py" for p in here.parents]
+    candidates.append(Path.cwd().parent / "shared" / "bench" / "enki_peer.py")
+    return next((c for c in candidates if c.is_file()), None)
+
+
+def enki_steps_per_second(robots: int, steps: int) -> float | None:
+    """The Enki peer's steps per second, or None when its bindings are not installed."""
+    script = enki_script()
+    if script is None or not Path(ENKI_PYTHON).exists():
+        return None
+    probe = subprocess.run([ENKI_PYTHON, "-c", "import pyenki"], capture_output=True)
+    if probe.returncode != 0:
+        return None
+    res = subprocess.run([ENKI_PYTHON, str(script), "--robots", str(robots), "--steps",
+                          str(steps)], capture_output=True, text=True)
+    match = re.search(r"steps_per_s=([0-9.]+)", res.stdout)
+    return float(match.group(1)) if match else None
+
+
+def startup_seconds() -> float:
+    """Wall time of ``patchsort run --steps 0`` in a new process (kernels cached)."""
+    import tempfile
+
+    with tempfile.TemporaryDirectory() as tmp:
+        cmd = [sys.executable, "-m", "patchsort.cli", "run", "--steps", "0", "--quiet",
+               "--out", str(Path(tmp) / "r")]
+        t0 = time.perf_counter()
+        subprocess.run(cmd, check=True, capture_output=True)
+        return time.perf_counter() - t0
+
+
+@dataclass
+class BenchPlan:
+    """How much to measure: ``quick`` for the test suite, the default for RESULTS.md."""
+
+    steps: int = 2000
+    repeats: int = 5
+    enki_steps: int = 20000
+    robot_counts: tuple[int, ...] = (1, 2, 4, 8, 16)
+    puck_counts: tuple[int, ...] = (10, 100)  # per colour: 30 and 300 pucks
+    scaling_steps: int = 500
+
+    @classmethod
+    def quick(cls) -> BenchPlan:
+        return cls(steps=200, repeats=3, enki_steps=3000, robot_counts=(1, 4),
+                   puck_counts=(10, 30), scaling_steps=100)
+
+
+def _repeat(fig: Figure, repeats: int, fn: Callable[[], float | None]) -> Figure:
+    for _ in range(repeats):
+        value = fn()
+        if value is not None:
+            fig.values.append(value)
+    return fig
+
+
+def run_bench(plan: BenchPlan, progress: Callable[[str], None] = lambda s: None
+              ) -> tuple[list[Figure], dict[str, Figure], list[str]]:
+    """Measure everything; returns the main figures, the step split and the ratio lines."""
+    seeker = _config("seeker")
+    progress("physics only")
+    phys = _repeat(Figure("physics only (3 robots, 30 pucks; the ceiling)", "steps/s"),
+                   plan.repeats, lambda: physics_steps_per_second(seeker, plan.steps))
+    progress("full SEEKER")
+    split = {name: Figure(name, "us/step") for name in SECTIONS}
+    full = Figure("full SEEKER trial (3 robots, 160 x 120)", "steps/s")
+    for rep in range(plan.repeats):
+        clock = SectionClock()
+        full.values.append(steps_per_second(seeker, plan.steps, seed=1 + rep, clock=clock))
+        for name in SECTIONS:
+            split[name].values.append(clock.totals.get(name, 0.0) / plan.steps * 1e6)
+    progress("Enki peer")
+    enki = _repeat(Figure("Enki peer (3 robots, 60-pixel line cameras)", "steps/s"),
+                   plan.repeats, lambda: enki_steps_per_second(3, plan.enki_steps))
+    figures = [phys, full, enki]
+    progress("scaling")
+    for n in plan.robot_counts:
+        cfg = _config("seeker", robots=n)
+        figures.append(_repeat(Figure(f"SEEKER, {n} robots", "steps/s"), plan.repeats,
+                               lambda cfg=cfg: steps_per_second(cfg, plan.scaling_steps)))
+    for per in plan.puck_counts:
+        cfg = _config("seeker", pucks_per_colour=per)
+        figures.append(_repeat(Figure(f"SEEKER, {3 * per} pucks", "steps/s"), plan.repeats,
+                               lambda cfg=cfg: steps_per_second(cfg, plan.scaling_steps)))
+    progress("start-up")
+    figures.append(_repeat(Figure("`patchsort run --steps 0` start-up (cached)", "s"),
+                           min(plan.repeats, 3), startup_seconds))
+    ratios = [f"full SEEKER / physics-only ceiling: {full.median / phys.median:.2f}"]
+    if enki.values:
+        ratios.append(f"full SEEKER / Enki peer: {full.median / enki.median:.2f}")
+    else:
+        ratios.append("Enki peer: not measured (apt-get install python3-enki2 to compare)")
+    return figures, split, ratios
+
+
+def machine() -> str:
+    """One line naming the machine the figures were measured on."""
+    return (f"{platform.machine()}, {os.cpu_count()} cores, Python "
+            f"{platform.python_version()}, {platform.system()} {platform.release()}")
+
+
+def format_table(figures: list[Figure], split: dict[str, Figure], ratios: list[str]) -> str:
+    """The bench table as Markdown."""
+    lines = ["| figure | median | min - max | unit |", "|---|---|---|---|"]
+    lines += [f.row() for f in figures]
+    total = sum(f.median for f in split.values())
+    lines += ["", "| part of a SEEKER step | median | min - max | unit | share |",
+              "|---|---|---|---|---|"]
+    for f in split.values():
+        lines.append(f"{f.row()} {100 * f.median / total:.0f} % |" if total else f.row())
+    lines += ["", *(f"- {r}" for r in ratios)]
+    return "\n".join(lines)

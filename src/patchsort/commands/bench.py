@@ -1,0 +1,39 @@
+"""``patchsort bench``: the speed table, every figure measured in this one run."""
+
+from __future__ import annotations
+
+import argparse
+import sys
+import time
+
+from patchsort.bench import BenchPlan, format_table, machine, run_bench
+from patchsort.config import ConfigError
+
+HELP = "measure simulator speed against the physics ceiling and the Enki peer"
+
+
+def add_arguments(p: argparse.ArgumentParser) -> None:
+    p.add_argument("--quick", action="store_true", help="a small plan (under a minute)")
+    p.add_argument("--repeats", type=int, help="repetitions per figure (default 5; quick 3)")
+    p.add_argument("--steps", type=int, help="control steps per repetition (default 2000)")
+
+
+def run(args: argparse.Namespace) -> int:
+    plan = BenchPlan.quick() if args.quick else BenchPlan()
+    if args.repeats is not None:
+        if args.repeats < 1:
+            raise ConfigError("--repeats: must be at least 1")
+        plan.repeats = args.repeats
+    if args.steps is not None:
+        if args.steps < 1:
+            raise ConfigError("--steps: must be at least 1")
+        plan.steps = args.steps
+    t0 = time.perf_counter()
+    figures, split, ratios = run_bench(plan, lambda s: print(f"measuring {s} ...",
+                                                              file=sys.stderr, flush=True))
+    print(f"patchsort bench ({'quick' if args.quick else 'full'}; {plan.repeats} repetitions, "
+          f"{plan.steps} steps each) on {machine()}, {time.strftime('%Y-%m-%d')}")
+    print()
+    print(format_table(figures, split, ratios))
+    print(f"\n(bench took {time.perf_counter() - t0:.0f} s)")
+    return 0
