@@ -1,0 +1,28 @@
+"""``patchsort bench --quick`` runs end to end (so it cannot rot); its figures are not judged."""
+
+from __future__ import annotations
+
+import pytest
+
+from patchsort.bench import Figure, format_table
+from patchsort.cli import main
+
+
+def test_bench_quick_prints_the_whole_table(capsys: pytest.CaptureFixture[str]) -> None:
+    assert main(["bench", "--quick"]) == 0
+    out = capsys.readouterr().out
+    for needle in ("physics only", "full SEEKER trial", "Enki peer", "| physics |",
+                   "| render |", "| vision |", "| behaviours |", "| metrics |",
+                   "full SEEKER / physics-only ceiling", "start-up"):
+        assert needle in out
+
+
+def test_figures_report_median_and_range() -> None:
+    fig = Figure("x", "steps/s", [3.0, 1.0, 2.0])
+    assert fig.median == 2.0
+    assert "| x | 2.0 | 1.0 - 3.0 | steps/s |" in format_table([fig], {}, [])
+
+
+def test_bad_bench_flags(capsys: pytest.CaptureFixture[str]) -> None:
+    assert main(["bench", "--repeats", "0"]) == 2
+    assert "--repeats" in capsys.readouterr().err
