@@ -166,14 +166,14 @@ def run_bench(plan: BenchPlan, progress: Callable[[str], None] = lambda s: None
                    plan.repeats, lambda: enki_steps_per_second(3, plan.enki_steps))
     figures = [phys, full, enki]
     progress("scaling")
-    for n in plan.robot_counts:
-        cfg = _config("seeker", robots=n)
-        figures.append(_repeat(Figure(f"SEEKER, {n} robots", "steps/s"), plan.repeats,
-                               lambda cfg=cfg: steps_per_second(cfg, plan.scaling_steps)))
-    for per in plan.puck_counts:
-        cfg = _config("seeker", pucks_per_colour=per)
-        figures.append(_repeat(Figure(f"SEEKER, {3 * per} pucks", "steps/s"), plan.repeats,
-                               lambda cfg=cfg: steps_per_second(cfg, plan.scaling_steps)))
+    scaled = [(f"SEEKER, {n} robots", _config("seeker", robots=n)) for n in plan.robot_counts]
+    scaled += [(f"SEEKER, {3 * per} pucks", _config("seeker", pucks_per_colour=per))
+               for per in plan.puck_counts]
+    for name, cfg in scaled:
+        fig = Figure(name, "steps/s")
+        for _ in range(plan.repeats):
+            fig.values.append(steps_per_second(cfg, plan.scaling_steps))
+        figures.append(fig)
     progress("start-up")
     figures.append(_repeat(Figure("`patchsort run --steps 0` start-up (cached)", "s"),
                            min(plan.repeats, 3), startup_seconds))
