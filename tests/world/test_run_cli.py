@@ -88,3 +88,9 @@ def test_bad_config_file_is_one_line(tmp_path: Path, capsys: pytest.CaptureFixtu
     assert main(["run", "--config", str(bad), "--out", str(tmp_path / "o")]) == 2
     err = capsys.readouterr().err
     assert "pucks.diameter" in err and err.count("\n") == 1
+
+
+def test_outputs_get_the_usual_permissions(tmp_path: Path) -> None:
+    assert main([*RUN, "--out", str(tmp_path / "r")]) == 0
+    mode = (tmp_path / "r" / "metrics.csv").stat().st_mode & 0o777
+    assert mode & 0o044 == 0o044  # readable by group and others under the usual umask
