@@ -28,15 +28,21 @@ def parse_value(text: str) -> Any:
         return text
 
 
-def config_from_args(args: argparse.Namespace) -> Config:
-    """The config file (or the paper's defaults) with the flags applied, validated."""
-    config = Config.load(args.config) if args.config else Config.paper()
+def parse_sets(items: list[str]) -> dict[str, Any]:
+    """``--set FIELD=VALUE`` flags as a dict of dotted overrides (values parsed as TOML)."""
     overrides: dict[str, Any] = {}
-    for item in args.set:
+    for item in items:
         if "=" not in item:
             raise ConfigError(f"--set: {item!r} must look like FIELD=VALUE")
         key, value = item.split("=", 1)
         overrides[key.strip()] = parse_value(value.strip())
+    return overrides
+
+
+def config_from_args(args: argparse.Namespace) -> Config:
+    """The config file (or the paper's defaults) with the flags applied, validated."""
+    config = Config.load(args.config) if args.config else Config.paper()
+    overrides = parse_sets(args.set)
     flag_fields = {"robots": "robots.count", "controller": "controller.name",
                    "seed": "experiment.seed", "steps": "experiment.steps"}
     for flag, field in flag_fields.items():

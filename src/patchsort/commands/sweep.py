@@ -10,9 +10,8 @@ from __future__ import annotations
 
 import argparse
 from pathlib import Path
-from typing import Any
 
-from patchsort.commands.common import parse_value
+from patchsort.commands.common import parse_sets
 from patchsort.config import Config, ConfigError
 from patchsort.experiments.flags import add_run_flags, run_options, whole
 from patchsort.experiments.grid import ExperimentSpec, check_axes, parse_grid
@@ -37,12 +36,7 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
 def base_config(args: argparse.Namespace) -> Config:
     """The base config file (or the paper's) with ``--set`` and ``--steps`` applied."""
     config = Config.load(args.config) if args.config else Config.paper()
-    overrides: dict[str, Any] = {}
-    for item in args.set:
-        if "=" not in item:
-            raise ConfigError(f"--set: {item!r} must look like FIELD=VALUE")
-        key, value = item.split("=", 1)
-        overrides[key.strip()] = parse_value(value.strip())
+    overrides = parse_sets(args.set)
     steps = whole(args.steps, "--steps", 1)
     if steps is not None:
         overrides["experiment.steps"] = steps
