@@ -62,8 +62,8 @@ class PuckConfig(_Section):
     friction: float = Field(0.2, ge=0, description="code")
     restitution: float = Field(0.0, ge=0, le=1, description="code")
     colours: list[str] = Field(
-        default_factory=lambda: ["red", "green", "pink"], min_length=1, max_length=8
-    )
+        default_factory=lambda: ["red", "green", "pink"], min_length=1, max_length=8,
+        description="puck colour names; label code 4 + index (paper)")
     per_colour: int = Field(10, ge=0, le=500, description="pucks of each colour (paper)")
 
     @property
@@ -118,7 +118,8 @@ class PhysicsConfig(_Section):
 class CameraConfig(_Section):
     """The forward fisheye camera (SPEC 2: fit to the public SRV-1 calibration data)."""
 
-    model: Literal["kannala_brandt", "ocamcalib"] = "kannala_brandt"
+    model: Literal["kannala_brandt", "ocamcalib"] = Field(
+        "kannala_brandt", description="lens model: our fit to the SRV-1 data, or a file")
     width: int = Field(160, ge=16, le=1280, description="pixels")
     height: int = Field(120, ge=12, le=960, description="pixels")
     focal: float = Field(52.0, gt=0, description="f in px/rad at 160 x 120 (scaled with width)")
@@ -227,7 +228,9 @@ class ControllerConfig(_Section):
 class MetricsConfig(_Section):
     """How clusters are counted (paper III-B: a coarse grid, 8-connected)."""
 
-    rule: Literal["grid", "distance"] = "grid"
+    rule: Literal["grid", "distance"] = Field(
+        "grid", description="grid: 8-connected cells of one diameter (paper); distance: "
+        "centres closer than link_distance")
     link_distance: float = Field(1.5, gt=0, description="distance rule: centres closer than "
                                  "this many diameters are linked")
     log_every: int = Field(100, ge=1, description="control steps between logged rows (code)")
@@ -241,7 +244,8 @@ class ExperimentConfig(_Section):
 class LayoutConfig(_Section):
     """Explicit puck positions and robot poses instead of random placement."""
 
-    pucks: list[tuple[float, float, str]] | None = None
+    pucks: list[tuple[float, float, str]] | None = Field(
+        None, description="[x, y, colour] per puck instead of random placement")
     robots: list[tuple[float, float, float]] | None = Field(
         None, description="[x, y, heading_deg] per robot"
     )
@@ -341,8 +345,6 @@ def describe_error(err: ValidationError) -> str:
     extra = ""
     if first["type"] == "extra_forbidden":
         msg = "unknown field"
-    elif first["type"] == "literal_error":
-        extra = ""
     if "input" in first and first["type"] not in ("extra_forbidden", "missing"):
         inp = first["input"]
         if not isinstance(inp, dict):
