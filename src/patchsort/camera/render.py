@@ -11,6 +11,9 @@ How it is fast (SPEC asks for a frame to cost little more than touching its pixe
 - The background is one pass over static per-pixel tables: masked pixels are known in
   advance; a floor ray whose ground point is nearer than the camera's distance to the rim is
   FLOOR without a test; only the farther ones are tested against the stadium.
+- Frames are rendered in parallel threads (``numba.prange`` over observers; each frame has
+  its own depth buffer, so the bytes do not depend on the thread count). Experiment
+  workers run one numba thread each, one trial per core.
 - Objects are *drawn*, not searched for: each puck and robot is culled by the field of view
   from its bounding sphere, and only the pixels of its image's bounding box are ray-tested
   (depth-buffered, so robots occlude pucks and each other). The box is exact geometry: the
@@ -259,7 +262,7 @@ def _put(lab: np.ndarray, p: int, value: int, st: np.ndarray) -> None:
     lab[p] = value
 
 
-@nb.njit(cache=True, nogil=True)
+@nb.njit(cache=True, nogil=True, parallel=True)
 def render_frames(out: np.ndarray, obs_pose: np.ndarray, obs_self: np.ndarray,
                   puck_xy: np.ndarray, puck_lab: np.ndarray, robot_pose: np.ndarray,
                   boxes: np.ndarray, spheres: np.ndarray, kind: np.ndarray,
@@ -277,12 +280,12 @@ def render_frames(out: np.ndarray, obs_pose: np.ndarray, obs_self: np.ndarray,
     the measurements need not scan the whole frame.
     """
     npx = out.shape[1]
-    depth = np.full(npx, np.inf)
     h, w = int(prm[P_H]), int(prm[P_W])
     camx, camh = prm[P_CAM_X], prm[P_CAM_H]
     pr, ph = prm[P_PUCK_R], prm[P_PUCK_H]
     prb = math.sqrt(pr * pr + 0.25 * ph * ph)
-    for m in range(out.shape[0]):
+    for m in nb.prange(out.shape[0]):  # frames are independent: one thread each
+        depth = np.full(npx, np.inf)
         lab = out[m]
         sp = spans[m]
         st = stats[m]
@@ -354,9 +357,6 @@ def render_frames(out: np.ndarray, obs_pose: np.ndarray, obs_self: np.ndarray,
                             _put(lab, p, ROBOT, st)
                             sp[i, 2] = min(sp[i, 2], j)
                             sp[i, 3] = max(sp[i, 3], j + 1)
-        for i in range(h):  # objects wrote only inside the spans: reset the depth there
-            for j in range(min(sp[i, 0], sp[i, 2]), max(sp[i, 1], sp[i, 3])):
-                depth[i * w + j] = np.inf
 
 
 @nb.njit(cache=True, nogil=True)

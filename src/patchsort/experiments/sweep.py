@@ -97,6 +97,7 @@ def execute_task(task: Task, channel: str = "none") -> TaskOutput:
             worker.log_event(PROGRESS_TOPIC, {"key": task.key, "frac": done / max(total, 1)})
 
     t0 = time.perf_counter()
+    _one_numba_thread()  # a worker runs one trial per core (pool and Dask workers alike)
     result = run_trial(task.config(), task.seed, report)
     return TaskOutput(task.key, result, time.perf_counter() - t0,
                       f"{socket.gethostname()}:{os.getpid()}")
@@ -106,6 +107,11 @@ def _init_pool_worker(queue: Any) -> None:
     """Pool initializer: keep the progress queue; one numba thread per worker process."""
     global _QUEUE
     _QUEUE = queue
+    _one_numba_thread()
+
+
+def _one_numba_thread() -> None:
+    """Let this thread's numba parallel regions (the renderer's) run on one thread."""
     try:
         import numba
 
