@@ -9,6 +9,7 @@ from typing import TYPE_CHECKING
 from tqdm import tqdm
 
 from patchsort.commands.common import add_config_flags, config_from_args
+from patchsort.metrics import sorting_metrics
 from patchsort.outputs import OutputError, atomic_write, csv_text, json_text, prepare_out_dir
 from patchsort.simulation import Simulation
 
@@ -56,8 +57,9 @@ def run(args: argparse.Namespace) -> int:
             recorder.close()
     atomic_write(out / "metrics.csv", csv_text(sim.metrics_columns(), sim.log))
     atomic_write(out / "final_state.json", json_text(sim.final_state()))
-    last = sim.log[-1]
-    print(f"step {int(last[0])}: completion {last[1]:.1f} %, {int(last[2])} clusters -> {out}")
+    st = sim.state()
+    m = sorting_metrics(st.puck_xy, st.puck_colour, config)
+    print(f"step {st.step}: completion {m.completion:.1f} %, {m.n_clusters} clusters -> {out}")
     if recorder is not None:
         where = " and ".join(str(w) for w in (args.video, args.frames) if w)
         print(f"recorded {recorder.frames} frames -> {where}")
