@@ -66,7 +66,7 @@ def _count(lab: np.ndarray, idx: np.ndarray, value: int) -> int:
     return n
 
 
-@nb.njit(cache=True, nogil=True)
+@nb.njit(cache=True, nogil=True, parallel=True)
 def measure_frames(labels: np.ndarray, h: int, w: int, n_col: int, bz_index: np.ndarray,
                    wall_l: np.ndarray, wall_r: np.ndarray, robot_l: np.ndarray,
                    robot_r: np.ndarray, grip_index: np.ndarray, grip_rows: np.ndarray,
@@ -77,22 +77,22 @@ def measure_frames(labels: np.ndarray, h: int, w: int, n_col: int, bz_index: np.
     """Measure frames ``labels`` (M, H*W) into ``counts`` (M, 8 + 2 n_col) and ``blobs``.
 
     ``wall_l`` .. ``robot_r`` are the flat pixel indices of the avoidance zones. Frame m's
-    blobs are rows ``counts[m, C_FIRST_BLOB]`` onwards of ``blobs`` (capacity M*H*W).
+    blobs are rows ``counts[m, C_FIRST_BLOB]`` (= m*H*W) onwards of ``blobs`` (capacity
+    M*H*W), so frames are measured in parallel threads without sharing anything.
     ``stats`` and ``spans`` are the renderer's (or ``scan_frames``'s): ROBOT and unmasked
     counts, and per row the columns holding the puck and ROBOT pixels. With ``write_ids``
     the 1-based blob number of every puck pixel goes to ``ids_out`` (M, H*W), which must be
     zero-filled.
     """
     npx = h * w
-    ids = np.empty(npx, dtype=np.int32)
-    parent = np.empty(npx + 1, dtype=np.int32)
-    final = np.empty(npx + 1, dtype=np.int32)
-    pix = np.empty(npx, dtype=np.int32)
-    runs_a = np.empty((h, w // 2 + 1), dtype=np.int32)
-    runs_b = np.empty((h, w // 2 + 1), dtype=np.int32)
-    runs_n = np.zeros(h, dtype=np.int32)
-    nb_total = 0
-    for m in range(labels.shape[0]):
+    for m in nb.prange(labels.shape[0]):  # frames are independent: one thread each
+        ids = np.empty(npx, dtype=np.int32)
+        parent = np.empty(npx + 1, dtype=np.int32)
+        final = np.empty(npx + 1, dtype=np.int32)
+        pix = np.empty(npx, dtype=np.int32)
+        runs_a = np.empty((h, w // 2 + 1), dtype=np.int32)
+        runs_b = np.empty((h, w // 2 + 1), dtype=np.int32)
+        runs_n = np.zeros(h, dtype=np.int32)
         lab = labels[m]
         row = counts[m]
         row[C_WALL_L] = _count(lab, wall_l, WALL)
@@ -157,7 +157,7 @@ def measure_frames(labels: np.ndarray, h: int, w: int, n_col: int, bz_index: np.
         # pass 2: final blob numbers in scan order, then sums
         for k in range(1, n_prov + 1):
             final[k] = -1
-        first = nb_total
+        first = m * npx  # frame m's own rows of the blob table (a frame has < npx blobs)
         n_blob = 0
         for k in range(n_pix):
             p = pix[k]
@@ -197,7 +197,6 @@ def measure_frames(labels: np.ndarray, h: int, w: int, n_col: int, bz_index: np.
             _finish_blob(blobs[first + b], w, ground, has_ground, cam_x)
         row[C_BLOBS] = n_blob
         row[C_FIRST_BLOB] = first
-        nb_total += n_blob
 
 
 @nb.njit(cache=True, nogil=True)
