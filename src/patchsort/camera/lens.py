@@ -19,6 +19,7 @@ affine part (``Projection``), which the compiled renderer evaluates to bound obj
 from __future__ import annotations
 
 import math
+from abc import ABC, abstractmethod
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -45,7 +46,7 @@ class Projection:
     e: float = 0.0
 
 
-class Lens:
+class Lens(ABC):
     """A central camera: ``rays`` (pixel -> unit ray) and ``project`` (ray -> pixel)."""
 
     width: int
@@ -53,8 +54,9 @@ class Lens:
     fov: float  # image-circle field of view, radians
     projection: Projection
 
-    def rays(self, rows: np.ndarray, cols: np.ndarray) -> np.ndarray:  # pragma: no cover
-        raise NotImplementedError
+    @abstractmethod
+    def rays(self, rows: np.ndarray, cols: np.ndarray) -> np.ndarray:
+        """Unit rays (..., 3) in the camera frame of pixel centres (rows, cols)."""
 
     def project(self, xyz: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """Pixel (row, col) of camera-frame directions ``xyz`` (..., 3)."""
