@@ -113,6 +113,14 @@ class PhysicsConfig(_Section):
         2, ge=1, le=32,
         description="Chipmunk steps per physics step (ours): keeps contacts as stiff as "
         "Box2D's position solver does; damping and settled speeds are exact for any value")
+    sleep_time: float = Field(
+        0.5, ge=0,
+        description="s a body must stay idle before it sleeps, as Box2D's default "
+        "(b2_timeToSleep; JBox2D allows sleep by default); 0 turns sleeping off")
+    sleep_speed: float = Field(
+        0.01, ge=0,
+        description="cm/s below which a body is idle (Box2D's linear sleep tolerance, 0.01 "
+        "world units/s)")
 
 
 class CameraConfig(_Section):

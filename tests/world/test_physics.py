@@ -103,3 +103,35 @@ def test_batch_snapshot_equals_body_by_body_reads() -> None:
         fast, slow = sim.world.snapshot(1), sim.world.snapshot_slow(1)
         for name in ("puck_xy", "robot_xy", "robot_heading", "puck_colour"):
             assert np.array_equal(getattr(fast, name), getattr(slow, name)), name
+
+
+def test_resting_pucks_sleep_and_wake_when_pushed() -> None:
+    """Sleeping (Box2D's default, which the paper's JBox2D had on) freezes idle pucks only:
+    a robot driving into a sleeping puck wakes it and pushes it as before."""
+    cfg = wander_config(**{"robots.count": 1, "layout.pucks": [[0.0, 0.0, "red"]],
+                           "layout.robots": [[-40.0, 0.0, 0.0]]})
+    world = Simulation(cfg, seed=0).world
+    for _ in range(30):  # 2 s with the robot at rest: the puck falls asleep
+        world.step()
+    assert world.pucks[0].is_sleeping
+    world.set_drive(np.array([[1.0, 0.0]]))
+    for _ in range(60):
+        world.step()
+    assert world.snapshot(0).puck_xy[0, 0] > 10.0, "the pushed puck must move"
+    asleep = Simulation(cfg.with_overrides({"physics.sleep_time": 0.0}), seed=0).world
+    for _ in range(30):
+        asleep.step()
+    assert not asleep.pucks[0].is_sleeping
+
+
+def test_batch_snapshot_follows_bodies_as_they_sleep_and_wake() -> None:
+    """Chipmunk reorders its body list as bodies sleep and wake; rows are found by id."""
+    sim = Simulation(wander_config(**{"robots.count": 3}), seed=5)
+    seen_asleep = 0
+    for _ in range(20):
+        sim.step(25)
+        seen_asleep += sum(b.is_sleeping for b in sim.world.pucks)
+        fast, slow = sim.world.snapshot(1), sim.world.snapshot_slow(1)
+        for name in ("puck_xy", "robot_xy", "robot_heading", "puck_colour"):
+            assert np.array_equal(getattr(fast, name), getattr(slow, name)), name
+    assert seen_asleep > 0

@@ -11,6 +11,11 @@ at the paper's long step (1/14 s) a robot pushing pucks into the rim squeezes th
 a centimetre. Each physics step is therefore split into ``engine_substeps`` Chipmunk steps
 (default 2), with the damping split so that the velocity kept over the whole step is still
 exactly Box2D's ``1 / (1 + dt * c)``; ``engine_substeps = 1`` is the paper's single step.
+
+Bodies sleep as in Box2D, whose default the paper's JBox2D world kept: a body idle (below
+``sleep_speed``) for ``sleep_time`` stops being simulated until something touches it. Most
+pucks rest most of the time, so this halves the cost of a step of a sparse world;
+``sleep_time = 0`` simulates every body every step.
 """
 
 from __future__ import annotations
@@ -24,6 +29,7 @@ import pymunk.batch as pbatch
 from patchsort.config import Config
 from patchsort.world.arena import Layout, rim_polyline
 from patchsort.world.bodies import RobotGeometry
+from patchsort.world.gather import gather_poses
 from patchsort.world.state import WorldState
 
 WALL_RADIUS = 2.0  # half-thickness of the rim segments, cm: far thicker than a step's travel
@@ -51,6 +57,9 @@ class PhysicsWorld:
         self.engine_dt = ph.dt / ph.engine_substeps
         self.space = pymunk.Space()
         self.space.iterations = ph.iterations
+        if ph.sleep_time > 0.0:  # resting pucks cost nothing until something touches them
+            self.space.sleep_time_threshold = ph.sleep_time
+            self.space.idle_speed_threshold = ph.sleep_speed
         # velocity kept per Chipmunk step, so that over one physics step it is Box2D's factor
         root = 1.0 / ph.engine_substeps
         lin = box2d_damping_factor(ph.linear_damping, ph.dt) ** root
@@ -64,16 +73,15 @@ class PhysicsWorld:
         self.puck_colour = np.asarray(layout.puck_colour, dtype=np.int64).copy()
         self.robots = [self._add_robot(x, y, h) for x, y, h in layout.robots]
         self.colours = tuple(config.pucks.colours)
-        self._drive = np.zeros((len(self.robots), 2))
         if ang != lin:
             for body in self.pucks + self.robots:
                 body.velocity_func = self._angular_correction
         self._batch = pbatch.Buffer()
-        self._batch_ids: np.ndarray | None = None
-        self._batch_rows = np.zeros(0, dtype=np.intp)
+        self._our_ids: np.ndarray | None = None
         self.max_force = [self._settling_force(b, config.robots.max_speed) for b in self.robots]
         self.max_torque = [self._settling_torque(b, config.robots.max_turn_rate)
                            for b in self.robots]
+        self.set_drive(np.zeros((len(self.robots), 2)))
 
     # ---- construction --------------------------------------------------------
     def _add_walls(self) -> None:
@@ -131,13 +139,15 @@ class PhysicsWorld:
     def set_drive(self, commands: np.ndarray) -> None:
         """Commands (N, 2): forward and turn in [-1, 1], held until changed."""
         self._drive = np.clip(np.asarray(commands, dtype=float).reshape(-1, 2), -1.0, 1.0)
+        # the force and torque per robot as plain floats, once per command, not per step
+        self._pushes = [(b, f * fm, t * tm) for b, (f, t), fm, tm
+                        in zip(self.robots, self._drive.tolist(), self.max_force,
+                               self.max_torque, strict=True)]
 
     def step(self) -> None:
         """One physics step of ``dt`` with the current drive commands."""
-        drive = [(b, float(f) * fm, float(t) * tm) for b, (f, t), fm, tm
-                 in zip(self.robots, self._drive, self.max_force, self.max_torque, strict=True)]
         for _ in range(self.engine_substeps):
-            for body, force, torque in drive:  # Chipmunk clears forces after every step
+            for body, force, torque in self._pushes:  # Chipmunk clears forces every step
                 if force != 0.0:
                     body.apply_force_at_local_point((force, 0.0), (0.0, 0.0))
                 body.torque = torque
@@ -145,28 +155,22 @@ class PhysicsWorld:
 
     # ---- reading -------------------------------------------------------------
     def snapshot(self, step: int) -> WorldState:
-        """Positions and headings as plain arrays (copies), read in one batch call."""
-        poses = self._batch_poses()
-        n = len(self.pucks)
-        heading = np.mod(poses[n:, 2] + math.pi, 2 * math.pi) - math.pi
-        return WorldState(step, poses[:n, :2].copy(), self.puck_colour.copy(),
-                          poses[n:, :2].copy(), heading, self.colours)
-
-    def _batch_poses(self) -> np.ndarray:
-        """(P + N, 3) x, y, angle of pucks then robots, via ``pymunk.batch`` (one C call
-        instead of three attribute reads per body)."""
+        """Positions and headings as plain arrays (fresh), read in one ``pymunk.batch`` call
+        (instead of three attribute reads per body) and gathered in one compiled call."""
         buf = self._batch
         buf.clear()
         pbatch.get_space_bodies(self.space, _POSE, buf)
-        ids = np.frombuffer(buf.int_buf(), dtype=np.uintp)
-        if self._batch_ids is None or not np.array_equal(ids, self._batch_ids):
-            row_of = {int(i): r for r, i in enumerate(ids)}
-            self._batch_rows = np.array([row_of[b.id] for b in self.pucks + self.robots],
-                                        dtype=np.intp)
-            self._batch_ids = ids.copy()
-        stride = _POSE_LAYOUT.float_stride
-        sel = np.frombuffer(buf.float_buf(), dtype=np.float64).reshape(-1, stride)[self._batch_rows]
-        return np.column_stack([sel[:, _POS_COL], sel[:, _POS_COL + 1], sel[:, _ANGLE_COL]])
+        if self._our_ids is None:
+            self._our_ids = np.array([b.id for b in self.pucks + self.robots], dtype=np.uintp)
+        table = np.frombuffer(buf.float_buf(), dtype=np.float64)
+        puck_xy, robot_xy, heading, ok = gather_poses(
+            np.frombuffer(buf.int_buf(), dtype=np.uintp),
+            table.reshape(-1, _POSE_LAYOUT.float_stride), _POS_COL, _ANGLE_COL,
+            self._our_ids, len(self.pucks))
+        if not ok:
+            raise RuntimeError("pymunk.batch did not list every body of this world")
+        return WorldState(step, puck_xy, self.puck_colour.copy(), robot_xy, heading,
+                          self.colours)
 
     def snapshot_slow(self, step: int) -> WorldState:
         """The same snapshot read body by body: the oracle of ``snapshot``."""
