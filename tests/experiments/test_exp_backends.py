@@ -75,3 +75,11 @@ def test_malformed_scheduler_address_is_refused_at_once(address: str) -> None:
     with pytest.raises(SchedulerError, match="is not a scheduler address"):
         connect(address)
     assert time.monotonic() - t0 < 1
+
+
+def test_longest_trials_are_sent_first() -> None:
+    """Bigger swarms go first so that the pool does not finish on one long trial."""
+    tasks = tiny_spec(robots=(2, 5, 3)).tasks()
+    order = [t.config().robots.count for t in sweep.longest_first(tasks)]
+    assert order == sorted(order, reverse=True)
+    assert sorted(t.key for t in sweep.longest_first(tasks)) == sorted(t.key for t in tasks)

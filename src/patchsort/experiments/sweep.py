@@ -186,6 +186,7 @@ def run_tasks(tasks: list[Task], store: Store, *, workers: int = 1, client: Any 
     """
     if not tasks:
         return 0
+    tasks = longest_first(tasks)
     where = "dask " + str(client.scheduler.address) if client is not None else (
         f"pool of {workers}" if workers > 1 else "serial")
     from patchsort import __version__
@@ -218,6 +219,20 @@ def run_tasks(tasks: list[Task], store: Store, *, workers: int = 1, client: Any 
         bar.close()
     store.log(f"ran {len(tasks)} trials in {time.perf_counter() - t0:.2f}s on {where}")
     return len(tasks)
+
+
+def expected_cost(task: Task) -> float:
+    """Rough relative cost of a trial: steps x (robots + the fixed per-step work of ~2
+    robots' worth: physics of the pucks, metrics). Only its order matters."""
+    cfg = task.config()
+    return float(cfg.experiment.steps) * (cfg.robots.count + 2)
+
+
+def longest_first(tasks: list[Task]) -> list[Task]:
+    """Tasks in decreasing expected cost (stable), so that N workers do not end on one long
+    trial while the others idle. Results do not depend on the order: each trial is a pure
+    function of its config and seed, and is stored under its own key."""
+    return sorted(tasks, key=expected_cost, reverse=True)
 
 
 def _run_pool(tasks: list[Task], workers: int, bar: Progress,
