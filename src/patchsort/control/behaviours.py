@@ -128,11 +128,12 @@ class ColourBackUp(_Timed):
 
     def classify(self, percept: Percept) -> str | None:
         """Which cycle this frame triggers: "deposit", "turning" or None."""
-        present = np.flatnonzero(np.asarray(percept.bz) > 0.0)
+        bz = np.asarray(percept.bz).tolist()  # a few colours: plain floats beat numpy here
+        present = [i for i, p in enumerate(bz) if p > 0.0]
         if len(present) != 1:
             return None  # empty, or heterogeneous: drive on
-        i = int(present[0])
-        p_i = float(percept.bz[i])
+        i = present[0]
+        p_i = bz[i]
         if percept.carrying == i:
             return "deposit" if p_i > self.tau_match else None
         return "turning" if p_i > self.tau_no_match else None
