@@ -165,14 +165,24 @@ def run_bench(plan: BenchPlan, progress: Callable[[str], None] = lambda s: None
     enki = _repeat(Figure("Enki peer (3 robots, 60-pixel line cameras)", "steps/s"),
                    plan.repeats, lambda: enki_steps_per_second(3, plan.enki_steps))
     figures = [phys, full, enki]
+    progress("one thread")
+    figures.append(_repeat(Figure("full SEEKER, one numba thread (a sweep worker)", "steps/s"),
+                           plan.repeats, lambda: _one_thread(seeker, plan.steps)))
     progress("scaling")
     scaled = [(f"SEEKER, {n} robots", _config("seeker", robots=n)) for n in plan.robot_counts]
     scaled += [(f"SEEKER, {3 * per} pucks", _config("seeker", pucks_per_colour=per))
                for per in plan.puck_counts]
+    costs: dict[str, dict[str, float]] = {}
     for name, cfg in scaled:
         fig = Figure(name, "steps/s")
+        parts: dict[str, list[float]] = {}
         for _ in range(plan.repeats):
-            fig.values.append(steps_per_second(cfg, plan.scaling_steps))
+            clock = SectionClock()
+            fig.values.append(steps_per_second(cfg, plan.scaling_steps, clock=clock))
+            for part, total in clock.totals.items():
+                parts.setdefault(part, []).append(total / plan.scaling_steps * 1e6)
+        costs[name] = {part: statistics.median(v) for part, v in parts.items()}
+        costs[name]["total"] = 1e6 / fig.median
         figures.append(fig)
     progress("start-up")
     figures.append(_repeat(Figure("`patchsort run --steps 0` start-up (cached)", "s"),
@@ -182,7 +192,43 @@ def run_bench(plan: BenchPlan, progress: Callable[[str], None] = lambda s: None
         ratios.append(f"full SEEKER / Enki peer: {full.median / enki.median:.2f}")
     else:
         ratios.append("Enki peer: not measured (apt-get install python3-enki2 to compare)")
+    ratios += scaling_lines(costs, plan)
     return figures, split, ratios
+
+
+def _one_thread(config: Config, steps: int) -> float:
+    """``steps_per_second`` with the renderer's parallel loops on one thread."""
+    import numba
+
+    before = numba.get_num_threads()
+    numba.set_num_threads(1)
+    try:
+        return steps_per_second(config, steps)
+    finally:
+        numba.set_num_threads(before)
+
+
+def scaling_lines(costs: dict[str, dict[str, float]], plan: BenchPlan) -> list[str]:
+    """Growth of the cost per step: robots (first to last count) and pucks, the latter
+    also split into camera (render + vision) and physics."""
+    lines = []
+    r0, r1 = plan.robot_counts[0], plan.robot_counts[-1]
+    a, b = costs[f"SEEKER, {r0} robots"], costs[f"SEEKER, {r1} robots"]
+    lines.append(f"cost per step, {r0} -> {r1} robots: {b['total'] / a['total']:.1f}x "
+                 f"for {r1 / r0:.0f}x robots")
+    p0, p1 = 3 * plan.puck_counts[0], 3 * plan.puck_counts[-1]
+    a, b = costs[f"SEEKER, {p0} pucks"], costs[f"SEEKER, {p1} pucks"]
+
+    def part(c: dict[str, float], *names: str) -> float:
+        return sum(c.get(n, 0.0) for n in names)
+
+    cam0, cam1 = part(a, "render", "vision"), part(b, "render", "vision")
+    ph0, ph1 = part(a, "physics"), part(b, "physics")
+    lines.append(f"cost per step, {p0} -> {p1} pucks: {b['total'] / a['total']:.1f}x in all "
+                 f"({a['total']:,.0f} -> {b['total']:,.0f} us); camera (render + vision) "
+                 f"{cam1 / cam0:.1f}x ({cam0:,.0f} -> {cam1:,.0f} us); physics "
+                 f"{ph1 / ph0:.1f}x ({ph0:,.0f} -> {ph1:,.0f} us)")
+    return lines
 
 
 def machine() -> str:
