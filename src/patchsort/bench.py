@@ -153,6 +153,10 @@ def run_bench(plan: BenchPlan, progress: Callable[[str], None] = lambda s: None
     progress("physics only")
     phys = _repeat(Figure("physics only (3 robots, 30 pucks; the ceiling)", "steps/s"),
                    plan.repeats, lambda: physics_steps_per_second(seeker, plan.steps))
+    paper_step = seeker.with_overrides({"physics.engine_substeps": 1})
+    phys1 = _repeat(Figure("physics only, one Chipmunk step per physics step (the paper's)",
+                           "steps/s"),
+                    plan.repeats, lambda: physics_steps_per_second(paper_step, plan.steps))
     progress("full SEEKER")
     split = {name: Figure(name, "us/step") for name in SECTIONS}
     full = Figure("full SEEKER trial (3 robots, 160 x 120)", "steps/s")
@@ -164,7 +168,7 @@ def run_bench(plan: BenchPlan, progress: Callable[[str], None] = lambda s: None
     progress("Enki peer")
     enki = _repeat(Figure("Enki peer (3 robots, 60-pixel line cameras)", "steps/s"),
                    plan.repeats, lambda: enki_steps_per_second(3, plan.enki_steps))
-    figures = [phys, full, enki]
+    figures = [phys, phys1, full, enki]
     progress("one thread")
     figures.append(_repeat(Figure("full SEEKER, one numba thread (a sweep worker)", "steps/s"),
                            plan.repeats, lambda: _one_thread(seeker, plan.steps)))
