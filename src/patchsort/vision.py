@@ -46,19 +46,26 @@ class Sensor:
         self.labels = np.zeros((0, *self.calibration.shape), dtype=np.uint8)
         self._blobs = np.zeros((0, ms.N_BLOB))
         self._ids = np.zeros((1, 1), dtype=np.int32)
-        self._stats = np.zeros((0, 2), dtype=np.int64)
+        self._counts = self._new_counts(0)
         self._spans = np.zeros((0, self.calibration.height, 4), dtype=np.int32)
+        self._depth = np.zeros((0, self.calibration.height * self.calibration.width))
+
+    def _new_counts(self, n: int) -> np.ndarray:
+        return np.zeros((n, ms.N_FIXED + 2 * self.n_colours), dtype=np.int64)
 
     def render(self, state: WorldState) -> np.ndarray:
         """Every robot's label image of ``state`` (N, H, W), also kept as ``labels``."""
         n = state.n_robots
+        cal = self.calibration
         if self.labels.shape[0] != n:
-            self.labels = np.empty((n, *self.calibration.shape), dtype=np.uint8)
-            self._stats = np.empty((n, 2), dtype=np.int64)
-            self._spans = np.empty((n, self.calibration.height, 4), dtype=np.int32)
+            self.labels = np.empty((n, *cal.shape), dtype=np.uint8)
+            self._counts = self._new_counts(n)
+            self._spans = np.empty((n, cal.height, 4), dtype=np.int32)
+            self._depth = np.empty((n, cal.height * cal.width))
         pose = np.column_stack([state.robot_xy, state.robot_heading])
-        render_labels(self.calibration, pose, np.arange(n), state.puck_xy, state.puck_colour,
-                      pose, out=self.labels, stats=self._stats, spans=self._spans)
+        render_labels(cal, pose, np.arange(n), state.puck_xy, state.puck_colour, pose,
+                      out=self.labels, counts=self._counts, spans=self._spans,
+                      depth=self._depth)
         return self.labels
 
     def sense(self, state: WorldState) -> list[Percept]:
@@ -67,8 +74,8 @@ class Sensor:
         return self.perceive()
 
     def perceive(self) -> list[Percept]:
-        """Percepts of the images the last ``render`` made (reusing its row spans)."""
-        counts, blobs = self.measure(self.labels, spans=(self._stats, self._spans))
+        """Percepts of the images the last ``render`` made (reusing its counts and spans)."""
+        counts, blobs = self.measure(self.labels, spans=(self._counts, self._spans))
         return [self._percept(counts[m], blobs) for m in range(len(self.labels))]
 
     def percepts(self, labels: np.ndarray) -> list[Percept]:
@@ -81,29 +88,25 @@ class Sensor:
                 ) -> tuple[np.ndarray, np.ndarray]:
         """Raw count and blob tables of label images (see ``camera.measure``).
 
-        ``spans``: the renderer's (stats, spans) of these very images; without them a full
-        scan finds them.
+        ``spans``: the renderer's (counts, spans) of these very images (the counts are
+        completed in place); without them a full scan finds them.
         """
         cal = self.calibration
         m = labels.shape[0]
         flat = np.ascontiguousarray(labels).reshape(m, -1)
         if spans is None:
-            stats = np.empty((m, 2), dtype=np.int64)
+            counts = self._new_counts(m)
             rows = np.empty((m, cal.height, 4), dtype=np.int32)
-            ms.scan_frames(flat, cal.height, cal.width, stats, rows)
+            ms.scan_frames(flat, cal.height, cal.width, cal.zones, counts, rows)
         else:
-            stats, rows = spans
+            counts, rows = spans
         cap = m * cal.width * cal.height
         if self._blobs.shape[0] < cap:
             self._blobs = np.empty((cap, ms.N_BLOB))
-        counts = np.empty((m, ms.N_FIXED + 2 * self.n_colours), dtype=np.int64)
-        write = ids is not None
-        ms.measure_frames(flat, cal.height, cal.width,
-                          self.n_colours, cal.bz_index, cal.wall_left, cal.wall_right,
-                          cal.robot_left, cal.robot_right, cal.gripper_centre, cal.gripper_rows,
-                          cal.flat_area, cal.flat_ground, cal.flat_has_ground, cal.camera_x,
-                          cal.robot_filter_px, stats, rows, counts, self._blobs,
-                          self._ids if ids is None else ids.reshape(m, -1), write)
+        ms.measure_frames(flat, cal.height, cal.width, cal.gripper_rows, cal.flat_area,
+                          cal.flat_ground, cal.flat_has_ground, cal.camera_x,
+                          cal.robot_filter_px, rows, counts, self._blobs,
+                          self._ids if ids is None else ids.reshape(m, -1), ids is not None)
         return counts, self._blobs
 
     def _percept(self, row: np.ndarray, blobs: np.ndarray) -> Percept:
@@ -169,18 +172,15 @@ def percept_dict(p: Percept, colours: tuple[str, ...] | list[str]) -> dict[str, 
 def blob_ids(labels: np.ndarray, calibration: Calibration) -> np.ndarray:
     """Blob number of every pixel of label images (N, H, W) (1-based, in the order of
     ``Percept.blobs``; 0 off the pucks), for drawings and tests."""
-    n_colours = len(calibration.colours)
     cal = calibration
     m = labels.shape[0]
     flat = np.ascontiguousarray(labels, dtype=np.uint8).reshape(m, -1)
-    stats = np.empty((m, 2), dtype=np.int64)
+    counts = np.zeros((m, ms.N_FIXED + 2 * len(cal.colours)), dtype=np.int64)
     rows = np.empty((m, cal.height, 4), dtype=np.int32)
-    ms.scan_frames(flat, cal.height, cal.width, stats, rows)
-    counts = np.empty((m, ms.N_FIXED + 2 * n_colours), dtype=np.int64)
+    ms.scan_frames(flat, cal.height, cal.width, cal.zones, counts, rows)
     ids = np.zeros((m, cal.height * cal.width), dtype=np.int32)
-    ms.measure_frames(flat, cal.height, cal.width, n_colours, cal.bz_index, cal.wall_left,
-                      cal.wall_right, cal.robot_left, cal.robot_right, cal.gripper_centre,
-                      cal.gripper_rows, cal.flat_area, cal.flat_ground, cal.flat_has_ground,
-                      cal.camera_x, cal.robot_filter_px, stats, rows, counts,
+    ms.measure_frames(flat, cal.height, cal.width, cal.gripper_rows, cal.flat_area,
+                      cal.flat_ground, cal.flat_has_ground, cal.camera_x,
+                      cal.robot_filter_px, rows, counts,
                       np.empty((m * cal.height * cal.width, ms.N_BLOB)), ids, True)
     return ids.reshape(labels.shape)

@@ -175,3 +175,56 @@ def test_culling_agrees_with_brute_force_for_a_low_tilted_camera() -> None:
         own = np.arange(len(rob))
         assert np.array_equal(render_labels(cal, rob, own, pucks, colour, rob),
                               render_labels(cal, rob, own, pucks, colour, rob, brute=True))
+
+
+def rim_poses(rng: np.random.Generator, n: int) -> np.ndarray:
+    """Observer poses all over the table, half of them within a few cm of the rim (some
+    just outside it), headings uniform."""
+    ec, er = 33.0, 55.5
+    x = rng.uniform(-ec - er, ec + er, n)
+    y = rng.uniform(-er, er, n)
+    near = rng.random(n) < 0.5  # push these to the rim along the outward normal
+    dx = np.abs(x) - ec
+    cx = np.where(dx > 0, np.sign(x) * ec, x)
+    d = np.hypot(x - cx, y) + 1e-9
+    to = er + rng.uniform(-4.0, 0.3, n)
+    x = np.where(near, cx + (x - cx) / d * to, x)
+    y = np.where(near, y / d * to, y)
+    return np.column_stack([x, y, rng.uniform(-np.pi, np.pi, n)])
+
+
+@pytest.mark.parametrize("overrides", [{}, {"width": 80, "height": 60},
+                                       {"width": 320, "height": 240},
+                                       {"mount_height": 3.0, "pitch_deg": -10.0}])
+def test_rim_tiles_agree_with_the_pixel_test(overrides: dict[str, object]) -> None:
+    """The tiled rim test labels the floor exactly as testing every floor pixel does, on
+    many poses, near the rim and off the table too (no objects: background only)."""
+    cal = calibration_for(config(**overrides))
+    rng = np.random.default_rng(17)
+    poses = rim_poses(rng, 600)
+    none = np.zeros((0, 2))
+    tiled = render_labels(cal, poses, np.full(len(poses), -1), none, np.zeros(0, int),
+                          poses[:0])
+    pixels = render_labels(cal, poses, np.full(len(poses), -1), none, np.zeros(0, int),
+                           poses[:0], brute=True)
+    assert (tiled == WALL).any() and tiled.tobytes() == pixels.tobytes()
+
+
+def test_renderer_counts_agree_with_a_full_scan() -> None:
+    """The zone, BZ, gripper, ROBOT and active counts the renderer keeps while drawing are
+    those a scan of the finished label image finds."""
+    from patchsort.camera import measure as ms
+
+    cal = calibration_for(Config.paper())
+    rng = np.random.default_rng(23)
+    for trial in range(30):
+        rob, pucks, colour = random_scene(rng, near=trial % 2 == 0)
+        rob[1:] = rim_poses(rng, len(rob) - 1) if trial % 3 == 0 else rob[1:]
+        n = len(rob)
+        counts = np.empty((n, ms.N_FIXED + 2 * len(cal.colours)), dtype=np.int64)
+        labels = render_labels(cal, rob, np.arange(n), pucks, colour, rob, counts=counts)
+        scanned = np.empty_like(counts)
+        ms.scan_frames(labels.reshape(n, -1), cal.height, cal.width, cal.zones, scanned,
+                       np.empty((n, cal.height, 4), dtype=np.int32))
+        cols = list(range(ms.C_BLOBS)) + list(range(ms.N_FIXED, counts.shape[1]))
+        assert np.array_equal(counts[:, cols], scanned[:, cols]), trial

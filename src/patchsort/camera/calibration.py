@@ -25,7 +25,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from patchsort.camera import render
+from patchsort.camera import measure, render
 from patchsort.camera.labels import FLOOR, MASKED
 from patchsort.camera.lens import Lens, lens_for
 from patchsort.config import Config, ConfigError
@@ -55,6 +55,9 @@ class Calibration:
         hysteresis_px: colour-seek's target shift limit, px (scaled with resolution).
         colours: the puck colour names (label ``PUCK0 + k`` is ``colours[k]``).
         params, coef, boxes, flat_*: the renderer's flat inputs.
+        tiles: the floor-ray pixels in tiles of nearby ground points (``_floor_tiles``).
+        zones: (H*W,) uint8 bits ``measure.Z_*``: the zones of ``camera.measure`` a pixel
+            is in, so the renderer keeps the zone counts as it draws.
     """
 
     width: int
@@ -95,6 +98,8 @@ class Calibration:
     base: np.ndarray
     far_order: np.ndarray
     up_index: np.ndarray
+    tiles: render.Tiles
+    zones: np.ndarray
 
     @property
     def shape(self) -> tuple[int, int]:
@@ -249,7 +254,11 @@ def build_calibration(config: Config) -> Calibration:
         spheres=box_spheres(robot_boxes(geom)),
         base=np.where(kind.ravel() == render.KIND_FLOOR_RAY, FLOOR, MASKED).astype(np.uint8),
         far_order=_far_first(grho.ravel()),
-        up_index=np.flatnonzero(kind.ravel() == render.KIND_UP_RAY).astype(np.int64))
+        up_index=np.flatnonzero(kind.ravel() == render.KIND_UP_RAY).astype(np.int64),
+        tiles=_floor_tiles(ground, grho, wall_zone & left, wall_zone & right,
+                           2.0 * (config.table.end_centre + config.table.end_radius)),
+        zones=_zone_bits(wall_zone & left, wall_zone & right, robot_zone & left,
+                         robot_zone & right, bz, gripper_centre))
 
 
 def _backup_zone(config: Config, h: int, w: int, meridian: float) -> np.ndarray:
@@ -273,6 +282,77 @@ def box_spheres(boxes: np.ndarray) -> np.ndarray:
     """Bounding sphere (centre x, y, z and radius) of each box (B, 6)."""
     lo, hi = boxes[:, [0, 1, 4]], boxes[:, [2, 3, 5]]
     return np.column_stack([(lo + hi) / 2, np.linalg.norm(hi - lo, axis=1) / 2])
+
+
+def _zone_bits(wall_l: np.ndarray, wall_r: np.ndarray, robot_l: np.ndarray,
+               robot_r: np.ndarray, bz: np.ndarray, gripper: np.ndarray) -> np.ndarray:
+    """(H*W,) uint8: each pixel's ``measure.Z_*`` bits (masks (H, W); gripper: indices)."""
+    bits = np.zeros(wall_l.size, dtype=np.uint8)
+    for mask, bit in ((wall_l, measure.Z_WALL_L), (wall_r, measure.Z_WALL_R),
+                      (robot_l, measure.Z_ROBOT_L), (robot_r, measure.Z_ROBOT_R),
+                      (bz, measure.Z_BZ)):
+        bits[mask.ravel()] |= bit
+    bits[gripper] |= measure.Z_GRIP
+    return bits
+
+
+TILE_SIZE = 16  # px: the largest tile; tiles are halved while their ground spread is wide
+TILE_SPREAD = 0.3  # a tile's ground radius may be this fraction of its nearest distance
+
+
+def _floor_tiles(ground: np.ndarray, grho: np.ndarray, wall_l: np.ndarray,
+                 wall_r: np.ndarray, diameter: float) -> render.Tiles:
+    """Floor-ray pixels in tiles for the renderer's rim test (``render._floor_walls``).
+
+    Pixels whose ground point lies farther from the camera than the table's ``diameter``
+    (plus a hair) are left out, as ``beyond``: from inside the table they always show
+    WALL. The others are grouped in square image tiles, halved until their ground points
+    lie within ``TILE_SPREAD`` of their nearest distance from a centre. Tiles are ordered
+    by their farthest ground point, farthest first (ties: in image order).
+    """
+    h, w = grho.shape
+    limit = diameter * (1.0 + 1e-9) + 1e-6
+    flat = grho.ravel()
+    beyond = np.flatnonzero(np.isfinite(flat) & (flat > limit)).astype(np.int64)
+    grho = np.where(grho > limit, np.inf, grho)
+    found: list[tuple[np.ndarray, float, float, float, float, int, int]] = []
+
+    def visit(r0: int, c0: int, size: int) -> None:
+        rr, cc = np.nonzero(np.isfinite(grho[r0:r0 + size, c0:c0 + size]))
+        if rr.size == 0:
+            return
+        rr, cc = rr + r0, cc + c0
+        pts = ground[rr, cc]
+        centre = 0.5 * (pts.min(axis=0) + pts.max(axis=0))
+        radius = float(np.sqrt(((pts - centre) ** 2).sum(axis=1)).max())
+        near = float(grho[rr, cc].min())
+        if size > 1 and radius > TILE_SPREAD * near:
+            half = size // 2
+            for dr in (0, half):
+                for dc in (0, half):
+                    visit(r0 + dr, c0 + dc, half)
+            return
+        pix = (rr * w + cc).astype(np.int64)
+        found.append((pix, float(centre[0]), float(centre[1]), radius,
+                      float(grho[rr, cc].max()), int(wall_l[rr, cc].sum()),
+                      int(wall_r[rr, cc].sum())))
+
+    for r0 in range(0, h, TILE_SIZE):
+        for c0 in range(0, w, TILE_SIZE):
+            visit(r0, c0, TILE_SIZE)
+    order = sorted(range(len(found)), key=lambda k: -found[k][4])
+    tiles = [found[k] for k in order]
+    start = np.zeros(len(tiles) + 1, dtype=np.int64)
+    start[1:] = np.cumsum([len(t[0]) for t in tiles])
+    pix = (np.concatenate([t[0] for t in tiles]) if tiles
+           else np.zeros(0, dtype=np.int64))
+    centre = np.array([(t[1], t[2]) for t in tiles], dtype=float).reshape(-1, 2)
+    radius = np.array([t[3] for t in tiles], dtype=float)
+    # inflate the radius by a relative hair so it bounds the points despite its rounding
+    radius = radius * (1.0 + 1e-12) + 1e-12
+    reach = np.array([t[4] for t in tiles], dtype=float)
+    wall_n = np.array([(t[5], t[6]) for t in tiles], dtype=np.int64).reshape(-1, 2)
+    return start, pix, centre, radius, reach, wall_n, beyond
 
 
 def _far_first(grho: np.ndarray) -> np.ndarray:

@@ -1,13 +1,17 @@
 """Compiled per-frame measurements: label images -> the numbers a percept is made of.
 
-One pass over each frame counts ROBOT and active pixels, records the runs of ROBOT pixels
-per row and labels the puck pixels' 8-connected components per colour (union-find over
-the four already-visited neighbours). A second pass over the puck pixels only sums each
-blob's pixels, ground area and centre, marks whether it reaches the gripper rows, and
-whether it lies within ``robot_filter_px`` of a ROBOT pixel. The nearest blob pixel to any
-outside pixel is always one with an outside 8-neighbour, so only those are measured
-against the ROBOT runs of the rows within reach. Zone and BZ counts read the calibration's
-pixel lists. ``scipy.ndimage.label`` is the oracle of the labelling in the tests.
+The counts (zone, BZ, gripper, ROBOT and active pixels) come with the frame: the renderer
+keeps them as it draws, from the calibration's per-pixel zone bits, and ``scan_frames``
+finds the same for any label image. One pass over each row's puck and ROBOT column spans
+then cuts the row into runs of equal labels: ROBOT runs are kept, puck runs are joined
+into 8-connected components per colour (union-find over runs: a run meets the runs of the
+row above that overlap it grown by one column). A second pass over the runs, in raster
+order, numbers the blobs by their first pixel and sums each blob's pixels, ground area and
+centre (adding the pixels' areas in raster order, as a pixel scan would), marks whether it
+reaches the gripper rows, and whether it lies within ``robot_filter_px`` of a ROBOT pixel.
+The nearest blob pixel to any outside pixel is always one with an outside 8-neighbour, so
+only those are measured against the ROBOT runs of the rows within reach.
+``scipy.ndimage.label`` is the oracle of the labelling in the tests.
 """
 
 from __future__ import annotations
@@ -27,6 +31,33 @@ B_COLOUR, B_PIXELS, B_AREA, B_ROW, B_COL, B_NEAR, B_GRIP, B_BEARING, B_DIST = ra
 B_GX, B_GY = 9, 10  # area-weighted ground point sums (the fallback centre)
 B_RMIN, B_RMAX, B_CMIN, B_CMAX = 11, 12, 13, 14  # bounding box
 N_BLOB = 15
+# bits of the calibration's per-pixel zone table: which counts a pixel is in
+Z_WALL_L, Z_WALL_R, Z_ROBOT_L, Z_ROBOT_R, Z_BZ, Z_GRIP = 1, 2, 4, 8, 16, 32
+
+
+@nb.njit(cache=True, nogil=True, inline="always")
+def zone_counts(v: int, z: int, cnt: np.ndarray, step: int) -> None:
+    """Add ``step`` to the counts of row ``cnt`` that label ``v`` at a pixel of zone bits
+    ``z`` is counted in (WALL in the wall zones, ROBOT in the robot zones, puck colours in
+    BZ and the gripper sample)."""
+    if v == WALL:
+        if z & Z_WALL_L:
+            cnt[C_WALL_L] += step
+        if z & Z_WALL_R:
+            cnt[C_WALL_R] += step
+    elif v == ROBOT:
+        if z & Z_ROBOT_L:
+            cnt[C_ROBOT_L] += step
+        if z & Z_ROBOT_R:
+            cnt[C_ROBOT_R] += step
+    elif v >= PUCK0:
+        n_col = (cnt.shape[0] - N_FIXED) // 2
+        k = v - PUCK0
+        if k < n_col:
+            if z & Z_BZ:
+                cnt[N_FIXED + k] += step
+            if z & Z_GRIP:
+                cnt[N_FIXED + n_col + k] += step
 
 
 @nb.njit(cache=True, nogil=True, inline="always")
@@ -42,166 +73,172 @@ def _find(parent: np.ndarray, a: int) -> int:
 
 
 @nb.njit(cache=True, nogil=True, inline="always")
-def _union(parent: np.ndarray, cur: int, other: int) -> int:
-    """Join the component ``other`` to ``cur`` (0: none yet); the smaller root wins."""
-    rb = _find(parent, other)
-    if cur == 0:
-        return rb
-    ra = _find(parent, cur)
-    if ra == rb:
-        return ra
+def _union(parent: np.ndarray, a: int, b: int) -> None:
+    """Join the components of runs a and b; the smaller root wins."""
+    ra, rb = _find(parent, a), _find(parent, b)
     if ra < rb:
         parent[rb] = ra
-        return ra
-    parent[ra] = rb
-    return rb
+    elif rb < ra:
+        parent[ra] = rb
 
 
 @nb.njit(cache=True, nogil=True)
-def _count(lab: np.ndarray, idx: np.ndarray, value: int) -> int:
+def _robot_runs(lab: np.ndarray, base: int, lo: int, hi: int, runs_a: np.ndarray,
+                runs_b: np.ndarray) -> int:
+    """ROBOT runs [a, b] (inclusive) of one row within columns [lo, hi); their number."""
     n = 0
-    for k in range(idx.shape[0]):
-        if lab[idx[k]] == value:
+    in_run = False
+    for j in range(lo, hi):
+        if lab[base + j] == ROBOT:
+            if not in_run:
+                runs_a[n] = j
+                in_run = True
+            runs_b[n] = j
+        elif in_run:
             n += 1
+            in_run = False
+    if in_run:
+        n += 1
     return n
 
 
+@nb.njit(cache=True, nogil=True)
+def _puck_runs(lab: np.ndarray, i: int, w: int, lo: int, hi: int, first_prev: int,
+               n_run: int, run_c0: np.ndarray, run_c1: np.ndarray, run_lab: np.ndarray,
+               parent: np.ndarray) -> int:
+    """Append the puck runs [c0, c1) of row i within columns [lo, hi) and join each to
+    the equal-labelled runs of the row above (``first_prev`` .. the row's first run) that
+    touch it diagonally or straight; returns the new number of runs."""
+    base = i * w
+    prev = first_prev
+    end_prev = n_run
+    j = lo
+    while j < hi:
+        v = lab[base + j]
+        if v < PUCK0:
+            j += 1
+            continue
+        k = j + 1
+        while k < hi and lab[base + k] == v:
+            k += 1
+        r = n_run
+        run_c0[r], run_c1[r], run_lab[r] = j, k, v
+        parent[r] = r
+        n_run += 1
+        while prev < end_prev and run_c1[prev] < j:  # ends left of column j - 1
+            prev += 1
+        q = prev
+        while q < end_prev and run_c0[q] <= k:  # starts at or left of column k
+            if run_lab[q] == v:
+                _union(parent, r, q)
+            q += 1
+        j = k
+    return n_run
+
+
 @nb.njit(cache=True, nogil=True, parallel=True)
-def measure_frames(labels: np.ndarray, h: int, w: int, n_col: int, bz_index: np.ndarray,
-                   wall_l: np.ndarray, wall_r: np.ndarray, robot_l: np.ndarray,
-                   robot_r: np.ndarray, grip_index: np.ndarray, grip_rows: np.ndarray,
+def measure_frames(labels: np.ndarray, h: int, w: int, grip_rows: np.ndarray,
                    area: np.ndarray, ground: np.ndarray, has_ground: np.ndarray,
-                   cam_x: float, radius_px: float, stats: np.ndarray, spans: np.ndarray,
-                   counts: np.ndarray, blobs: np.ndarray, ids_out: np.ndarray,
-                   write_ids: bool) -> None:
+                   cam_x: float, radius_px: float, spans: np.ndarray, counts: np.ndarray,
+                   blobs: np.ndarray, ids_out: np.ndarray, write_ids: bool) -> None:
     """Measure frames ``labels`` (M, H*W) into ``counts`` (M, 8 + 2 n_col) and ``blobs``.
 
-    ``wall_l`` .. ``robot_r`` are the flat pixel indices of the avoidance zones. Frame m's
+    ``counts`` comes filled but for its blob columns (the renderer's or ``scan_frames``'s),
+    and so do ``spans``: per row the columns holding the puck and ROBOT pixels. Frame m's
     blobs are rows ``counts[m, C_FIRST_BLOB]`` (= m*H*W) onwards of ``blobs`` (capacity
-    M*H*W), so frames are measured in parallel threads without sharing anything.
-    ``stats`` and ``spans`` are the renderer's (or ``scan_frames``'s): ROBOT and unmasked
-    counts, and per row the columns holding the puck and ROBOT pixels. With ``write_ids``
-    the 1-based blob number of every puck pixel goes to ``ids_out`` (M, H*W), which must be
-    zero-filled.
+    M*H*W), so frames are measured in parallel threads without sharing anything. With
+    ``write_ids`` the 1-based blob number of every puck pixel goes to ``ids_out``
+    (M, H*W), which must be zero-filled.
     """
     npx = h * w
     for m in nb.prange(labels.shape[0]):  # frames are independent: one thread each
-        ids = np.empty(npx, dtype=np.int32)
-        parent = np.empty(npx + 1, dtype=np.int32)
-        final = np.empty(npx + 1, dtype=np.int32)
-        pix = np.empty(npx, dtype=np.int32)
+        run_c0 = np.empty(npx, dtype=np.int32)
+        run_c1 = np.empty(npx, dtype=np.int32)
+        run_lab = np.empty(npx, dtype=np.uint8)
+        parent = np.empty(npx, dtype=np.int32)
+        run_blob = np.empty(npx, dtype=np.int32)
+        row_first = np.empty(h + 1, dtype=np.int32)
         runs_a = np.empty((h, w // 2 + 1), dtype=np.int32)
         runs_b = np.empty((h, w // 2 + 1), dtype=np.int32)
-        runs_n = np.zeros(h, dtype=np.int32)
+        runs_n = np.empty(h, dtype=np.int32)
         lab = labels[m]
-        row = counts[m]
-        row[C_WALL_L] = _count(lab, wall_l, WALL)
-        row[C_WALL_R] = _count(lab, wall_r, WALL)
-        row[C_ROBOT_L] = _count(lab, robot_l, ROBOT)
-        row[C_ROBOT_R] = _count(lab, robot_r, ROBOT)
-        for k in range(n_col):
-            row[N_FIXED + k] = 0
-            row[N_FIXED + n_col + k] = 0
-        for k in range(bz_index.shape[0]):
-            v = lab[bz_index[k]] - PUCK0
-            if 0 <= v < n_col:
-                row[N_FIXED + v] += 1
-        for k in range(grip_index.shape[0]):
-            v = lab[grip_index[k]] - PUCK0
-            if 0 <= v < n_col:
-                row[N_FIXED + n_col + v] += 1
-        # pass 1: ROBOT runs and provisional components, inside the rows' spans only
         sp = spans[m]
-        n_robot = stats[m, 0]
-        n_pix = 0
-        n_prov = 0
+        # pass 1: ROBOT runs and puck runs joined into components, in the rows' spans only
+        n_run = 0
         for i in range(h):
-            runs_n[i] = 0
-            in_run = False
-            base = i * w
-            for j in range(sp[i, 2], sp[i, 3]):
-                if lab[base + j] == ROBOT:
-                    if not in_run:
-                        runs_a[i, runs_n[i]] = j
-                        in_run = True
-                    runs_b[i, runs_n[i]] = j
-                elif in_run:
-                    runs_n[i] += 1
-                    in_run = False
-            if in_run:
-                runs_n[i] += 1
-            for j in range(sp[i, 0], sp[i, 1]):
-                p = base + j
-                v = lab[p]
-                if v < PUCK0:
-                    continue
-                cur = 0
-                if j > 0 and lab[p - 1] == v:
-                    cur = _union(parent, cur, ids[p - 1])
-                if i > 0:
-                    if j > 0 and lab[p - w - 1] == v:
-                        cur = _union(parent, cur, ids[p - w - 1])
-                    if lab[p - w] == v:
-                        cur = _union(parent, cur, ids[p - w])
-                    if j < w - 1 and lab[p - w + 1] == v:
-                        cur = _union(parent, cur, ids[p - w + 1])
-                if cur == 0:
-                    n_prov += 1
-                    parent[n_prov] = n_prov
-                    cur = n_prov
-                ids[p] = cur
-                pix[n_pix] = p
-                n_pix += 1
-        row[C_ROBOT] = n_robot
-        row[C_ACTIVE] = stats[m, 1]
-        # pass 2: final blob numbers in scan order, then sums
-        for k in range(1, n_prov + 1):
-            final[k] = -1
+            runs_n[i] = _robot_runs(lab, i * w, sp[i, 2], sp[i, 3], runs_a[i], runs_b[i])
+            first_prev = row_first[i - 1] if i > 0 else 0
+            row_first[i] = n_run
+            n_run = _puck_runs(lab, i, w, sp[i, 0], sp[i, 1], first_prev, n_run, run_c0,
+                               run_c1, run_lab, parent)
+        row_first[h] = n_run
         first = m * npx  # frame m's own rows of the blob table (a frame has < npx blobs)
-        n_blob = 0
-        for k in range(n_pix):
-            p = pix[k]
-            root = _find(parent, ids[p])
+        n_blob = _sum_blobs(lab, m, h, w, row_first, run_c0, run_c1, parent, run_blob,
+                            grip_rows, area, ground, blobs, first, ids_out, write_ids)
+        if counts[m, C_ROBOT] > 0:
+            _near_robot(lab, row_first, run_c0, run_c1, run_blob, blobs, first, n_blob,
+                        runs_a, runs_b, runs_n, h, w, radius_px)
+        for b in range(n_blob):
+            _finish_blob(blobs[first + b], w, ground, has_ground, cam_x)
+        counts[m, C_BLOBS] = n_blob
+        counts[m, C_FIRST_BLOB] = first
+
+
+@nb.njit(cache=True, nogil=True)
+def _sum_blobs(lab: np.ndarray, m: int, h: int, w: int, row_first: np.ndarray,
+               run_c0: np.ndarray, run_c1: np.ndarray, parent: np.ndarray,
+               run_blob: np.ndarray, grip_rows: np.ndarray, area: np.ndarray, ground: np.ndarray,
+               blobs: np.ndarray, first: int, ids_out: np.ndarray, write_ids: bool) -> int:
+    """Pass 2: number the blobs by their first run in raster order (each run's number to
+    ``run_blob``) and sum their rows; returns the number of blobs."""
+    n_run = row_first[h]
+    final = np.empty(n_run, dtype=np.int32)
+    for r in range(n_run):
+        final[r] = -1
+    n_blob = 0
+    for i in range(h):
+        base = i * w
+        for r in range(row_first[i], row_first[i + 1]):
+            root = _find(parent, r)
             b = final[root]
+            rec = blobs[first + n_blob] if b < 0 else blobs[first + b]
             if b < 0:
                 b = n_blob
                 final[root] = b
                 n_blob += 1
                 for f in range(N_BLOB):
-                    blobs[first + b, f] = 0.0
-                blobs[first + b, B_COLOUR] = lab[p] - PUCK0
-                blobs[first + b, B_RMIN] = h
-                blobs[first + b, B_CMIN] = w
-            k_b = first + b
-            i, j = p // w, p % w
-            blobs[k_b, B_PIXELS] += 1.0
-            a_p = area[p]
-            blobs[k_b, B_AREA] += a_p
-            blobs[k_b, B_GX] += a_p * ground[p, 0]
-            blobs[k_b, B_GY] += a_p * ground[p, 1]
-            blobs[k_b, B_ROW] += i
-            blobs[k_b, B_COL] += j
+                    rec[f] = 0.0
+                rec[B_COLOUR] = lab[base + run_c0[r]] - PUCK0
+                rec[B_RMIN] = h
+                rec[B_CMIN] = w
+            j0, j1 = run_c0[r], run_c1[r]
+            n = j1 - j0
+            a_sum, gx, gy = rec[B_AREA], rec[B_GX], rec[B_GY]
+            for p in range(base + j0, base + j1):  # pixel by pixel, as a raster scan adds
+                a_p = area[p]
+                a_sum += a_p
+                gx += a_p * ground[p, 0]
+                gy += a_p * ground[p, 1]
+            rec[B_AREA], rec[B_GX], rec[B_GY] = a_sum, gx, gy
+            rec[B_PIXELS] += n
+            rec[B_ROW] += i * n  # integer sums, exact in any order
+            rec[B_COL] += (j0 + j1 - 1) * n // 2
             if grip_rows[i]:
-                blobs[k_b, B_GRIP] = 1.0
+                rec[B_GRIP] = 1.0
+            rec[B_RMIN] = min(rec[B_RMIN], i)
+            rec[B_RMAX] = max(rec[B_RMAX], i)
+            rec[B_CMIN] = min(rec[B_CMIN], j0)
+            rec[B_CMAX] = max(rec[B_CMAX], j1 - 1)
+            run_blob[r] = b
             if write_ids:
-                ids_out[m, p] = b + 1
-            if i < blobs[k_b, B_RMIN]:
-                blobs[k_b, B_RMIN] = i
-            blobs[k_b, B_RMAX] = max(blobs[k_b, B_RMAX], i)
-            blobs[k_b, B_CMIN] = min(blobs[k_b, B_CMIN], j)
-            blobs[k_b, B_CMAX] = max(blobs[k_b, B_CMAX], j)
-        if n_robot > 0:
-            _near_robot(lab, pix, n_pix, ids, parent, final, blobs, first, n_blob, runs_a,
-                        runs_b, runs_n, h, w, radius_px)
-        for b in range(n_blob):
-            _finish_blob(blobs[first + b], w, ground, has_ground, cam_x)
-        row[C_BLOBS] = n_blob
-        row[C_FIRST_BLOB] = first
+                for p in range(base + j0, base + j1):
+                    ids_out[m, p] = b + 1
+    return n_blob
 
 
 @nb.njit(cache=True, nogil=True)
-def _near_robot(lab: np.ndarray, pix: np.ndarray, n_pix: int, ids: np.ndarray,
-                parent: np.ndarray, final: np.ndarray, blobs: np.ndarray, first: int,
+def _near_robot(lab: np.ndarray, row_first: np.ndarray, run_c0: np.ndarray,
+                run_c1: np.ndarray, run_blob: np.ndarray, blobs: np.ndarray, first: int,
                 n_blob: int, runs_a: np.ndarray, runs_b: np.ndarray, runs_n: np.ndarray,
                 h: int, w: int, radius: float) -> None:
     """Mark blobs with a pixel within ``radius`` of a ROBOT pixel. Only blobs whose box,
@@ -222,25 +259,31 @@ def _near_robot(lab: np.ndarray, pix: np.ndarray, n_pix: int, ids: np.ndarray,
                 break
     if not any_cand:
         return
-    for k in range(n_pix):
-        p = pix[k]
-        b = final[_find(parent, ids[p])]
-        if not cand[b] or blobs[first + b, B_NEAR] != 0.0:
-            continue
-        i, j = p // w, p % w
-        if not _on_edge(lab, p, i, j, h, w):
-            continue
-        for di in range(-ri, ri + 1):
-            ii = i + di
-            if ii < 0 or ii >= h:
+    for i in range(h):
+        for r in range(row_first[i], row_first[i + 1]):
+            b = run_blob[r]
+            if not cand[b] or blobs[first + b, B_NEAR] != 0.0:
                 continue
-            for r in range(runs_n[ii]):
-                dc = max(0, runs_a[ii, r] - j, j - runs_b[ii, r])
-                if dc * dc + di * di <= r2:
+            for j in range(run_c0[r], run_c1[r]):
+                if _on_edge(lab, i * w + j, i, j, h, w) and _near_runs(
+                        i, j, ri, r2, h, runs_a, runs_b, runs_n):
                     blobs[first + b, B_NEAR] = 1.0
                     break
-            if blobs[first + b, B_NEAR] != 0.0:
-                break
+
+
+@nb.njit(cache=True, nogil=True, inline="always")
+def _near_runs(i: int, j: int, ri: int, r2: float, h: int, runs_a: np.ndarray,
+               runs_b: np.ndarray, runs_n: np.ndarray) -> bool:
+    """Whether a ROBOT run lies within distance sqrt(r2) (at most ``ri`` rows) of (i, j)."""
+    for di in range(-ri, ri + 1):
+        ii = i + di
+        if ii < 0 or ii >= h:
+            continue
+        for r in range(runs_n[ii]):
+            dc = max(0, runs_a[ii, r] - j, j - runs_b[ii, r])
+            if dc * dc + di * di <= r2:
+                return True
+    return False
 
 
 @nb.njit(cache=True, nogil=True, inline="always")
@@ -280,28 +323,32 @@ def _finish_blob(rec: np.ndarray, w: int, ground: np.ndarray, has_ground: np.nda
 
 
 @nb.njit(cache=True, nogil=True)
-def scan_frames(labels: np.ndarray, h: int, w: int, stats: np.ndarray,
+def scan_frames(labels: np.ndarray, h: int, w: int, zones: np.ndarray, counts: np.ndarray,
                 spans: np.ndarray) -> None:
-    """``stats`` and ``spans`` of arbitrary label images (M, H*W) by a full scan: what the
-    renderer hands over for free, for label images that did not come from it."""
+    """``counts`` (but for the blob columns) and ``spans`` of arbitrary label images
+    (M, H*W) by a full scan: what the renderer hands over for free, for label images that
+    did not come from it. ``zones`` are the calibration's per-pixel zone bits."""
     for m in range(labels.shape[0]):
         lab = labels[m]
-        n_robot = 0
-        n_active = 0
+        cnt = counts[m]
+        for k in range(cnt.shape[0]):
+            cnt[k] = 0
         for i in range(h):
             lo_p, hi_p, lo_r, hi_r = w, 0, w, 0
             for j in range(w):
-                v = lab[i * w + j]
+                p = i * w + j
+                v = lab[p]
                 if v != MASKED:
-                    n_active += 1
+                    cnt[C_ACTIVE] += 1
                 if v == ROBOT:
-                    n_robot += 1
+                    cnt[C_ROBOT] += 1
                     lo_r = min(lo_r, j)
                     hi_r = j + 1
                 elif v >= PUCK0:
                     lo_p = min(lo_p, j)
                     hi_p = j + 1
+                z = zones[p]
+                if z:
+                    zone_counts(v, z, cnt, 1)
             spans[m, i, 0], spans[m, i, 1] = lo_p, hi_p
             spans[m, i, 2], spans[m, i, 3] = lo_r, hi_r
-        stats[m, 0] = n_robot
-        stats[m, 1] = n_active

@@ -10,15 +10,21 @@ How it is fast (SPEC asks for a frame to cost little more than touching its pixe
 
 - The background is one pass over static per-pixel tables: masked pixels are known in
   advance; a floor ray whose ground point is nearer than the camera's distance to the rim is
-  FLOOR without a test; only the farther ones are tested against the stadium.
+  FLOOR without a test, one farther than the table's diameter is WALL; the others are
+  tested against the stadium by tiles of nearby ground points (a tile wholly inside or
+  outside needs one test), pixel by pixel only across the rim.
+- The counts the percept needs (zone, BZ, gripper, ROBOT and active pixels) are kept as
+  pixels are written, from static per-pixel zone bits, so nothing rescans the frame.
 - Frames are rendered in parallel threads (``numba.prange`` over observers; each frame has
-  its own depth buffer, so the bytes do not depend on the thread count). Experiment
-  workers run one numba thread each, one trial per core.
+  its own rows of the depth buffer, so the bytes do not depend on the thread count). The
+  depth buffer is never cleared: a depth is read only where an object was drawn.
+  Experiment workers run one numba thread each, one trial per core.
 - Objects are *drawn*, not searched for: each puck and robot is culled by the field of view
   from its bounding sphere, and only the pixels of its image's bounding box are ray-tested
   (depth-buffered, so robots occlude pucks and each other). The box is exact geometry: the
   annular sector of the image that holds the object's bounding cone. ``brute=True`` tests
-  every object at every pixel: the oracle the tests compare against.
+  every object at every pixel and the rim at every floor pixel: the oracle the tests
+  compare against.
 """
 
 from __future__ import annotations
@@ -29,6 +35,7 @@ from typing import TYPE_CHECKING
 import numba as nb
 import numpy as np
 
+from patchsort.camera import measure as ms
 from patchsort.camera.labels import MASKED, PUCK0, ROBOT, WALL
 
 if TYPE_CHECKING:
@@ -45,6 +52,14 @@ P_CAM_X, P_CAM_H, P_SIN, P_COS, P_THETA0, P_ROW0, P_COL0 = 0, 1, 2, 3, 4, 5, 6
 P_C, P_D, P_E, P_THETA_MAX, P_H, P_W, P_PUCK_R, P_PUCK_H = 7, 8, 9, 10, 11, 12, 13, 14
 P_END_CENTRE, P_END_RADIUS, P_WALL_H = 15, 16, 17
 N_PARAMS = 18
+
+# tiles of floor-ray pixels (see ``_floor_walls``): start offsets (T+1) into the pixel list,
+# pixel list, ground centre (T, 2), radius (T,), farthest ground distance (T,), the number
+# of the tile's pixels in the left and right wall zones (T, 2), and the floor-ray pixels
+# not in a tile: those farther from the camera than the table's diameter
+Tiles = tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray,
+              np.ndarray]
+TILE_EPS = 1e-9  # relative slack of the tile tests, far above the rounding of the test
 
 
 @nb.njit(cache=True, nogil=True, inline="always")
@@ -212,30 +227,104 @@ def _hit_box(ox: float, oy: float, oz: float, dx: float, dy: float, dz: float,
     return tn
 
 
+@nb.njit(cache=True, nogil=True, inline="always")
+def _is_wall(x: float, y: float, ox: float, oy: float, c: float, s: float, ec: float,
+             er: float) -> bool:
+    """Whether the ground point (x, y) of the robot frame at pose (ox, oy, c, s) lies on or
+    outside the stadium's rim."""
+    return _wall_distance(ox + c * x - s * y, oy + s * x + c * y, ec, er) <= 0.0
+
+
+@nb.njit(cache=True, nogil=True, inline="always")
+def _wall(lab: np.ndarray, p: int, zones: np.ndarray, cnt: np.ndarray) -> None:
+    """Write WALL at pixel p, counting it in the wall zones."""
+    lab[p] = WALL
+    z = zones[p]
+    if z & ms.Z_WALL_L:
+        cnt[ms.C_WALL_L] += 1
+    if z & ms.Z_WALL_R:
+        cnt[ms.C_WALL_R] += 1
+
+
+@nb.njit(cache=True, nogil=True)
+def _floor_walls(lab: np.ndarray, ox: float, oy: float, c: float, s: float, safe: float,
+                 tiles: Tiles, grho: np.ndarray, ground: np.ndarray, zones: np.ndarray,
+                 prm: np.ndarray, cnt: np.ndarray) -> None:
+    """WALL on the floor rays whose ground point lies beyond the rim, for a camera inside
+    the table (``safe`` >= 0), tile by tile: the same labels as ``_floor_walls_pixels``.
+
+    The table is convex, so from a camera inside it a ground point farther than the
+    table's diameter (plus a hair) is outside it: those pixels are WALL without a test. A
+    tile's ground points lie within ``radius`` of its centre and ``_wall_distance`` is
+    1-Lipschitz, so a tile whose centre is farther than radius + eps inside the table is all
+    FLOOR, farther outside all WALL (and then beyond ``safe`` too); only the tiles across the
+    rim are tested pixel by pixel, with the very test of ``_floor_walls_pixels``.
+    """
+    ec, er = prm[P_END_CENTRE], prm[P_END_RADIUS]
+    start, pix, centre, radius, reach, wall_n, beyond = tiles
+    for k in range(beyond.shape[0]):
+        _wall(lab, beyond[k], zones, cnt)
+    for t in range(radius.shape[0]):
+        if reach[t] < safe:  # tiles are ordered by their farthest ground point
+            break
+        tx, ty = centre[t, 0], centre[t, 1]
+        f = _wall_distance(ox + c * tx - s * ty, oy + s * tx + c * ty, ec, er)
+        margin = radius[t] + TILE_EPS * (1.0 + reach[t] + abs(ox) + abs(oy))
+        if f > margin:
+            continue
+        if f < -margin:
+            for k in range(start[t], start[t + 1]):
+                lab[pix[k]] = WALL
+            cnt[ms.C_WALL_L] += wall_n[t, 0]
+            cnt[ms.C_WALL_R] += wall_n[t, 1]
+            continue
+        for k in range(start[t], start[t + 1]):
+            p = pix[k]
+            if grho[p] >= safe and _is_wall(ground[p, 0], ground[p, 1], ox, oy, c, s, ec, er):
+                _wall(lab, p, zones, cnt)
+
+
+@nb.njit(cache=True, nogil=True)
+def _floor_walls_pixels(lab: np.ndarray, ox: float, oy: float, c: float, s: float,
+                        safe: float, far_order: np.ndarray, grho: np.ndarray,
+                        ground: np.ndarray, zones: np.ndarray, prm: np.ndarray,
+                        cnt: np.ndarray) -> None:
+    """``_floor_walls`` pixel by pixel (the oracle of the tiles): floor rays are visited
+    from the farthest ground point inward, while it lies beyond the camera's distance
+    ``safe`` to the rim (nearer ones are inside the table)."""
+    ec, er = prm[P_END_CENTRE], prm[P_END_RADIUS]
+    for k in range(far_order.shape[0]):
+        p = far_order[k]
+        if grho[p] < safe:
+            break
+        if _is_wall(ground[p, 0], ground[p, 1], ox, oy, c, s, ec, er):
+            _wall(lab, p, zones, cnt)
+
+
 @nb.njit(cache=True, nogil=True)
 def _background(lab: np.ndarray, ox: float, oy: float, c: float, s: float, base: np.ndarray,
-                far_order: np.ndarray, up_index: np.ndarray, ray: np.ndarray,
-                ground: np.ndarray, grho: np.ndarray, prm: np.ndarray) -> int:
-    """Floor, wall and masked pixels of one frame; returns the number of unmasked ones.
+                far_order: np.ndarray, tiles: Tiles, up_index: np.ndarray, ray: np.ndarray,
+                ground: np.ndarray, grho: np.ndarray, zones: np.ndarray, prm: np.ndarray,
+                brute: bool, cnt: np.ndarray) -> None:
+    """Floor, wall and masked pixels of one frame; sets the unmasked and wall-zone counts.
 
-    ``base`` is FLOOR on floor rays and MASKED elsewhere; floor rays are visited from the
-    farthest ground point inward and only while it lies beyond the camera's distance to the
-    rim (nearer ones are inside the table); ``up_index`` are rays that may hit the rim from
-    below its top.
+    ``base`` is FLOOR on floor rays and MASKED elsewhere; floor rays beyond the rim become
+    WALL (``_floor_walls``; ``brute``: pixel by pixel); ``up_index`` are rays that may hit
+    the rim from below its top.
     """
     ec, er, wh = prm[P_END_CENTRE], prm[P_END_RADIUS], prm[P_WALL_H]
     camx = ox + c * prm[P_CAM_X]
     camy = oy + s * prm[P_CAM_X]
     safe = _wall_distance(camx, camy, ec, er)
-    lab[:] = base
-    active = far_order.shape[0]
-    for k in range(far_order.shape[0]):
-        p = far_order[k]
-        if grho[p] < safe:
-            break
-        gx, gy = ground[p, 0], ground[p, 1]
-        if _wall_distance(ox + c * gx - s * gy, oy + s * gx + c * gy, ec, er) <= 0.0:
-            lab[p] = WALL
+    for p in range(base.shape[0]):  # (an explicit loop: numba's slice copy is 10x slower)
+        lab[p] = base[p]
+    for k in range(cnt.shape[0]):
+        cnt[k] = 0
+    cnt[ms.C_ACTIVE] = far_order.shape[0]
+    if brute or safe < 0.0:
+        _floor_walls_pixels(lab, ox, oy, c, s, safe, far_order, grho, ground, zones, prm, cnt)
+    else:
+        _floor_walls(lab, ox, oy, c, s, safe, tiles, grho, ground, zones, prm, cnt)
     for k in range(up_index.shape[0]):
         p = up_index[k]
         rx, ry, rz = ray[p, 0], ray[p, 1], ray[p, 2]
@@ -244,56 +333,67 @@ def _background(lab: np.ndarray, ox: float, oy: float, c: float, s: float, base:
             ux, uy = (c * rx - s * ry) / hn, (s * rx + c * ry) / hn
             d = _exit_distance(camx, camy, ux, uy, ec, er)
             if prm[P_CAM_H] + d * rz / hn <= wh:
-                lab[p] = WALL
-                active += 1
-    return active
+                _wall(lab, p, zones, cnt)
+                cnt[ms.C_ACTIVE] += 1
 
 
 @nb.njit(cache=True, nogil=True, inline="always")
-def _put(lab: np.ndarray, p: int, value: int, st: np.ndarray) -> None:
-    """Write a label, keeping the ROBOT and active pixel counts ``st`` up to date."""
+def _put(lab: np.ndarray, p: int, value: int, zones: np.ndarray, cnt: np.ndarray) -> None:
+    """Write an object label, keeping the frame's count row ``cnt`` up to date."""
     old = lab[p]
     if old == MASKED:
-        st[1] += 1
-    if old == ROBOT:
-        st[0] -= 1
+        cnt[ms.C_ACTIVE] += 1
+    elif old == ROBOT:
+        cnt[ms.C_ROBOT] -= 1
     if value == ROBOT:
-        st[0] += 1
+        cnt[ms.C_ROBOT] += 1
     lab[p] = value
+    z = zones[p]
+    if z:
+        ms.zone_counts(old, z, cnt, -1)
+        ms.zone_counts(value, z, cnt, 1)
+
+
+@nb.njit(cache=True, nogil=True, inline="always")
+def _nearer(t: float, old: int, d: float) -> bool:
+    """Whether a hit at distance t is drawn over the pixel's label ``old``: the depth ``d``
+    is only meaningful where an object was drawn (the buffer is never cleared)."""
+    return t < np.inf and (t < d or (old != ROBOT and old < PUCK0))
 
 
 @nb.njit(cache=True, nogil=True, parallel=True)
 def render_frames(out: np.ndarray, obs_pose: np.ndarray, obs_self: np.ndarray,
                   puck_xy: np.ndarray, puck_lab: np.ndarray, robot_pose: np.ndarray,
                   boxes: np.ndarray, spheres: np.ndarray, kind: np.ndarray,
-                  base: np.ndarray, far_order: np.ndarray, up_index: np.ndarray,
-                  ray: np.ndarray, ground: np.ndarray, grho: np.ndarray, prm: np.ndarray,
-                  coef: np.ndarray, brute: bool, stats: np.ndarray, spans: np.ndarray) -> None:
+                  base: np.ndarray, far_order: np.ndarray, tiles: Tiles, up_index: np.ndarray,
+                  ray: np.ndarray, ground: np.ndarray, grho: np.ndarray, zones: np.ndarray,
+                  prm: np.ndarray, coef: np.ndarray, brute: bool, counts: np.ndarray,
+                  spans: np.ndarray, depth: np.ndarray) -> None:
     """Render label frames ``out`` (M, H*W) for M observer poses (x, y, heading).
 
     ``obs_self[m]`` is the index in ``robot_pose`` of observer m's own body (not drawn), or
     -1. ``boxes`` (B, 6) are a robot's solid parts in its frame: x0, y0, x1, y1, z0, z1;
     ``spheres`` (B, 4) their bounding spheres (centre x, y, z and radius). ``kind``,
-    ``base``, ``far_order`` and ``up_index`` are the calibration's static pixel tables.
-    Also fills ``stats`` (M, 2): ROBOT and unmasked pixel counts, and ``spans`` (M, H, 4):
-    per row the column range [lo, hi) holding every puck pixel, then every ROBOT pixel, so
-    the measurements need not scan the whole frame.
+    ``base``, ``far_order``, ``tiles``, ``up_index`` and ``zones`` are the calibration's
+    static pixel tables. Also fills ``counts`` (M, N_FIXED + 2 n_colours): the count
+    columns of ``camera.measure`` (zone, BZ, gripper, ROBOT and unmasked pixel counts; the
+    blob columns are left to it), and ``spans`` (M, H, 4): per row the column range
+    [lo, hi) holding every puck pixel, then every ROBOT pixel, so the measurements need not
+    scan the whole frame. ``depth`` (M, H*W) is scratch space, never read before written.
     """
-    npx = out.shape[1]
     h, w = int(prm[P_H]), int(prm[P_W])
     camx, camh = prm[P_CAM_X], prm[P_CAM_H]
     pr, ph = prm[P_PUCK_R], prm[P_PUCK_H]
     prb = math.sqrt(pr * pr + 0.25 * ph * ph)
     for m in nb.prange(out.shape[0]):  # frames are independent: one thread each
-        depth = np.full(npx, np.inf)
+        dep = depth[m]
         lab = out[m]
         sp = spans[m]
-        st = stats[m]
+        cnt = counts[m]
         ox, oy, hd = obs_pose[m, 0], obs_pose[m, 1], obs_pose[m, 2]
         c, s = math.cos(hd), math.sin(hd)
-        st[0] = 0
-        st[1] = _background(lab, ox, oy, c, s, base, far_order, up_index, ray, ground, grho,
-                            prm)
+        _background(lab, ox, oy, c, s, base, far_order, tiles, up_index, ray, ground, grho,
+                    zones, prm, brute, cnt)
         for i in range(h):
             sp[i, 0] = w
             sp[i, 1] = 0
@@ -321,9 +421,9 @@ def render_frames(out: np.ndarray, obs_pose: np.ndarray, obs_self: np.ndarray,
                         continue
                     t = _hit_cylinder(ray[p, 0], ray[p, 1], ray[p, 2], lx, ly, -camh,
                                       ph - camh, pr)
-                    if t < depth[p]:
-                        depth[p] = t
-                        _put(lab, p, lq, st)
+                    if _nearer(t, lab[p], dep[p]):
+                        dep[p] = t
+                        _put(lab, p, lq, zones, cnt)
                         sp[i, 0] = min(sp[i, 0], j)
                         sp[i, 1] = max(sp[i, 1], j + 1)
         for r in range(robot_pose.shape[0]):
@@ -352,9 +452,9 @@ def render_frames(out: np.ndarray, obs_pose: np.ndarray, obs_self: np.ndarray,
                         rx, ry = ray[p, 0], ray[p, 1]
                         t = _hit_box(o_x, o_y, camh, cj * rx + sj * ry, -sj * rx + cj * ry,
                                      ray[p, 2], box)
-                        if t < depth[p]:
-                            depth[p] = t
-                            _put(lab, p, ROBOT, st)
+                        if _nearer(t, lab[p], dep[p]):
+                            dep[p] = t
+                            _put(lab, p, ROBOT, zones, cnt)
                             sp[i, 2] = min(sp[i, 2], j)
                             sp[i, 3] = max(sp[i, 3], j + 1)
 
@@ -385,8 +485,8 @@ def cover_counts(ray: np.ndarray, centres: np.ndarray, r: float, z0: float,
 def render_labels(calib: Calibration, obs_pose: np.ndarray, obs_self: np.ndarray,
                   puck_xy: np.ndarray, puck_colour: np.ndarray, robot_pose: np.ndarray,
                   *, brute: bool = False, out: np.ndarray | None = None,
-                  stats: np.ndarray | None = None, spans: np.ndarray | None = None
-                  ) -> np.ndarray:
+                  counts: np.ndarray | None = None, spans: np.ndarray | None = None,
+                  depth: np.ndarray | None = None) -> np.ndarray:
     """Label images (M, H, W) uint8 of M observers (x, y, heading) in one scene.
 
     Args:
@@ -395,25 +495,32 @@ def render_labels(calib: Calibration, obs_pose: np.ndarray, obs_self: np.ndarray
             (their own body is not drawn), or -1.
         puck_xy, puck_colour: (P, 2) centres and (P,) colour codes.
         robot_pose: (N, 3) robots drawn as obstacles.
-        brute: test every object at every pixel (the oracle of the culling).
+        brute: test every object at every pixel and the rim at every floor pixel (the
+            oracle of the culling and of the tiles).
         out: optional (M, H, W) uint8 array to render into.
-        stats, spans: optional (M, 2) int64 and (M, H, 4) int32 arrays for the counts and
-            object spans of ``render_frames`` (for ``camera.measure``).
+        counts, spans: optional (M, N_FIXED + 2 n_colours) int64 and (M, H, 4) int32
+            arrays for the counts and object spans of ``render_frames`` (for
+            ``camera.measure``).
+        depth: optional (M, H*W) float scratch array (kept by callers that render often).
     """
     m = len(obs_pose)
+    npx = calib.height * calib.width
     if out is None:
         out = np.empty((m, calib.height, calib.width), dtype=np.uint8)
-    if stats is None:
-        stats = np.empty((m, 2), dtype=np.int64)
+    if counts is None:
+        counts = np.empty((m, ms.N_FIXED + 2 * len(calib.colours)), dtype=np.int64)
     if spans is None:
         spans = np.empty((m, calib.height, 4), dtype=np.int32)
-    render_frames(out.reshape(m, calib.height * calib.width),
+    if depth is None or depth.shape != (m, npx):
+        depth = np.empty((m, npx))
+    render_frames(out.reshape(m, npx),
                   np.ascontiguousarray(obs_pose, dtype=float).reshape(-1, 3),
                   np.ascontiguousarray(obs_self, dtype=np.int64),
                   np.ascontiguousarray(puck_xy, dtype=float).reshape(-1, 2),
                   (np.asarray(puck_colour) + PUCK0).astype(np.uint8),
                   np.ascontiguousarray(robot_pose, dtype=float).reshape(-1, 3),
                   calib.boxes, calib.spheres, calib.kind, calib.base, calib.far_order,
-                  calib.up_index, calib.flat_ray, calib.flat_ground, calib.flat_grho,
-                  calib.params, calib.coef, brute, stats, spans)
+                  calib.tiles, calib.up_index, calib.flat_ray, calib.flat_ground,
+                  calib.flat_grho, calib.zones, calib.params, calib.coef, brute, counts, spans,
+                  depth)
     return out
