@@ -20,6 +20,7 @@ see. What each field means is the paper's (section II):
 from __future__ import annotations
 
 import math
+from typing import TypeVar
 
 import numpy as np
 
@@ -29,6 +30,8 @@ from patchsort.camera.render import render_labels
 from patchsort.config import Config
 from patchsort.percept import Blob, Percept
 from patchsort.world.state import WorldState
+
+T = TypeVar("T")
 
 
 class Sensor:
@@ -75,13 +78,11 @@ class Sensor:
 
     def perceive(self) -> list[Percept]:
         """Percepts of the images the last ``render`` made (reusing its counts and spans)."""
-        counts, blobs = self.measure(self.labels, spans=(self._counts, self._spans))
-        return [self._percept(counts[m], blobs) for m in range(len(self.labels))]
+        return self._percepts(*self.measure(self.labels, spans=(self._counts, self._spans)))
 
     def percepts(self, labels: np.ndarray) -> list[Percept]:
         """Percepts of any label images (N, H, W) of this camera."""
-        counts, blobs = self.measure(labels)
-        return [self._percept(counts[m], blobs) for m in range(len(labels))]
+        return self._percepts(*self.measure(labels))
 
     def measure(self, labels: np.ndarray, ids: np.ndarray | None = None,
                 spans: tuple[np.ndarray, np.ndarray] | None = None
@@ -109,23 +110,29 @@ class Sensor:
                           self._ids if ids is None else ids.reshape(m, -1), ids is not None)
         return counts, self._blobs
 
-    def _percept(self, row: np.ndarray, blobs: np.ndarray) -> Percept:
+    def _percepts(self, counts: np.ndarray, blobs: np.ndarray) -> list[Percept]:
+        """One ``Percept`` per row of the count table; the blob table's rows are the
+        frames' blobs one after the other (converted to Python objects all at once)."""
         nc = self.n_colours
         cal = self.calibration
-        bz = row[ms.N_FIXED:ms.N_FIXED + nc] / max(1, len(cal.bz_index))
-        grip = row[ms.N_FIXED + nc:ms.N_FIXED + 2 * nc]
-        carrying = None
-        if nc and len(cal.gripper_centre):
-            k = int(np.argmax(grip))
-            if grip[k] * 2 > len(cal.gripper_centre):
-                carrying = k
-        first, n = int(row[ms.C_FIRST_BLOB]), int(row[ms.C_BLOBS])
-        found = tuple(_blob(rec) for rec in blobs[first:first + n].tolist())
-        active = int(row[ms.C_ACTIVE])
-        return Percept(bz=bz, wall_left=int(row[ms.C_WALL_L]), wall_right=int(row[ms.C_WALL_R]),
-                       robot_left=int(row[ms.C_ROBOT_L]), robot_right=int(row[ms.C_ROBOT_R]),
-                       robot_fraction=row[ms.C_ROBOT] / active if active else 0.0,
-                       carrying=carrying, blobs=found)
+        n_grip = len(cal.gripper_centre)
+        bz = counts[:, ms.N_FIXED:ms.N_FIXED + nc] / max(1, len(cal.bz_index))
+        found = _blobs(blobs[:int(counts[:, ms.C_BLOBS].sum())])
+        out = []
+        for m, row in enumerate(counts.tolist()):
+            grip = row[ms.N_FIXED + nc:ms.N_FIXED + 2 * nc]
+            carrying = None
+            if nc and n_grip:
+                k = grip.index(max(grip))  # the first most frequent, as argmax
+                if grip[k] * 2 > n_grip:
+                    carrying = k
+            first, n, active = row[ms.C_FIRST_BLOB], row[ms.C_BLOBS], row[ms.C_ACTIVE]
+            out.append(_frozen(Percept, {
+                "bz": bz[m], "wall_left": row[ms.C_WALL_L], "wall_right": row[ms.C_WALL_R],
+                "robot_left": row[ms.C_ROBOT_L], "robot_right": row[ms.C_ROBOT_R],
+                "robot_fraction": counts[m, ms.C_ROBOT] / active if active else 0.0,
+                "carrying": carrying, "blobs": found[first:first + n]}))
+        return out
 
     def components(self, labels: np.ndarray) -> np.ndarray:
         """Blob number (1-based, the order of ``Percept.blobs``) of every pixel of label
@@ -139,16 +146,34 @@ _new = object.__new__
 _set = object.__setattr__
 
 
-def _blob(rec: list[float]) -> Blob:
-    """A ``Blob`` from a kernel row. Fills the frozen dataclass's ``__dict__`` in one step
-    (a third of the cost of its generated ``__init__``; a frame has dozens of blobs)."""
-    b = _new(Blob)
-    _set(b, "__dict__", {
-        "colour": int(rec[ms.B_COLOUR]), "pixels": int(rec[ms.B_PIXELS]),
-        "area": rec[ms.B_AREA], "row": rec[ms.B_ROW], "col": rec[ms.B_COL],
-        "bearing": rec[ms.B_BEARING], "distance": rec[ms.B_DIST],
-        "near_robot": rec[ms.B_NEAR] != 0.0, "touches_gripper": rec[ms.B_GRIP] != 0.0})
-    return b
+def _frozen(cls: type[T], fields: dict[str, object]) -> T:
+    """An instance of the frozen dataclass ``cls`` with these fields, its ``__dict__`` set
+    in one step (a third of the cost of the generated ``__init__``; no checks)."""
+    obj = _new(cls)
+    _set(obj, "__dict__", fields)
+    return obj
+
+
+def _blobs(table: np.ndarray) -> tuple[Blob, ...]:
+    """The ``Blob`` of every row of a frame's blob table (a frame may have a hundred).
+
+    The table's columns are converted all at once (ints, floats and flags as Python
+    objects), so each blob costs one dict and one object.
+    """
+    cols = (table[:, ms.B_COLOUR].astype(np.int64).tolist(),
+            table[:, ms.B_PIXELS].astype(np.int64).tolist(),
+            table[:, ms.B_AREA].tolist(), table[:, ms.B_ROW].tolist(),
+            table[:, ms.B_COL].tolist(), table[:, ms.B_BEARING].tolist(),
+            table[:, ms.B_DIST].tolist(), (table[:, ms.B_NEAR] != 0.0).tolist(),
+            (table[:, ms.B_GRIP] != 0.0).tolist())
+    out = []
+    for colour, pixels, area, row, col, bearing, dist, near, grip in zip(*cols, strict=True):
+        b = _new(Blob)
+        _set(b, "__dict__", {"colour": colour, "pixels": pixels, "area": area, "row": row,
+                             "col": col, "bearing": bearing, "distance": dist,
+                             "near_robot": near, "touches_gripper": grip})
+        out.append(b)
+    return tuple(out)
 
 
 def percept_dict(p: Percept, colours: tuple[str, ...] | list[str]) -> dict[str, object]:

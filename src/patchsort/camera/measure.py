@@ -145,8 +145,10 @@ def measure_frames(labels: np.ndarray, h: int, w: int, grip_rows: np.ndarray,
 
     ``counts`` comes filled but for its blob columns (the renderer's or ``scan_frames``'s),
     and so do ``spans``: per row the columns holding the puck and ROBOT pixels. Frame m's
-    blobs are rows ``counts[m, C_FIRST_BLOB]`` (= m*H*W) onwards of ``blobs`` (capacity
-    M*H*W), so frames are measured in parallel threads without sharing anything. With
+    blobs are written from row m*H*W of ``blobs`` (capacity M*H*W), so frames are measured
+    in parallel threads without sharing anything; then the frames' rows are moved
+    together, frame after frame from row 0, and frame m's start at row
+    ``counts[m, C_FIRST_BLOB]`` (so all blobs are one slice of the table). With
     ``write_ids`` the 1-based blob number of every puck pixel goes to ``ids_out``
     (M, H*W), which must be zero-filled.
     """
@@ -182,6 +184,22 @@ def measure_frames(labels: np.ndarray, h: int, w: int, grip_rows: np.ndarray,
             _finish_blob(blobs[first + b], w, ground, has_ground, cam_x)
         counts[m, C_BLOBS] = n_blob
         counts[m, C_FIRST_BLOB] = first
+    _pack(counts, blobs)
+
+
+@nb.njit(cache=True, nogil=True)
+def _pack(counts: np.ndarray, blobs: np.ndarray) -> None:
+    """Move the frames' blob rows together from row 0, in frame order (rows only move
+    down, so in place)."""
+    top = 0
+    for m in range(counts.shape[0]):
+        first, n = counts[m, C_FIRST_BLOB], counts[m, C_BLOBS]
+        if first != top:
+            for r in range(n):
+                for f in range(N_BLOB):
+                    blobs[top + r, f] = blobs[first + r, f]
+        counts[m, C_FIRST_BLOB] = top
+        top += n
 
 
 @nb.njit(cache=True, nogil=True)
