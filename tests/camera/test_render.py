@@ -228,3 +228,23 @@ def test_renderer_counts_agree_with_a_full_scan() -> None:
                        np.empty((n, cal.height, 4), dtype=np.int32))
         cols = list(range(ms.C_BLOBS)) + list(range(ms.N_FIXED, counts.shape[1]))
         assert np.array_equal(counts[:, cols], scanned[:, cols]), trial
+
+
+@pytest.mark.parametrize("overrides", [{}, {"width": 80, "height": 60},
+                                       {"mount_height": 3.0, "pitch_deg": -10.0}])
+def test_puck_boxes_hold_every_hit_all_round_the_camera(overrides: dict[str, object]) -> None:
+    """Pucks at every bearing (behind and beside the camera, at the rim of the field of
+    view) and distance, one robot to each side: culled frames equal brute-force ones."""
+    cal = calibration_for(config(**overrides))
+    rng = np.random.default_rng(31)
+    for trial in range(12):
+        n = 60
+        bearing = rng.uniform(-np.pi, np.pi, n)
+        dist = np.exp(rng.uniform(np.log(3.5), np.log(120.0), n))
+        pucks = np.column_stack([cal.camera_x + dist * np.cos(bearing), dist * np.sin(bearing)])
+        rob = np.array([[0.0, 0.0, 0.0], [rng.uniform(-5, 30), rng.uniform(12, 30), 1.0],
+                        [rng.uniform(-5, 30), -rng.uniform(12, 30), -2.0]])
+        colour = rng.integers(0, 3, n)
+        fast = render_labels(cal, rob[:1], np.zeros(1, int), pucks, colour, rob)
+        slow = render_labels(cal, rob[:1], np.zeros(1, int), pucks, colour, rob, brute=True)
+        assert np.array_equal(fast, slow), trial

@@ -103,6 +103,9 @@ def _radius(theta: float, prm: np.ndarray, coef: np.ndarray) -> float:
     return r
 
 
+_AXES = ((0.0, 1.0), (1.0, 0.0), (0.0, -1.0), (-1.0, 0.0))  # (sin, cos) of 0, 90, 180, 270
+
+
 @nb.njit(cache=True, nogil=True)
 def _image_box(cx: float, cy: float, cz: float, rb: float, prm: np.ndarray,
                coef: np.ndarray, brute: bool) -> tuple[int, int, int, int]:
@@ -112,7 +115,9 @@ def _image_box(cx: float, cy: float, cz: float, rb: float, prm: np.ndarray,
     The sphere's directions lie within angle alpha of its centre's direction, so their
     off-axis angles lie in [theta_c - alpha, theta_c + alpha] and their azimuths within
     asin(sin alpha / sin theta_c) of the centre's: the image lies in that annular sector of
-    the (radially monotonic) lens, whose box is exact arithmetic, no sampling.
+    the (radially monotonic) lens, whose box is exact arithmetic, no sampling. (The box
+    has half a pixel of margin, so it may be bounded in any way that is exact up to
+    rounding.)
     """
     h, w = int(prm[P_H]), int(prm[P_W])
     dist = math.sqrt(cx * cx + cy * cy + cz * cz)
@@ -123,32 +128,35 @@ def _image_box(cx: float, cy: float, cz: float, rb: float, prm: np.ndarray,
     yc = -sp * cx - cp * cz
     zc = cp * cx - sp * cz
     alpha = math.asin(rb / dist)
-    theta_c = math.atan2(math.sqrt(xc * xc + yc * yc), zc)
+    rho = math.sqrt(xc * xc + yc * yc)
+    theta_c = math.atan2(rho, zc)
     tmax = prm[P_THETA_MAX]
     if theta_c - alpha > tmax:
         return 0, 0, 0, 0
     r1 = _radius(min(theta_c + alpha, tmax), prm, coef)
+    # the sector's mid direction (sin, cos of phi_c) and half-width dphi (sin, cos): no
+    # trigonometry, as sin(alpha) = rb / dist and sin(theta_c) = rho / dist
     if theta_c <= alpha:  # the cone holds the optical axis: a disc round the centre
         r0 = 0.0
-        phi_c, dphi = 0.0, math.pi
+        s_c, c_c, s_d, c_d = 0.0, 1.0, 0.0, -1.0
     else:
         r0 = _radius(theta_c - alpha, prm, coef)
-        phi_c = math.atan2(yc, xc)
-        q = math.sin(alpha) / math.sin(theta_c)
-        dphi = math.asin(q) if q < 1.0 else math.pi
+        s_c, c_c = yc / rho, xc / rho
+        q = rb / rho
+        s_d, c_d = (q, math.sqrt(1.0 - q * q)) if q < 1.0 else (0.0, -1.0)
     lo_a, hi_a, lo_b, hi_b = 1e30, -1e30, 1e30, -1e30
     # corners of the sector, then its outer arc's extremes along the image axes
     for k in range(8):
         if k < 4:
             rr = r0 if k < 2 else r1
-            ph = phi_c - dphi if k % 2 == 0 else phi_c + dphi
+            sg = -1.0 if k % 2 == 0 else 1.0  # phi_c -+ dphi
+            sn, cs = s_c * c_d + sg * c_c * s_d, c_c * c_d - sg * s_c * s_d
         else:
-            ph = 0.5 * math.pi * (k - 4)
-            off = (ph - phi_c + math.pi) % (2.0 * math.pi) - math.pi
-            if abs(off) > dphi:
+            sn, cs = _AXES[k - 4]
+            if sn * s_c + cs * c_c < c_d:  # more than dphi off the mid direction
                 continue
             rr = r1
-        a, b = rr * math.sin(ph), rr * math.cos(ph)
+        a, b = rr * sn, rr * cs
         lo_a, hi_a = min(lo_a, a), max(hi_a, a)
         lo_b, hi_b = min(lo_b, b), max(hi_b, b)
     c, d, e = prm[P_C], prm[P_D], prm[P_E]
