@@ -420,12 +420,16 @@ def render_frames(out: np.ndarray, obs_pose: np.ndarray, obs_self: np.ndarray,
             g_hi = (d + pr) * camh / (camh - ph) if camh > ph else np.inf
             if brute:
                 g_lo, g_hi = -np.inf, np.inf
+            bounded = g_hi < np.inf  # then masked pixels (grho = inf) fail the range test
             for i in range(i0, i1):
                 row = i * w
                 for j in range(j0, j1):
                     p = row + j
                     g = grho[p]
-                    if kind[p] == KIND_MASKED or g < g_lo or (g > g_hi and g_hi < np.inf):
+                    if bounded:
+                        if g < g_lo or g > g_hi:
+                            continue
+                    elif kind[p] == KIND_MASKED or g < g_lo:
                         continue
                     t = _hit_cylinder(ray[p, 0], ray[p, 1], ray[p, 2], lx, ly, -camh,
                                       ph - camh, pr)
