@@ -20,6 +20,7 @@ see. What each field means is the paper's (section II):
 from __future__ import annotations
 
 import math
+from typing import TypeVar
 
 import numpy as np
 
@@ -29,6 +30,8 @@ from patchsort.camera.render import render_labels
 from patchsort.config import Config
 from patchsort.percept import Blob, Percept
 from patchsort.world.state import WorldState
+
+T = TypeVar("T")
 
 
 class Sensor:
@@ -46,19 +49,26 @@ class Sensor:
         self.labels = np.zeros((0, *self.calibration.shape), dtype=np.uint8)
         self._blobs = np.zeros((0, ms.N_BLOB))
         self._ids = np.zeros((1, 1), dtype=np.int32)
-        self._stats = np.zeros((0, 2), dtype=np.int64)
+        self._counts = self._new_counts(0)
         self._spans = np.zeros((0, self.calibration.height, 4), dtype=np.int32)
+        self._depth = np.zeros((0, self.calibration.height * self.calibration.width))
+
+    def _new_counts(self, n: int) -> np.ndarray:
+        return np.zeros((n, ms.N_FIXED + 2 * self.n_colours), dtype=np.int64)
 
     def render(self, state: WorldState) -> np.ndarray:
         """Every robot's label image of ``state`` (N, H, W), also kept as ``labels``."""
         n = state.n_robots
+        cal = self.calibration
         if self.labels.shape[0] != n:
-            self.labels = np.empty((n, *self.calibration.shape), dtype=np.uint8)
-            self._stats = np.empty((n, 2), dtype=np.int64)
-            self._spans = np.empty((n, self.calibration.height, 4), dtype=np.int32)
+            self.labels = np.empty((n, *cal.shape), dtype=np.uint8)
+            self._counts = self._new_counts(n)
+            self._spans = np.empty((n, cal.height, 4), dtype=np.int32)
+            self._depth = np.empty((n, cal.height * cal.width))
         pose = np.column_stack([state.robot_xy, state.robot_heading])
-        render_labels(self.calibration, pose, np.arange(n), state.puck_xy, state.puck_colour,
-                      pose, out=self.labels, stats=self._stats, spans=self._spans)
+        render_labels(cal, pose, np.arange(n), state.puck_xy, state.puck_colour, pose,
+                      out=self.labels, counts=self._counts, spans=self._spans,
+                      depth=self._depth)
         return self.labels
 
     def sense(self, state: WorldState) -> list[Percept]:
@@ -67,62 +77,62 @@ class Sensor:
         return self.perceive()
 
     def perceive(self) -> list[Percept]:
-        """Percepts of the images the last ``render`` made (reusing its row spans)."""
-        counts, blobs = self.measure(self.labels, spans=(self._stats, self._spans))
-        return [self._percept(counts[m], blobs) for m in range(len(self.labels))]
+        """Percepts of the images the last ``render`` made (reusing its counts and spans)."""
+        return self._percepts(*self.measure(self.labels, spans=(self._counts, self._spans)))
 
     def percepts(self, labels: np.ndarray) -> list[Percept]:
         """Percepts of any label images (N, H, W) of this camera."""
-        counts, blobs = self.measure(labels)
-        return [self._percept(counts[m], blobs) for m in range(len(labels))]
+        return self._percepts(*self.measure(labels))
 
     def measure(self, labels: np.ndarray, ids: np.ndarray | None = None,
                 spans: tuple[np.ndarray, np.ndarray] | None = None
                 ) -> tuple[np.ndarray, np.ndarray]:
         """Raw count and blob tables of label images (see ``camera.measure``).
 
-        ``spans``: the renderer's (stats, spans) of these very images; without them a full
-        scan finds them.
+        ``spans``: the renderer's (counts, spans) of these very images (the counts are
+        completed in place); without them a full scan finds them.
         """
         cal = self.calibration
         m = labels.shape[0]
         flat = np.ascontiguousarray(labels).reshape(m, -1)
         if spans is None:
-            stats = np.empty((m, 2), dtype=np.int64)
+            counts = self._new_counts(m)
             rows = np.empty((m, cal.height, 4), dtype=np.int32)
-            ms.scan_frames(flat, cal.height, cal.width, stats, rows)
+            ms.scan_frames(flat, cal.height, cal.width, cal.zones, counts, rows)
         else:
-            stats, rows = spans
+            counts, rows = spans
         cap = m * cal.width * cal.height
         if self._blobs.shape[0] < cap:
             self._blobs = np.empty((cap, ms.N_BLOB))
-        counts = np.empty((m, ms.N_FIXED + 2 * self.n_colours), dtype=np.int64)
-        write = ids is not None
-        ms.measure_frames(flat, cal.height, cal.width,
-                          self.n_colours, cal.bz_index, cal.wall_left, cal.wall_right,
-                          cal.robot_left, cal.robot_right, cal.gripper_centre, cal.gripper_rows,
-                          cal.flat_area, cal.flat_ground, cal.flat_has_ground, cal.camera_x,
-                          cal.robot_filter_px, stats, rows, counts, self._blobs,
-                          self._ids if ids is None else ids.reshape(m, -1), write)
+        ms.measure_frames(flat, cal.height, cal.width, cal.gripper_rows, cal.flat_area,
+                          cal.flat_ground, cal.flat_has_ground, cal.camera_x,
+                          cal.robot_filter_px, rows, counts, self._blobs,
+                          self._ids if ids is None else ids.reshape(m, -1), ids is not None)
         return counts, self._blobs
 
-    def _percept(self, row: np.ndarray, blobs: np.ndarray) -> Percept:
+    def _percepts(self, counts: np.ndarray, blobs: np.ndarray) -> list[Percept]:
+        """One ``Percept`` per row of the count table; the blob table's rows are the
+        frames' blobs one after the other (converted to Python objects all at once)."""
         nc = self.n_colours
         cal = self.calibration
-        bz = row[ms.N_FIXED:ms.N_FIXED + nc] / max(1, len(cal.bz_index))
-        grip = row[ms.N_FIXED + nc:ms.N_FIXED + 2 * nc]
-        carrying = None
-        if nc and len(cal.gripper_centre):
-            k = int(np.argmax(grip))
-            if grip[k] * 2 > len(cal.gripper_centre):
-                carrying = k
-        first, n = int(row[ms.C_FIRST_BLOB]), int(row[ms.C_BLOBS])
-        found = tuple(_blob(rec) for rec in blobs[first:first + n].tolist())
-        active = int(row[ms.C_ACTIVE])
-        return Percept(bz=bz, wall_left=int(row[ms.C_WALL_L]), wall_right=int(row[ms.C_WALL_R]),
-                       robot_left=int(row[ms.C_ROBOT_L]), robot_right=int(row[ms.C_ROBOT_R]),
-                       robot_fraction=row[ms.C_ROBOT] / active if active else 0.0,
-                       carrying=carrying, blobs=found)
+        n_grip = len(cal.gripper_centre)
+        bz = counts[:, ms.N_FIXED:ms.N_FIXED + nc] / max(1, len(cal.bz_index))
+        found = _blobs(blobs[:int(counts[:, ms.C_BLOBS].sum())])
+        out = []
+        for m, row in enumerate(counts.tolist()):
+            grip = row[ms.N_FIXED + nc:ms.N_FIXED + 2 * nc]
+            carrying = None
+            if nc and n_grip:
+                k = grip.index(max(grip))  # the first most frequent, as argmax
+                if grip[k] * 2 > n_grip:
+                    carrying = k
+            first, n, active = row[ms.C_FIRST_BLOB], row[ms.C_BLOBS], row[ms.C_ACTIVE]
+            out.append(_frozen(Percept, {
+                "bz": bz[m], "wall_left": row[ms.C_WALL_L], "wall_right": row[ms.C_WALL_R],
+                "robot_left": row[ms.C_ROBOT_L], "robot_right": row[ms.C_ROBOT_R],
+                "robot_fraction": counts[m, ms.C_ROBOT] / active if active else 0.0,
+                "carrying": carrying, "blobs": found[first:first + n]}))
+        return out
 
     def components(self, labels: np.ndarray) -> np.ndarray:
         """Blob number (1-based, the order of ``Percept.blobs``) of every pixel of label
@@ -136,16 +146,34 @@ _new = object.__new__
 _set = object.__setattr__
 
 
-def _blob(rec: list[float]) -> Blob:
-    """A ``Blob`` from a kernel row. Fills the frozen dataclass's ``__dict__`` in one step
-    (a third of the cost of its generated ``__init__``; a frame has dozens of blobs)."""
-    b = _new(Blob)
-    _set(b, "__dict__", {
-        "colour": int(rec[ms.B_COLOUR]), "pixels": int(rec[ms.B_PIXELS]),
-        "area": rec[ms.B_AREA], "row": rec[ms.B_ROW], "col": rec[ms.B_COL],
-        "bearing": rec[ms.B_BEARING], "distance": rec[ms.B_DIST],
-        "near_robot": rec[ms.B_NEAR] != 0.0, "touches_gripper": rec[ms.B_GRIP] != 0.0})
-    return b
+def _frozen(cls: type[T], fields: dict[str, object]) -> T:
+    """An instance of the frozen dataclass ``cls`` with these fields, its ``__dict__`` set
+    in one step (a third of the cost of the generated ``__init__``; no checks)."""
+    obj = _new(cls)
+    _set(obj, "__dict__", fields)
+    return obj
+
+
+def _blobs(table: np.ndarray) -> tuple[Blob, ...]:
+    """The ``Blob`` of every row of a frame's blob table (a frame may have a hundred).
+
+    The table's columns are converted all at once (ints, floats and flags as Python
+    objects), so each blob costs one dict and one object.
+    """
+    cols = (table[:, ms.B_COLOUR].astype(np.int64).tolist(),
+            table[:, ms.B_PIXELS].astype(np.int64).tolist(),
+            table[:, ms.B_AREA].tolist(), table[:, ms.B_ROW].tolist(),
+            table[:, ms.B_COL].tolist(), table[:, ms.B_BEARING].tolist(),
+            table[:, ms.B_DIST].tolist(), (table[:, ms.B_NEAR] != 0.0).tolist(),
+            (table[:, ms.B_GRIP] != 0.0).tolist())
+    out = []
+    for colour, pixels, area, row, col, bearing, dist, near, grip in zip(*cols, strict=True):
+        b = _new(Blob)
+        _set(b, "__dict__", {"colour": colour, "pixels": pixels, "area": area, "row": row,
+                             "col": col, "bearing": bearing, "distance": dist,
+                             "near_robot": near, "touches_gripper": grip})
+        out.append(b)
+    return tuple(out)
 
 
 def percept_dict(p: Percept, colours: tuple[str, ...] | list[str]) -> dict[str, object]:
@@ -169,18 +197,15 @@ def percept_dict(p: Percept, colours: tuple[str, ...] | list[str]) -> dict[str, 
 def blob_ids(labels: np.ndarray, calibration: Calibration) -> np.ndarray:
     """Blob number of every pixel of label images (N, H, W) (1-based, in the order of
     ``Percept.blobs``; 0 off the pucks), for drawings and tests."""
-    n_colours = len(calibration.colours)
     cal = calibration
     m = labels.shape[0]
     flat = np.ascontiguousarray(labels, dtype=np.uint8).reshape(m, -1)
-    stats = np.empty((m, 2), dtype=np.int64)
+    counts = np.zeros((m, ms.N_FIXED + 2 * len(cal.colours)), dtype=np.int64)
     rows = np.empty((m, cal.height, 4), dtype=np.int32)
-    ms.scan_frames(flat, cal.height, cal.width, stats, rows)
-    counts = np.empty((m, ms.N_FIXED + 2 * n_colours), dtype=np.int64)
+    ms.scan_frames(flat, cal.height, cal.width, cal.zones, counts, rows)
     ids = np.zeros((m, cal.height * cal.width), dtype=np.int32)
-    ms.measure_frames(flat, cal.height, cal.width, n_colours, cal.bz_index, cal.wall_left,
-                      cal.wall_right, cal.robot_left, cal.robot_right, cal.gripper_centre,
-                      cal.gripper_rows, cal.flat_area, cal.flat_ground, cal.flat_has_ground,
-                      cal.camera_x, cal.robot_filter_px, stats, rows, counts,
+    ms.measure_frames(flat, cal.height, cal.width, cal.gripper_rows, cal.flat_area,
+                      cal.flat_ground, cal.flat_has_ground, cal.camera_x,
+                      cal.robot_filter_px, rows, counts,
                       np.empty((m * cal.height * cal.width, ms.N_BLOB)), ids, True)
     return ids.reshape(labels.shape)
