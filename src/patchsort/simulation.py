@@ -16,7 +16,7 @@ from typing import Any
 import numpy as np
 
 from patchsort.config import Config
-from patchsort.control.base import Controller, make_controller
+from patchsort.control.base import Controller, make_controller, wants_percept
 from patchsort.metrics import metric_columns, metric_row, sorting_metrics
 from patchsort.percept import Percept
 from patchsort.world.arena import initial_layout
@@ -81,6 +81,11 @@ class Simulation:
         self._needs_percepts = any(c.needs_percept for c in self.controllers)
         #: set to a ``SectionClock`` to split the time of each step into its parts
         self.clock: SectionClock | None = None
+        #: skip the frames of robots whose controller will not read them this step (the
+        #: trial is the same bit for bit; False renders every robot every step)
+        self.skip_blind_frames = True
+        #: robot frames not rendered because their controller would not read them
+        self.frames_skipped = 0
         self._log_now()
 
     # ---- the tick ------------------------------------------------------------
@@ -94,7 +99,7 @@ class Simulation:
         if clock:
             clock.lap("rest")
         if self._needs_percepts:
-            percepts: list[Percept] | list[None] = self._sense(clock)
+            percepts: list[Percept | None] = self._sense_wanted(clock)
         else:
             percepts = [None] * len(self.controllers)
         commands = np.array([c.act(p) for c, p in zip(self.controllers, percepts, strict=True)],
@@ -115,6 +120,27 @@ class Simulation:
                 clock.lap("metrics")
         for obs in self.observers:
             obs(self)
+
+    def _sense_wanted(self, clock: SectionClock | None) -> list[Percept | None]:
+        """Percepts for the controllers whose next ``act`` reads one; None for the others
+        (a robot replaying a planned cycle), whose frames are not rendered at all."""
+        want = [i for i, c in enumerate(self.controllers) if wants_percept(c)]
+        if not self.skip_blind_frames or len(want) == len(self.controllers):
+            return list(self._sense(clock))
+        out: list[Percept | None] = [None] * len(self.controllers)
+        self.frames_skipped += len(self.controllers) - len(want)
+        if want:
+            state = self.state()
+            if clock:
+                clock.lap("snapshot")
+            self.sensor.render(state, want)
+            if clock:
+                clock.lap("render")
+            for i, p in zip(want, self.sensor.perceive(), strict=True):
+                out[i] = p
+            if clock:
+                clock.lap("vision")
+        return out
 
     def _sense(self, clock: SectionClock | None) -> list[Percept]:
         """This step's percepts, timing snapshot, rendering and vision apart when profiling."""

@@ -52,33 +52,54 @@ class Sensor:
         self._counts = self._new_counts(0)
         self._spans = np.zeros((0, self.calibration.height, 4), dtype=np.int32)
         self._depth = np.zeros((0, self.calibration.height * self.calibration.width))
+        self._frames = self.labels
+        self._last = self.labels  # the frames of the last render (``labels`` or a subset)
 
     def _new_counts(self, n: int) -> np.ndarray:
         return np.zeros((n, ms.N_FIXED + 2 * self.n_colours), dtype=np.int64)
 
-    def render(self, state: WorldState) -> np.ndarray:
-        """Every robot's label image of ``state`` (N, H, W), also kept as ``labels``."""
+    def render(self, state: WorldState, which: list[int] | None = None) -> np.ndarray:
+        """Every robot's label image of ``state`` (N, H, W), also kept as ``labels``.
+
+        ``which``: render only these robots' frames (in ``labels``, the others keep the
+        frame they last rendered); ``perceive`` then measures just these, in this order.
+        """
         n = state.n_robots
         cal = self.calibration
         if self.labels.shape[0] != n:
-            self.labels = np.empty((n, *cal.shape), dtype=np.uint8)
+            self.labels = np.zeros((n, *cal.shape), dtype=np.uint8)
+            self._frames = np.empty((n, *cal.shape), dtype=np.uint8)
             self._counts = self._new_counts(n)
             self._spans = np.empty((n, cal.height, 4), dtype=np.int32)
             self._depth = np.empty((n, cal.height * cal.width))
         pose = np.column_stack([state.robot_xy, state.robot_heading])
-        render_labels(cal, pose, np.arange(n), state.puck_xy, state.puck_colour, pose,
-                      out=self.labels, counts=self._counts, spans=self._spans,
-                      depth=self._depth)
+        if which is None or len(which) == n and list(which) == list(range(n)):
+            self._last = self.labels
+            obs, obs_self = pose, np.arange(n)
+        else:
+            m = len(which)
+            self._last = self._frames[:m]
+            obs_self = np.asarray(which, dtype=np.int64)
+            obs = pose[obs_self]
+        m = len(obs)
+        render_labels(cal, obs, obs_self, state.puck_xy, state.puck_colour, pose,
+                      out=self._last, counts=self._counts[:m], spans=self._spans[:m],
+                      depth=self._depth[:m])
+        if self._last is not self.labels:
+            self.labels[obs_self] = self._last
         return self.labels
 
-    def sense(self, state: WorldState) -> list[Percept]:
-        """Render all robots' views of ``state`` and turn each into a ``Percept``."""
-        self.render(state)
+    def sense(self, state: WorldState, which: list[int] | None = None) -> list[Percept]:
+        """Render robots' views of ``state`` (all, or ``which``) and turn each into a
+        ``Percept`` (in the order of ``which``)."""
+        self.render(state, which)
         return self.perceive()
 
     def perceive(self) -> list[Percept]:
-        """Percepts of the images the last ``render`` made (reusing its counts and spans)."""
-        return self._percepts(*self.measure(self.labels, spans=(self._counts, self._spans)))
+        """Percepts of the frames the last ``render`` made (reusing its counts and spans)."""
+        m = len(self._last)
+        return self._percepts(*self.measure(self._last,
+                                            spans=(self._counts[:m], self._spans[:m])))
 
     def percepts(self, labels: np.ndarray) -> list[Percept]:
         """Percepts of any label images (N, H, W) of this camera."""

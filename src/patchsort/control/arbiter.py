@@ -6,12 +6,17 @@ mid-cycle (``busy``) keeps control. Otherwise it asks the behaviours in priority
 whether they are ready; the first that is takes control, and the ones below it are not
 evaluated at all that step, so they make no random draws and keep no state of that frame.
 If none is ready, a default behaviour (``straight``) drives the robot.
+
+A behaviour that keeps control may declare itself ``blind``: its next ``act`` does not read
+the percept (a timed cycle replaying planned commands). The controller then says it does
+not want a percept (``wants_percept``), and the simulation skips that robot's frame, which
+changes nothing the robot does.
 """
 
 from __future__ import annotations
 
 from collections.abc import Sequence
-from typing import Protocol, runtime_checkable
+from typing import Protocol, cast, runtime_checkable
 
 from patchsort.control.base import Command
 from patchsort.percept import Blob, Percept
@@ -40,6 +45,12 @@ class Behaviour(Protocol):
     def act(self, percept: Percept) -> Command:
         """The command of this step; called only on the behaviour in control."""
         ...
+
+
+def is_blind(behaviour: Behaviour) -> bool:
+    """Whether a busy behaviour's next ``act`` ignores the percept (its optional ``blind``
+    attribute; a behaviour that does not say so is assumed to read it)."""
+    return bool(getattr(behaviour, "blind", False))
 
 
 class Subsumption:
@@ -74,17 +85,25 @@ class Subsumption:
                 return b
         raise KeyError(name)
 
+    def wants_percept(self) -> bool:
+        """Whether the next ``act`` reads its percept: not while a blind behaviour is busy."""
+        cur = self._current
+        return not (cur is not None and cur.busy and is_blind(cur))
+
     def act(self, percept: Percept | None) -> Command:
-        """Arbitrate, then run one step of the behaviour in control."""
-        if percept is None:
-            raise TypeError("a subsumption controller needs a percept every step")
+        """Arbitrate, then run one step of the behaviour in control (``percept`` may be None
+        only when ``wants_percept()`` is False)."""
+        if percept is None and self.wants_percept():
+            raise TypeError("a subsumption controller needs a percept on this step")
         self._current = self._select(percept)
-        forward, turn = self._current.act(percept)
+        # None reaches only a busy blind behaviour, which does not read it
+        forward, turn = self._current.act(cast(Percept, percept))
         return (_clip(forward), _clip(turn))
 
-    def _select(self, percept: Percept) -> Behaviour:
+    def _select(self, percept: Percept | None) -> Behaviour:
         if self._current is not None and self._current.busy:
             return self._current
+        assert percept is not None, "only a busy blind behaviour goes without a percept"
         for b in self.layers:
             if b.ready(percept):
                 return b

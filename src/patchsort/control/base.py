@@ -23,7 +23,9 @@ Command = tuple[float, float]
 class Controller(Protocol):
     """What the simulation asks of a robot's controller."""
 
-    #: whether ``act`` reads the percept (if no controller does, no camera is rendered)
+    #: whether ``act`` reads the percept (if no controller does, no camera is rendered).
+    #: A controller may also define ``wants_percept() -> bool``: False when its next ``act``
+    #: ignores the percept (it is then given None and its frame is not rendered).
     needs_percept: bool
 
     @property
@@ -34,6 +36,13 @@ class Controller(Protocol):
     def act(self, percept: Percept | None) -> Command:
         """The drive command for this control step."""
         ...
+
+
+def wants_percept(controller: Controller) -> bool:
+    """Whether ``controller``'s next ``act`` reads a percept (its optional
+    ``wants_percept()``, else ``needs_percept``)."""
+    ask = getattr(controller, "wants_percept", None)
+    return bool(controller.needs_percept and (ask is None or ask()))
 
 
 ControllerFactory = Callable[[Config, np.random.Generator], Controller]

@@ -61,6 +61,7 @@ class Escape(_Timed):
     """
 
     name = "escape"
+    blind = True  # while busy it replays its one random command
 
     def __init__(self, config: Config, rng: np.random.Generator) -> None:
         super().__init__()
@@ -126,6 +127,11 @@ class ColourBackUp(_Timed):
     def busy(self) -> bool:
         return bool(self._plan) or self._turn_pending
 
+    @property
+    def blind(self) -> bool:
+        """Replaying planned steps; the turn's side is chosen from the frame it starts on."""
+        return bool(self._plan)
+
     def classify(self, percept: Percept) -> str | None:
         """Which cycle this frame triggers: "deposit", "turning" or None."""
         bz = np.asarray(percept.bz).tolist()  # a few colours: plain floats beat numpy here
@@ -183,6 +189,7 @@ class SteerAway(_Timed):
     """
 
     name = "steer_away"
+    blind = True  # busy only during a big turn, which replays planned commands
 
     def __init__(self, config: Config, rng: np.random.Generator) -> None:
         super().__init__()
