@@ -181,15 +181,19 @@ def _image_box(cx: float, cy: float, cz: float, rb: float, prm: np.ndarray,
 def _hit_cylinder(dx: float, dy: float, dz: float, cx: float, cy: float, z0: float,
                   z1: float, r: float) -> float:
     """Distance along a unit ray from the camera to a vertical cylinder (inf if missed);
-    centre (cx, cy) and heights z0..z1 relative to the camera."""
-    best = np.inf
+    centre (cx, cy) and heights z0..z1 relative to the camera.
+
+    A ray through the cap facing it (top when descending) enters there: it can reach the
+    side only beyond the cap's plane, so the side is not tested then (up to rounding at the
+    rim, where both distances agree to the last bits)."""
     if dz != 0.0:
         zt = z1 if dz < 0.0 else z0
         t = zt / dz
         if t > 0.0:
             ex, ey = t * dx - cx, t * dy - cy
             if ex * ex + ey * ey <= r * r:
-                best = t
+                return t
+    best = np.inf
     a = dx * dx + dy * dy
     if a > 0.0:
         b = dx * cx + dy * cy
