@@ -121,3 +121,14 @@ def test_blob_bearing_and_distance(sensor: Sensor) -> None:
     blob = sensor.sense(st)[0].blobs[0]
     assert blob.bearing == pytest.approx(np.arctan2(12, 30), abs=0.05)  # left is positive
     assert blob.distance == pytest.approx(np.hypot(30 - 6.25, 12), rel=0.15)
+
+
+def test_no_robots_no_percepts_and_a_robot_subset_is_measured_in_order() -> None:
+    empty = Simulation(Config.paper().with_overrides({"robots.count": 0}), seed=1)
+    assert empty.percepts() == []
+    sim = Simulation(Config.paper().with_overrides({"robots.count": 4}), seed=2)
+    sim.step(5)
+    full = Sensor(sim.config).sense(sim.state())
+    sub = Sensor(sim.config)
+    assert sub.sense(sim.state(), []) == []
+    assert repr(sub.sense(sim.state(), [3, 1])) == repr([full[3], full[1]])

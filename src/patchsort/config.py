@@ -119,8 +119,8 @@ class PhysicsConfig(_Section):
         "(b2_timeToSleep; JBox2D allows sleep by default); 0 turns sleeping off")
     sleep_speed: float = Field(
         0.01, ge=0,
-        description="cm/s below which a body is idle (Box2D's linear sleep tolerance, 0.01 "
-        "world units/s)")
+        description="cm/s: a body is idle while its kinetic energy (spin included) is below "
+        "that of moving at this speed (Box2D's linear sleep tolerance, 0.01 world units/s)")
 
 
 class CameraConfig(_Section):

@@ -86,6 +86,8 @@ class Simulation:
         self.skip_blind_frames = True
         #: robot frames not rendered because their controller would not read them
         self.frames_skipped = 0
+        #: (step of the state, robots) of the frames the sensor rendered last
+        self.last_frames: tuple[int, tuple[int, ...]] = (-1, ())
         self._log_now()
 
     # ---- the tick ------------------------------------------------------------
@@ -125,8 +127,10 @@ class Simulation:
         """Percepts for the controllers whose next ``act`` reads one; None for the others
         (a robot replaying a planned cycle), whose frames are not rendered at all."""
         want = [i for i, c in enumerate(self.controllers) if wants_percept(c)]
-        if not self.skip_blind_frames or len(want) == len(self.controllers):
-            return list(self._sense(clock))
+        if (not self.skip_blind_frames or len(want) == len(self.controllers)
+                or self._percepts is not None):  # all wanted, or all rendered already
+            full: list[Percept | None] = list(self._sense(clock))
+            return [p if i in want else None for i, p in enumerate(full)]
         out: list[Percept | None] = [None] * len(self.controllers)
         self.frames_skipped += len(self.controllers) - len(want)
         if want:
@@ -134,6 +138,7 @@ class Simulation:
             if clock:
                 clock.lap("snapshot")
             self.sensor.render(state, want)
+            self.last_frames = (state.step, tuple(want))
             if clock:
                 clock.lap("render")
             for i, p in zip(want, self.sensor.perceive(), strict=True):
@@ -149,6 +154,7 @@ class Simulation:
             if clock:
                 clock.lap("snapshot")
             self.sensor.render(state)
+            self.last_frames = (state.step, tuple(range(len(self.controllers))))
             if clock:
                 clock.lap("render")
             self._percepts = self.sensor.perceive()
@@ -173,7 +179,8 @@ class Simulation:
         return self._sensor
 
     def percepts(self) -> list[Percept]:
-        """Every robot's percept of the current state (rendered once per step)."""
+        """Every robot's percept of the current state (rendered once per state; a step
+        that skipped robots' frames renders the whole set anew when asked)."""
         return self._sense(None)
 
     def carrying(self) -> list[int | None]:

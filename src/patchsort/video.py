@@ -136,7 +136,7 @@ def render_frame(sim: Simulation, selected: int = 0, options: ViewOptions | None
     targets = seek_targets(sim, sensed) if opt.overlays else None
     table = draw_world(state, sim.config, scale=opt.scale, behaviours=sim.behaviours(),
                        targets=targets, selected=selected)
-    panel = camera_panel(sim, selected, opt, sensed is not None) if opt.camera else None
+    panel = camera_panel(sim, selected, opt, sensed) if opt.camera else None
     view = TableView(sim.config, opt.scale)
     layout = frame_layout(view, None if panel is None else panel.shape, opt)
     rgb = _canvas(layout.size, BACKGROUND_RGB)
@@ -230,8 +230,9 @@ class LastSight:
     colour-seek target in that camera frame; one step later the robot has moved and turned
     (up to 0.3 rad, some 15 camera pixels). Drawing the target from the sensed state keeps
     it on the blob and the puck it was chosen from. The state is kept only before steps
-    that end on a multiple of ``every`` (the steps a recording draws); the simulation
-    needs that snapshot for its own sensing anyway.
+    that end on a multiple of ``every`` (the steps a recording draws); taking it changes
+    nothing in the trial (the step takes the same snapshot for its own sensing unless every
+    robot is replaying a planned cycle).
     """
 
     def __init__(self, every: int = 1) -> None:
@@ -315,21 +316,23 @@ def labels_rgb(labels: np.ndarray, colours: Sequence[str], magnify: int = 1) -> 
 
 
 def camera_panel(sim: Simulation, selected: int, opt: ViewOptions,
-                 last_decision: bool = False) -> np.ndarray:
+                 sensed: WorldState | None = None) -> np.ndarray:
     """The selected robot's camera view, as the paper's figures draw it.
 
     Args:
         sim: the simulation.
         selected: the robot.
         opt: magnification and overlays.
-        last_decision: show the frame the robot decided on in the last step (the label
-            images the step rendered) instead of rendering the current state.
+        sensed: the state the robots sensed for the last step (``LastSight``): show the
+            frame the robot decided on then, instead of rendering the current state. A
+            robot that replayed a planned cycle did not look; it is shown what it would
+            have seen.
     """
     cam = sim.config.camera
     if not camera_available() or not 0 <= selected < len(sim.controllers):
         return _placeholder(cam.width * opt.magnify, cam.height * opt.magnify,
                             "no camera view (patchsort.vision not installed)")
-    labels, percept = _view_of(sim, selected, last_decision)
+    labels, percept = _view_of(sim, selected, sensed)
     if not opt.overlays:
         return labels_rgb(labels, sim.state().colours, opt.magnify)
     try:
@@ -343,13 +346,19 @@ def camera_panel(sim: Simulation, selected: int, opt: ViewOptions,
                                   magnify=opt.magnify, target=target), dtype=np.uint8)
 
 
-def _view_of(sim: Simulation, selected: int, last_decision: bool) -> tuple[np.ndarray, Any]:
-    """Label image and percept of one robot: of the last step's render when asked and there
-    is one (controllers that read percepts render every step), else of the state now."""
+def _view_of(sim: Simulation, selected: int, sensed: WorldState | None
+             ) -> tuple[np.ndarray, Any]:
+    """Label image and percept of one robot: of the state its last decision sensed when
+    given (the frame that step rendered, or, for a robot whose frame that step skipped, a
+    render of it), else of the state now."""
     rendered = any(getattr(c, "needs_percept", False) for c in sim.controllers)
-    if last_decision and rendered and len(sim.sensor.labels) == len(sim.controllers):
-        labels = np.array(sim.sensor.labels[selected])
-        return labels, sim.sensor.percepts(labels[None])[0]
+    if sensed is not None and rendered:
+        step, robots = sim.last_frames
+        if step == sensed.step and selected in robots:
+            labels = np.array(sim.sensor.labels[selected])
+            return labels, sim.sensor.percepts(labels[None])[0]
+        percept = sim.sensor.sense(sensed, [selected])[0]
+        return np.array(sim.sensor.labels[selected]), percept
     percept = sim.percepts()[selected]
     return np.array(sim.sensor.labels[selected]), percept
 

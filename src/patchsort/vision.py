@@ -115,7 +115,7 @@ class Sensor:
         """
         cal = self.calibration
         m = labels.shape[0]
-        flat = np.ascontiguousarray(labels).reshape(m, -1)
+        flat = np.ascontiguousarray(labels).reshape(m, cal.height * cal.width)
         if spans is None:
             counts = self._new_counts(m)
             rows = np.empty((m, cal.height, 4), dtype=np.int32)
@@ -128,7 +128,8 @@ class Sensor:
         ms.measure_frames(flat, cal.height, cal.width, cal.gripper_rows, cal.flat_area,
                           cal.flat_ground, cal.flat_has_ground, cal.camera_x,
                           cal.robot_filter_px, rows, counts, self._blobs,
-                          self._ids if ids is None else ids.reshape(m, -1), ids is not None)
+                          self._ids if ids is None else ids.reshape(m, cal.height * cal.width),
+                          ids is not None)
         return counts, self._blobs
 
     def _percepts(self, counts: np.ndarray, blobs: np.ndarray) -> list[Percept]:
@@ -220,7 +221,7 @@ def blob_ids(labels: np.ndarray, calibration: Calibration) -> np.ndarray:
     ``Percept.blobs``; 0 off the pucks), for drawings and tests."""
     cal = calibration
     m = labels.shape[0]
-    flat = np.ascontiguousarray(labels, dtype=np.uint8).reshape(m, -1)
+    flat = np.ascontiguousarray(labels, dtype=np.uint8).reshape(m, cal.height * cal.width)
     counts = np.zeros((m, ms.N_FIXED + 2 * len(cal.colours)), dtype=np.int64)
     rows = np.empty((m, cal.height, 4), dtype=np.int32)
     ms.scan_frames(flat, cal.height, cal.width, cal.zones, counts, rows)

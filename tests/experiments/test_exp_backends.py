@@ -83,3 +83,10 @@ def test_longest_trials_are_sent_first() -> None:
     order = [t.config().robots.count for t in sweep.longest_first(tasks)]
     assert order == sorted(order, reverse=True)
     assert sorted(t.key for t in sweep.longest_first(tasks)) == sorted(t.key for t in tasks)
+
+
+def test_a_run_starts_with_its_biggest_swarms(tmp_path: Path) -> None:
+    run_experiment(tiny_spec(steps=50, trials=1, robots=(2, 5)), tmp_path, workers=1,
+                   progress=False, report=False)
+    ran = re.findall(r"^trial (\S+) ", (tmp_path / "run.log").read_text(), flags=re.M)
+    assert [k.split("_")[1] for k in ran] == ["r5", "r2"]

@@ -71,6 +71,33 @@ def test_with_last_sight_the_panel_is_the_frame_the_robot_decided_on() -> None:
     assert np.array_equal(frame.rgb[y:y + h, x:x + w], scaled_up(seen, sensed.colours, 2))
 
 
+def test_with_last_sight_a_robot_replaying_a_cycle_is_shown_what_it_would_have_seen(
+) -> None:
+    """A blind robot's frame is skipped by the step; the panel renders it from the state
+    the others sensed, not the stale frame it last looked at."""
+    s = Simulation(SEEKER.with_overrides({"robots.count": 5}), seed=8)
+    sight = LastSight().attach(s)
+    blind = None
+    for _ in range(400):
+        s.step(1)
+        step, robots = s.last_frames
+        skipped = [r for r in range(5) if r not in robots]
+        if step == s.steps_done - 1 and skipped:
+            blind = skipped[0]
+            break
+    assert blind is not None, "some robot should replay a cycle within 400 steps"
+    frame = render_frame(s, blind, ViewOptions(scale=2, magnify=2, overlays=False),
+                         sight=sight)
+    assert frame.layout.camera_origin is not None
+    x, y = frame.layout.camera_origin
+    w, h = frame.layout.camera_size
+    sensed = sight.sensed_state(s)
+    assert sensed is not None
+    seen = Simulation(SEEKER.with_overrides({"robots.count": 5}), seed=8).sensor.render(
+        sensed)[blind].copy()
+    assert np.array_equal(frame.rgb[y:y + h, x:x + w], scaled_up(seen, sensed.colours, 2))
+
+
 def test_panel_with_overlays_matches_the_label_image_away_from_them(sim: Simulation) -> None:
     m = 4
     panel, labels = _panel(sim, 0, ViewOptions(scale=2, magnify=m))

@@ -5,6 +5,8 @@ from __future__ import annotations
 import math
 
 import numpy as np
+import pymunk.batch as pbatch
+import pytest
 
 from patchsort.simulation import Simulation
 from patchsort.world.arena import wall_distance
@@ -118,20 +120,33 @@ def test_resting_pucks_sleep_and_wake_when_pushed() -> None:
     for _ in range(60):
         world.step()
     assert world.snapshot(0).puck_xy[0, 0] > 10.0, "the pushed puck must move"
-    asleep = Simulation(cfg.with_overrides({"physics.sleep_time": 0.0}), seed=0).world
+    awake = Simulation(cfg.with_overrides({"physics.sleep_time": 0.0}), seed=0).world
     for _ in range(30):
-        asleep.step()
-    assert not asleep.pucks[0].is_sleeping
+        awake.step()
+    assert not awake.pucks[0].is_sleeping
 
 
 def test_batch_snapshot_follows_bodies_as_they_sleep_and_wake() -> None:
     """Chipmunk reorders its body list as bodies sleep and wake; rows are found by id."""
     sim = Simulation(wander_config(**{"robots.count": 3}), seed=5)
     seen_asleep = 0
+    orders = set()
     for _ in range(20):
         sim.step(25)
         seen_asleep += sum(b.is_sleeping for b in sim.world.pucks)
+        buf = pbatch.Buffer()
+        pbatch.get_space_bodies(sim.world.space, pbatch.BodyFields.BODY_ID, buf)
+        orders.add(bytes(buf.int_buf()))
         fast, slow = sim.world.snapshot(1), sim.world.snapshot_slow(1)
         for name in ("puck_xy", "robot_xy", "robot_heading", "puck_colour"):
             assert np.array_equal(getattr(fast, name), getattr(slow, name)), name
     assert seen_asleep > 0
+    assert len(orders) > 1, "the batch order should change as bodies sleep and wake"
+
+
+@pytest.mark.parametrize("field", ["physics.sleep_time", "physics.sleep_speed"])
+def test_negative_sleep_settings_are_refused(field: str) -> None:
+    from patchsort.config import ConfigError
+
+    with pytest.raises(ConfigError, match=field.split(".")[1]):
+        wander_config(**{field: -1.0})

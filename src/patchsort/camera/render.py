@@ -391,7 +391,8 @@ def render_frames(out: np.ndarray, obs_pose: np.ndarray, obs_self: np.ndarray,
     columns of ``camera.measure`` (zone, BZ, gripper, ROBOT and unmasked pixel counts; the
     blob columns are left to it), and ``spans`` (M, H, 4): per row the column range
     [lo, hi) holding every puck pixel, then every ROBOT pixel, so the measurements need not
-    scan the whole frame. ``depth`` (M, H*W) is scratch space, never read before written.
+    scan the whole frame. ``depth`` (M, H*W) is scratch space, never cleared: a pixel's
+    depth is read only where this frame has drawn an object (``_nearer``).
     """
     h, w = int(prm[P_H]), int(prm[P_W])
     camx, camh = prm[P_CAM_X], prm[P_CAM_H]

@@ -33,6 +33,11 @@ class Behaviour(Protocol):
     #: the name shown in outputs (``final_state.json``, snapshots, viewers)
     name: str
 
+    # Optional: ``blind`` (bool), True when the next ``act`` of this busy behaviour does not
+    # read its percept; the robot's frame is then not rendered and ``act`` gets None. Read
+    # through ``is_blind``; a behaviour without it always gets its percept. A subclass whose
+    # ``act`` reads the percept while busy must set it False.
+
     @property
     def busy(self) -> bool:
         """Whether the behaviour is mid-cycle and keeps control on the next step."""

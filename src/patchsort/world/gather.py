@@ -17,7 +17,8 @@ import numpy as np
 def gather_poses(ids: np.ndarray, table: np.ndarray, pos_col: int, angle_col: int,
                  our_ids: np.ndarray, n_pucks: int
                  ) -> tuple[np.ndarray, np.ndarray, np.ndarray, bool]:
-    """Puck centres (P, 2), robot centres (N, 2) and headings in [-pi, pi) (N,) of the
+    """Puck centres (P, 2), robot centres (N, 2) and headings (N,) wrapped into [-pi, pi] as
+    ``numpy.mod(a + pi, 2 pi) - pi`` wraps them (rounding can give +pi) of the
     bodies ``our_ids`` (pucks first), from batch rows ``ids`` / ``table``; the flag is
     False if some body is missing from the table."""
     order = np.argsort(ids)

@@ -14,8 +14,9 @@ exactly Box2D's ``1 / (1 + dt * c)``; ``engine_substeps = 1`` is the paper's sin
 
 Bodies sleep as in Box2D, whose default the paper's JBox2D world kept: a body idle (below
 ``sleep_speed``) for ``sleep_time`` stops being simulated until something touches it. Most
-pucks rest most of the time, so this halves the cost of a step of a sparse world;
-``sleep_time = 0`` simulates every body every step.
+pucks rest most of the time, so a physics step of the paper's world costs 25-50 % less;
+``sleep_time = 0`` simulates every body every step. Robots never sleep: their drive is set
+on every step, which wakes a body in Chipmunk.
 """
 
 from __future__ import annotations
