@@ -104,8 +104,7 @@ class Simulation:
             percepts: list[Percept | None] = self._sense_wanted(clock)
         else:
             percepts = [None] * len(self.controllers)
-        commands = np.array([c.act(p) for c, p in zip(self.controllers, percepts, strict=True)],
-                            dtype=float).reshape(-1, 2)
+        commands = [c.act(p) for c, p in zip(self.controllers, percepts, strict=True)]
         if clock:
             clock.lap("behaviours")
         self.world.set_drive(commands)

@@ -176,24 +176,23 @@ def _frozen(cls: type[T], fields: dict[str, object]) -> T:
     return obj
 
 
-def _blobs(table: np.ndarray) -> tuple[Blob, ...]:
-    """The ``Blob`` of every row of a frame's blob table (a frame may have a hundred).
+# ``_blobs`` unpacks the blob table's first nine columns in this order
+assert (ms.B_COLOUR, ms.B_PIXELS, ms.B_AREA, ms.B_ROW, ms.B_COL, ms.B_NEAR, ms.B_GRIP,
+        ms.B_BEARING, ms.B_DIST) == tuple(range(9))
 
-    The table's columns are converted all at once (ints, floats and flags as Python
-    objects), so each blob costs one dict and one object.
+
+def _blobs(table: np.ndarray) -> tuple[Blob, ...]:
+    """The ``Blob`` of every row of the frames' blob table (a frame may have a hundred).
+
+    The table is converted to Python floats in one call, so each blob costs one dict and
+    one object (a dozen numpy calls per step cost more than the few blobs' conversions).
     """
-    cols = (table[:, ms.B_COLOUR].astype(np.int64).tolist(),
-            table[:, ms.B_PIXELS].astype(np.int64).tolist(),
-            table[:, ms.B_AREA].tolist(), table[:, ms.B_ROW].tolist(),
-            table[:, ms.B_COL].tolist(), table[:, ms.B_BEARING].tolist(),
-            table[:, ms.B_DIST].tolist(), (table[:, ms.B_NEAR] != 0.0).tolist(),
-            (table[:, ms.B_GRIP] != 0.0).tolist())
     out = []
-    for colour, pixels, area, row, col, bearing, dist, near, grip in zip(*cols, strict=True):
+    for colour, pixels, area, row, col, near, grip, bearing, dist in table[:, :9].tolist():
         b = _new(Blob)
-        _set(b, "__dict__", {"colour": colour, "pixels": pixels, "area": area, "row": row,
-                             "col": col, "bearing": bearing, "distance": dist,
-                             "near_robot": near, "touches_gripper": grip})
+        _set(b, "__dict__", {"colour": int(colour), "pixels": int(pixels), "area": area,
+                             "row": row, "col": col, "bearing": bearing, "distance": dist,
+                             "near_robot": near != 0.0, "touches_gripper": grip != 0.0})
         out.append(b)
     return tuple(out)
 

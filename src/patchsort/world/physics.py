@@ -22,6 +22,7 @@ on every step, which wakes a body in Chipmunk.
 from __future__ import annotations
 
 import math
+from collections.abc import Sequence
 
 import numpy as np
 import pymunk
@@ -39,6 +40,11 @@ _POSE = pbatch.BodyFields.BODY_ID | pbatch.BodyFields.POSITION | pbatch.BodyFiel
 _POSE_LAYOUT = pbatch.get_body_layout(_POSE)
 _POS_COL = _POSE_LAYOUT[pbatch.BodyFields.POSITION][0]
 _ANGLE_COL = _POSE_LAYOUT[pbatch.BodyFields.ANGLE][0]
+
+
+def _clip(x: float) -> float:
+    """x clipped to [-1, 1] as ``numpy.clip`` does (NaN passes through)."""
+    return -1.0 if x < -1.0 else 1.0 if x > 1.0 else x
 
 
 def box2d_damping_factor(c: float, dt: float) -> float:
@@ -137,13 +143,16 @@ class PhysicsWorld:
         body.angular_velocity *= self._ang_keep / self._lin_keep
 
     # ---- stepping ------------------------------------------------------------
-    def set_drive(self, commands: np.ndarray) -> None:
-        """Commands (N, 2): forward and turn in [-1, 1], held until changed."""
-        self._drive = np.clip(np.asarray(commands, dtype=float).reshape(-1, 2), -1.0, 1.0)
-        # the force and torque per robot as plain floats, once per command, not per step
-        self._pushes = [(b, f * fm, t * tm) for b, (f, t), fm, tm
-                        in zip(self.robots, self._drive.tolist(), self.max_force,
-                               self.max_torque, strict=True)]
+    def set_drive(self, commands: np.ndarray | Sequence[tuple[float, float]]) -> None:
+        """Commands (N, 2): forward and turn, clipped to [-1, 1], held until changed.
+
+        The force and torque per robot are computed here as plain floats, once per command
+        rather than per step (a list of pairs is taken as it is: numpy would cost more than
+        the arithmetic for a few robots)."""
+        rows = commands.tolist() if isinstance(commands, np.ndarray) else commands
+        self._pushes = [(b, _clip(float(f)) * fm, _clip(float(t)) * tm) for b, (f, t), fm, tm
+                        in zip(self.robots, rows, self.max_force, self.max_torque,
+                               strict=True)]
 
     def step(self) -> None:
         """One physics step of ``dt`` with the current drive commands."""
