@@ -128,38 +128,36 @@ class Simulation:
         want = [i for i, c in enumerate(self.controllers) if wants_percept(c)]
         if (not self.skip_blind_frames or len(want) == len(self.controllers)
                 or self._percepts is not None):  # all wanted, or all rendered already
-            full: list[Percept | None] = list(self._sense(clock))
-            return [p if i in want else None for i, p in enumerate(full)]
-        out: list[Percept | None] = [None] * len(self.controllers)
+            return list(self._sense(clock))
         self.frames_skipped += len(self.controllers) - len(want)
+        out: list[Percept | None] = [None] * len(self.controllers)
         if want:
-            state = self.state()
-            if clock:
-                clock.lap("snapshot")
-            self.sensor.render(state, want)
-            self.last_frames = (state.step, tuple(want))
-            if clock:
-                clock.lap("render")
-            for i, p in zip(want, self.sensor.perceive(), strict=True):
+            for i, p in zip(want, self._render_and_perceive(clock, want), strict=True):
                 out[i] = p
-            if clock:
-                clock.lap("vision")
         return out
 
     def _sense(self, clock: SectionClock | None) -> list[Percept]:
-        """This step's percepts, timing snapshot, rendering and vision apart when profiling."""
+        """This step's percepts of every robot (rendered once per state)."""
         if self._percepts is None:
-            state = self.state()
-            if clock:
-                clock.lap("snapshot")
-            self.sensor.render(state)
-            self.last_frames = (state.step, tuple(range(len(self.controllers))))
-            if clock:
-                clock.lap("render")
-            self._percepts = self.sensor.perceive()
-            if clock:
-                clock.lap("vision")
+            self._percepts = self._render_and_perceive(clock, None)
         return self._percepts
+
+    def _render_and_perceive(self, clock: SectionClock | None,
+                             which: list[int] | None) -> list[Percept]:
+        """Render the frames of robots ``which`` (None: all) of the state now and measure
+        them, timing snapshot, rendering and vision apart when profiling."""
+        state = self.state()
+        if clock:
+            clock.lap("snapshot")
+        self.sensor.render(state, which)
+        robots = range(len(self.controllers)) if which is None else which
+        self.last_frames = (state.step, tuple(robots))
+        if clock:
+            clock.lap("render")
+        percepts: list[Percept] = self.sensor.perceive()
+        if clock:
+            clock.lap("vision")
+        return percepts
 
     # ---- reading -------------------------------------------------------------
     def state(self) -> WorldState:

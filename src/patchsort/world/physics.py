@@ -84,7 +84,8 @@ class PhysicsWorld:
             for body in self.pucks + self.robots:
                 body.velocity_func = self._angular_correction
         self._batch = pbatch.Buffer()
-        self._our_ids: np.ndarray | None = None
+        # body ids, pucks then robots: how snapshot rows are matched to our bodies
+        self._our_ids = np.array([b.id for b in self.pucks + self.robots], dtype=np.uintp)
         self.max_force = [self._settling_force(b, config.robots.max_speed) for b in self.robots]
         self.max_torque = [self._settling_torque(b, config.robots.max_turn_rate)
                            for b in self.robots]
@@ -170,8 +171,6 @@ class PhysicsWorld:
         buf = self._batch
         buf.clear()
         pbatch.get_space_bodies(self.space, _POSE, buf)
-        if self._our_ids is None:
-            self._our_ids = np.array([b.id for b in self.pucks + self.robots], dtype=np.uintp)
         table = np.frombuffer(buf.float_buf(), dtype=np.float64)
         puck_xy, robot_xy, heading, ok = gather_poses(
             np.frombuffer(buf.int_buf(), dtype=np.uintp),
