@@ -3,7 +3,8 @@
 ``build_report(folder)`` reads ``experiment.json`` and ``trials/*.json`` and (re)writes
 ``trials.csv``, ``summary.csv``, ``fig5.png`` (mean +- std completion at the end vs robots),
 ``fig6.png`` (puck layouts at 3 robots: initial, half-time, end, every trial, each
-controller), ``fig7a.png`` (minimum completion over trials vs robots), ``fig7b.png`` (time to
+controller), ``fig7a.png`` (minimum over the trials of each trial's peak completion vs
+robots: the level every trial reached, as the paper's Fig. 7a), ``fig7b.png`` (time to
 40 % vs robots), ``completion.png`` (completion over time, mean +- std band) and ``report.md``
 (setup, claims computed from the trials, table, figures). Every plotting function returns
 the numbers it drew, so tests can check them against ``summary.csv`` rather than pixels.
@@ -101,18 +102,23 @@ def plot_fig5(cell_list: list[Cell], names: Sequence[str], path: Path) -> Series
 
 
 def plot_fig7a(cell_list: list[Cell], names: Sequence[str], path: Path) -> Series:
-    """Minimum completion at the end over the trials vs robots."""
+    """Minimum over the trials of each trial's peak (highest logged) completion vs robots.
+
+    This is the paper's Fig. 7a: the highest completion reached or exceeded in every trial,
+    whether or not it was kept to the end (``peak_min`` of ``summary.csv``).
+    """
     fig = Figure(figsize=(5, 3.6))
     ax = fig.add_subplot()
     data: Series = {}
     for label, pts in _series(cell_list, names).items():
         x = [float(r) for r, _ in pts]
-        low = [row[_col("final_min")] for _, row in pts]
+        low = [row[_col("peak_min")] for _, row in pts]
         ax.plot(x, low, marker="s", label=label)
         data[label] = {"robots": x, "min": low}
-    ax.set_title("Fig. 7a: minimum completion over the trials")
+    ax.set_title("Fig. 7a: minimum over trials of peak completion", fontsize=10)
     ax.set_ylim(0, 105)
-    _robot_axes(ax, [int(r) for d in data.values() for r in d["robots"]], "completion (%)")
+    _robot_axes(ax, [int(r) for d in data.values() for r in d["robots"]],
+                "peak completion, min over trials (%)")
     _save(fig, path)
     return data
 
@@ -314,12 +320,16 @@ def report_markdown(spec: ExperimentSpec, cell_list: list[Cell], names: Sequence
     out += ["", "Verdicts follow the paper's wording: a comparison is reproduced when it holds "
             "at every robot count; for claim 3 (\"much sooner\") it must also be significant "
             "over all robot counts pooled (one-sided Mann-Whitney U, p < 0.05). A trial that "
-            f"never reached {LEVEL:.0f} % counts as reaching it one log interval after the end.",
+            f"never reached {LEVEL:.0f} % counts as reaching it one log interval after the end. "
+            "Claim 2 and Fig. 7a use each trial's peak completion (its highest logged value, "
+            "kept to the end or not) and take the minimum over the trials: the highest level "
+            "every trial reached, as the paper does; claim 4 likewise counts 100 % reached at "
+            "any logged step.",
             "", "## Results per cell", "",
             "| " + " | ".join(names) + " | trials | end (mean ± std) | end min | end max | "
-            "end 95 % CI | half-time (mean ± std) | time to 40 % (mean ± std) | reached 40 % | "
-            "reached 100 % |",
-            "|" + "---|" * (len(names) + 9)]
+            "end 95 % CI | half-time (mean ± std) | peak min | time to 40 % (mean ± std) | "
+            "reached 40 % | reached 100 % |",
+            "|" + "---|" * (len(names) + 10)]
     for c in cell_list:
         row = cell_row(c)
         v = dict(zip(SUMMARY_STATS, row, strict=True))
@@ -327,13 +337,16 @@ def report_markdown(spec: ExperimentSpec, cell_list: list[Cell], names: Sequence
                    + f" | {int(v['trials'])} | {_pm(v['final_mean'], v['final_std'])} | "
                    f"{_num(v['final_min'])} | {_num(v['final_max'])} | "
                    f"[{_num(v['final_ci_low'])}, {_num(v['final_ci_high'])}] | "
-                   f"{_pm(v['half_mean'], v['half_std'])} | "
+                   f"{_pm(v['half_mean'], v['half_std'])} | {_num(v['peak_min'])} | "
                    f"{_pm(v['t40_mean'], v['t40_std'], 0)} | {int(v['t40_reached'])} | "
                    f"{int(v['reached_100'])} |")
-    out += ["", "Completion in %; std is the sample standard deviation over trials; times in "
+    out += ["", "Completion in %; std is the sample standard deviation over trials; \"end\" is "
+            "completion at the last step; \"peak min\" is the lowest over the trials of each "
+            "trial's highest logged completion (Fig. 7a); times in "
             "control steps, over the trials that reached the level. Full numbers: "
             "`summary.csv`; every logged row: `trials.csv`.", "", "## Figures", "",
-            "![Fig. 5](fig5.png)", "", "![Fig. 6](fig6.png)", "", "![Fig. 7a](fig7a.png)", "",
+            "![Fig. 5](fig5.png)", "", "![Fig. 6](fig6.png)", "",
+            "![Fig. 7a: minimum over trials of peak completion](fig7a.png)", "",
             "![Fig. 7b](fig7b.png)", "", "![Completion over time](completion.png)", ""]
     return "\n".join(out)
 

@@ -50,13 +50,18 @@ PAPERLIKE = {  # (controller, robots) -> (final completion, step reaching 40 %)
 
 
 def write_synthetic(folder: Path, table: dict[tuple[str, int], tuple[float, int]],
-                    hundred: set[tuple[str, int, int]]) -> ExperimentSpec:
+                    hundred: set[tuple[str, int, int]],
+                    peaks: dict[tuple[str, int], float] | None = None) -> ExperimentSpec:
+    """Every trial of ``table``; ``hundred`` (controller, robots, seed) touch 100 % at
+    half-time, the other trials of a ``peaks`` cell touch that value there."""
     spec = paper_spec(Preset(("proximal", "seeker"), (2, 3, 4, 5), trials=5, steps=STEPS))
     with Store(folder).open(spec) as store:
         for task in spec.tasks():
             p = dict(task.params)
             final, t40 = table[(p["controller"], p["robots"])]
-            peak = 100.0 if (p["controller"], p["robots"], task.seed) in hundred else None
+            peak = (peaks or {}).get((p["controller"], p["robots"]))
+            if (p["controller"], p["robots"], task.seed) in hundred:
+                peak = 100.0
             store.save(task, synthetic(task, final + task.seed, t40 + 10 * task.seed, peak))
     return spec
 
@@ -88,6 +93,33 @@ def test_claims_fail_where_results_disagree(tmp_path: Path) -> None:
     assert "5 robots: 980 vs 880 steps (0.9x)" in report
 
 
+def test_fig7a_and_claim2_take_the_minimum_of_peaks_not_of_end_values(tmp_path: Path) -> None:
+    """SEEKER ends below PROXIMAL everywhere but every SEEKER trial peaked at 90 % (or 100 %)
+    at half-time: by the paper's statistic (lowest peak) SEEKER is higher, by end values not."""
+    table = dict(PAPERLIKE)
+    for r in (2, 3, 4, 5):
+        table[("seeker", r)] = (45, 200)  # ends 45..49 %, below every PROXIMAL end (50..)
+    write_synthetic(tmp_path, table, {("seeker", 3, 1)},
+                    {("seeker", r): 90.0 for r in (2, 3, 4, 5)})
+    data = build_report(tmp_path)
+    rows = {(r["controller"], int(r["robots"])): r
+            for r in read_summary_csv((tmp_path / "summary.csv").read_text())}
+    assert [_f(rows[("seeker", r)]["peak_min"]) for r in (2, 3, 4, 5)] == [90.0] * 4
+    assert [_f(rows[("seeker", r)]["final_min"]) for r in (2, 3, 4, 5)] == [45.0] * 4
+    assert [_f(rows[("seeker", 3)][k]) for k in ("peak_max", "reached_100")] == [100.0, 1.0]
+    assert data["fig7a"]["seeker"]["min"] == [90.0] * 4
+    assert data["fig7a"]["proximal"]["min"] == [50.0, 62.0, 55.0, 52.0]  # no dip: peak = end
+    claims = {c.name: c for c in data["claims"]}
+    assert claims["mean"].verdict == "not reproduced"
+    assert claims["min"].verdict == "reproduced"
+    assert "2 robots: 90.0 % vs 50.0 %" in claims["min"].evidence
+    assert claims["hundred"].verdict == "reproduced"  # 100 % at half-time, 46 % at the end
+    assert "SEEKER 1 of 5" in claims["hundred"].evidence
+    report = (tmp_path / "report.md").read_text()
+    assert "peak min" in report and "highest logged completion" in report
+    assert verdicts(report)[:2] == ["not reproduced", "reproduced"]
+
+
 def test_claims_not_tested_without_both_controllers(tmp_path: Path) -> None:
     run_experiment(tiny_spec(steps=200), tmp_path, workers=1, progress=False)
     assert verdicts((tmp_path / "report.md").read_text()) == ["not tested"] * 6
@@ -117,7 +149,7 @@ def test_figures_plot_the_summary(tmp_path: Path) -> None:
         assert data["fig5"][ctrl]["robots"] == [2.0, 3.0, 4.0, 5.0] == col["robots"]
         assert _same(data["fig5"][ctrl]["mean"], col["final_mean"])
         assert _same(data["fig5"][ctrl]["std"], col["final_std"])
-        assert _same(data["fig7a"][ctrl]["min"], col["final_min"])
+        assert _same(data["fig7a"][ctrl]["min"], col["peak_min"])
         for key, column in (("mean", "t40_mean"), ("std", "t40_std"), ("max", "t40_max"),
                             ("reached", "t40_reached")):
             assert _same(data["fig7b"][ctrl][key], col[column]), key

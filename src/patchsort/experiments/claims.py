@@ -5,7 +5,10 @@ written by hand: a run where a claim fails says so. Where a claim compares the c
 a one-sided Mann-Whitney U test (``scipy.stats.mannwhitneyu``) gives the p-value of
 "SEEKER is better" per robot count and over all robot counts pooled. A trial that never
 reached 40 % counts, for the test and the means of times, as reaching it one log interval
-after the end (later than any trial that did).
+after the end (later than any trial that did). Claim 2 (Fig. 7a) compares, per robot count,
+the minimum over the trials of each trial's peak (highest logged) completion: the paper's
+"highest percentage completion that is reached or exceeded in all five trials", which need
+not be kept to the end.
 """
 
 from __future__ import annotations
@@ -68,6 +71,10 @@ class _Table:
     def final(self, ctrl: str, r: int) -> list[float]:
         return [t.final for t in self.by[(ctrl, r)]]
 
+    def peak(self, ctrl: str, r: int) -> list[float]:
+        """Each trial's highest logged completion (the level it reached, kept or not)."""
+        return [t.peak for t in self.by[(ctrl, r)]]
+
     def t40(self, ctrl: str, r: int) -> list[float]:
         """Times to 40 %, never-reached counted as one log interval after the end."""
         late = self.steps + 100
@@ -75,7 +82,7 @@ class _Table:
 
 
 def _compare(tab: _Table, name: str, text: str, stat: str) -> Claim:
-    """SEEKER better than PROXIMAL at every robot count, on mean final, min final or t40."""
+    """SEEKER better than PROXIMAL at every robot count, on mean final, min peak or t40."""
     parts, tests, ok = [], [], True
     pooled_s: list[float] = []
     pooled_p: list[float] = []
@@ -87,11 +94,9 @@ def _compare(tab: _Table, name: str, text: str, stat: str) -> Claim:
             pv = _p(s, p, "less")
             parts.append(f"{r} robots: {vs:.0f} vs {vp:.0f} steps ({vp / max(vs, 1):.1f}x)")
         else:
-            s, p = tab.final(SEEKER, r), tab.final(PROXIMAL, r)
-            if stat == "min":
-                vs, vp = min(s), min(p)
-            else:
-                vs, vp = _mean(s), _mean(p)
+            pick = tab.peak if stat == "min" else tab.final
+            s, p = pick(SEEKER, r), pick(PROXIMAL, r)
+            vs, vp = (min(s), min(p)) if stat == "min" else (_mean(s), _mean(p))
             better = vs > vp
             pv = _p(s, p, "greater")
             parts.append(f"{r} robots: {vs:.1f} % vs {vp:.1f} %")
@@ -112,14 +117,14 @@ def _compare(tab: _Table, name: str, text: str, stat: str) -> Claim:
 
 
 def _hundred(tab: _Table, r: int = 3) -> Claim:
-    text = (f"with {r} robots some SEEKER trials reach 100 % by the end while PROXIMAL "
-            "never does")
+    text = (f"with {r} robots some SEEKER trials reach 100 % (at some logged step, not "
+            "necessarily kept) while PROXIMAL never does")
     if (SEEKER, r) not in tab.by or (PROXIMAL, r) not in tab.by:
         return Claim("hundred", text, UNTESTED, f"needs both controllers with {r} robots", "—")
     s = sum(t.reached_100 for t in tab.by[(SEEKER, r)])
     p = sum(t.reached_100 for t in tab.by[(PROXIMAL, r)])
     ok = s > 0 and p == 0
-    ev = (f"reached 100 %: SEEKER {s} of {len(tab.by[(SEEKER, r)])}, "
+    ev = (f"reached 100 % at some logged step: SEEKER {s} of {len(tab.by[(SEEKER, r)])}, "
           f"PROXIMAL {p} of {len(tab.by[(PROXIMAL, r)])} trials")
     return Claim("hundred", text, YES if ok else NO, ev, "—")
 
@@ -164,8 +169,9 @@ def paper_claims(cells: list[Cell], group_names: Sequence[str]) -> list[Claim]:
     claims = [
         _compare(tab, "mean", "SEEKER's mean completion at the end beats PROXIMAL's for every "
                  "robot count (Fig. 5)", "mean"),
-        _compare(tab, "min", "SEEKER's minimum completion over the trials is higher for every "
-                 "robot count (Fig. 7a)", "min"),
+        _compare(tab, "min", "SEEKER's minimum completion over the trials (each trial's peak, "
+                 "the level all trials reached) is higher for every robot count (Fig. 7a)",
+                 "min"),
         _compare(tab, "t40", f"SEEKER reaches {LEVEL:.0f} % much sooner: \"dramatic "
                  "acceleration\" (Fig. 7b)", "t40"),
         _hundred(tab),

@@ -3,10 +3,13 @@
 A *cell* is one combination of grid values (controller, robot count, and any other grid
 fields). Per cell, ``summary.csv`` gives completion at the end and at half-time (mean,
 sample standard deviation, min, max; at the end also the 95 % confidence interval of the
-mean, Student's t), the time to 40 % completion over the trials that
-reached it (mean, std, max, how many reached it) and how many trials reached 100 % at any
-logged step (the paper does not require 100 % to be maintained). Undefined values (the std
-of one trial, the time to 40 % of a cell where no trial reached it) are empty fields.
+mean, Student's t), the lowest and highest over the trials of each trial's *peak* completion
+(its highest logged value: the paper's Fig. 7a quantity, "the highest percentage completion
+that is reached or exceeded in all five trials", is ``peak_min``), the time to 40 % completion
+over the trials that reached it (mean, std, max, how many reached it) and how many trials
+reached 100 % at any logged step (the paper does not require 100 % to be maintained).
+Undefined values (the std of one trial, the time to 40 % of a cell where no trial reached it)
+are empty fields.
 """
 
 from __future__ import annotations
@@ -33,12 +36,18 @@ SUMMARY_STATS = ["trials", "steps",
                  "final_mean", "final_std", "final_min", "final_max",
                  "final_ci_low", "final_ci_high",
                  "half_mean", "half_std", "half_min", "half_max",
+                 "peak_min", "peak_max",
                  "t40_mean", "t40_std", "t40_max", "t40_reached", "reached_100"]
 
 
 @dataclass(frozen=True)
 class TrialStats:
-    """The numbers of one trial that the summary and the claims use."""
+    """The numbers of one trial that the summary and the claims use.
+
+    ``final`` and ``half`` are the completion at the end and at half-time; ``peak`` is the
+    highest completion at any logged step (the paper counts a level as reached even if it is
+    later lost).
+    """
 
     seed: int
     steps: int
@@ -51,6 +60,7 @@ class TrialStats:
 
 
 def trial_stats(trial: StoredTrial) -> TrialStats:
+    """The ``TrialStats`` of one stored trial, from its logged rows and layouts."""
     r = trial.result
     i = r.columns.index("completion")
     rows = np.asarray(r.rows, dtype=float).reshape(-1, len(r.columns))
@@ -95,11 +105,12 @@ def cell_row(cell: Cell) -> list[float]:
     """The statistics of ``SUMMARY_STATS`` for one cell (nan where undefined)."""
     final = [t.final for t in cell.trials]
     half = [t.half for t in cell.trials]
+    peak = [t.peak for t in cell.trials]
     t40 = [float(t.t40) for t in cell.trials if t.t40 is not None]
     nan = math.nan
     return [len(cell.trials), max(t.steps for t in cell.trials),
             float(np.mean(final)), _std(final), min(final), max(final), *_ci95(final),
-            float(np.mean(half)), _std(half), min(half), max(half),
+            float(np.mean(half)), _std(half), min(half), max(half), min(peak), max(peak),
             float(np.mean(t40)) if t40 else nan, _std(t40), max(t40) if t40 else nan,
             len(t40), sum(t.reached_100 for t in cell.trials)]
 
