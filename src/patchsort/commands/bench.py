@@ -9,16 +9,35 @@ import time
 from patchsort.bench import BenchPlan, format_table, machine, run_bench
 from patchsort.config import ConfigError
 
-HELP = "measure simulator speed against the physics ceiling and the Enki peer"
+HELP = ("measure simulator speed against the physics ceiling and the Enki peer; with "
+        "--stability, how well a sorted table stays sorted")
+
+#: flags of the stability benchmark (``patchsort.stability``), by attribute name
+STABILITY_FLAGS = ("seeds", "robots", "controllers", "layout", "robot_placement", "set",
+                   "workers", "out")
 
 
 def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--quick", action="store_true", help="a small plan (under a minute)")
     p.add_argument("--repeats", type=int, help="repetitions per figure (default 5; quick 3)")
-    p.add_argument("--steps", type=int, help="control steps per repetition (default 2000)")
+    p.add_argument("--steps", type=int, help="control steps per repetition (default 2000; "
+                   "with --stability per trial, default 4000)")
+    p.add_argument("--stability", action="store_true",
+                   help="the stability benchmark instead (benchmarks/stability.py): "
+                   "completion after --steps from the sorted layout, and the behaviours "
+                   "that take pucks out of clusters")
+    from patchsort.stability import add_arguments as add_stability
+
+    add_stability(p.add_argument_group("with --stability"), steps=False)
 
 
 def run(args: argparse.Namespace) -> int:
+    if args.stability:
+        return _run_stability(args)
+    given = [f for f in STABILITY_FLAGS if getattr(args, f) not in (None, [])]
+    if given:
+        flag = "--" + given[0].replace("_", "-")
+        raise ConfigError(f"{flag}: only with --stability")
     plan = BenchPlan.quick() if args.quick else BenchPlan()
     if args.repeats is not None:
         if args.repeats < 1:
@@ -37,3 +56,13 @@ def run(args: argparse.Namespace) -> int:
     print(format_table(figures, split, ratios))
     print(f"\n(bench took {time.perf_counter() - t0:.0f} s)")
     return 0
+
+
+def _run_stability(args: argparse.Namespace) -> int:
+    """``patchsort bench --stability``: the speed bench's own flags do not apply."""
+    for flag, value in (("--quick", args.quick), ("--repeats", args.repeats)):
+        if value:
+            raise ConfigError(f"{flag}: not used with --stability")
+    from patchsort.stability import run_from_args
+
+    return run_from_args(args)

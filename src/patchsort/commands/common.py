@@ -7,6 +7,7 @@ import tomllib
 from typing import Any
 
 from patchsort.config import Config, ConfigError
+from patchsort.layouts import layout_overrides, shipped_layouts
 
 
 def add_config_flags(p: argparse.ArgumentParser, *, steps: bool = True) -> None:
@@ -14,6 +15,9 @@ def add_config_flags(p: argparse.ArgumentParser, *, steps: bool = True) -> None:
     p.add_argument("--robots", type=int, metavar="N", help="number of robots (robots.count)")
     p.add_argument("--controller", metavar="NAME", help="controller.name, e.g. seeker, proximal")
     p.add_argument("--seed", type=int, help="trial seed (experiment.seed)")
+    p.add_argument("--layout", metavar="NAME|FILE",
+                   help="start from a shipped layout (" + ", ".join(shipped_layouts())
+                   + ") or a TOML file's [layout] section; replaces the config's [layout]")
     if steps:
         p.add_argument("--steps", type=int, help="control steps (experiment.steps)")
     p.add_argument("--set", action="append", default=[], metavar="FIELD=VALUE",
@@ -40,9 +44,12 @@ def parse_sets(items: list[str]) -> dict[str, Any]:
 
 
 def config_from_args(args: argparse.Namespace) -> Config:
-    """The config file (or the paper's defaults) with the flags applied, validated."""
+    """The config file (or the paper's defaults) with the flags applied, validated: the
+    ``--layout`` section first, then ``--set`` fields, then the named flags."""
     config = Config.load(args.config) if args.config else Config.paper()
-    overrides = parse_sets(args.set)
+    layout = getattr(args, "layout", None)
+    overrides = layout_overrides(layout) if layout is not None else {}
+    overrides.update(parse_sets(args.set))  # --set may still change a layout field
     flag_fields = {"robots": "robots.count", "controller": "controller.name",
                    "seed": "experiment.seed", "steps": "experiment.steps"}
     for flag, field in flag_fields.items():
