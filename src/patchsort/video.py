@@ -268,7 +268,7 @@ def seek_targets(sim: Simulation, sensed: WorldState | None = None
         sim: the simulation.
         sensed: the state the targets were seen in (``LastSight``); default: now.
     """
-    front = RobotGeometry.from_config(sim.config).front
+    front = RobotGeometry.from_config(sim.config).camera_x
     state = sim.state() if sensed is None else sensed
     out: list[tuple[float, float] | None] = []
     for i, c in enumerate(sim.controllers):

@@ -1,4 +1,4 @@
-"""Top view of the table: pucks in their colours, robots with heading, scoop and number.
+"""Top view of the table: pucks in their colours, robots with heading, gripper and number.
 
 >>> from patchsort import Config, Simulation
 >>> cfg = Config.paper().with_overrides({"controller.name": "wander"})
@@ -48,12 +48,11 @@ class TableView:
 
 def _robot_polygons(geom: RobotGeometry, x: float, y: float, h: float,
                     view: TableView) -> list[list[tuple[float, float]]]:
+    """Hull, the two shoulder wedges and the pocket's arc (a polyline), in pixels."""
     c, s = math.cos(h), math.sin(h)
-    polys = []
-    for x0, y0, x1, y1 in (geom.hull, *geom.scoop_arms):
-        corners = [(x0, y0), (x1, y0), (x1, y1), (x0, y1)]
-        polys.append([view.px(x + c * u - s * v, y + s * u + c * v) for u, v in corners])
-    return polys
+    x0, y0, x1, y1 = geom.hull
+    shapes = [[(x0, y0), (x1, y0), (x1, y1), (x0, y1)], *geom.shoulders(), geom.arc_points()]
+    return [[view.px(x + c * u - s * v, y + s * u + c * v) for u, v in pts] for pts in shapes]
 
 
 def draw_world(state: WorldState, config: Config, *, scale: float = 4.0,
@@ -86,14 +85,16 @@ def draw_world(state: WorldState, config: Config, *, scale: float = 4.0,
         body = ROBOT_RGB
         if behaviours is not None:
             body = BEHAVIOUR_RGB.get(behaviours[i], ROBOT_RGB)
-        hull, *arms = _robot_polygons(geom, float(x), float(y), float(h), view)
+        hull, left, right, arc = _robot_polygons(geom, float(x), float(y), float(h), view)
         width = 3 if selected == i else 1
         d.polygon(hull, fill=body, outline=SELECTED_RGB if selected == i else (0, 0, 0),
                   width=width)
-        for arm in arms:
-            d.polygon(arm, fill=(30, 30, 30))
+        for wedge in (left, right):
+            d.polygon(wedge, fill=(30, 30, 30))
+        d.line(arc, fill=(30, 30, 30), width=max(1, int(scale / 3)))
         cx, cy = view.px(float(x), float(y))
-        tip = view.px(float(x) + math.cos(h) * geom.front, float(y) + math.sin(h) * geom.front)
+        cam = geom.camera_x
+        tip = view.px(float(x) + math.cos(h) * cam, float(y) + math.sin(h) * cam)
         d.line([(cx, cy), tip], fill=(255, 255, 255), width=max(1, int(scale / 3)))
         if targets is not None and targets[i] is not None:
             tx, ty = view.px(*targets[i])  # type: ignore[misc]

@@ -74,11 +74,12 @@ def place_pucks(config: Config, rng: np.random.Generator) -> tuple[np.ndarray, n
 def place_robots(config: Config, rng: np.random.Generator) -> np.ndarray:
     """Robots uniform in the table, rejected while within 2 robot lengths of another robot.
 
-    The centre keeps the robot's whole outline (hull and scoop) inside the rim, so no robot
+    "Robot length" is the whole outline's, hull and gripper (the code's SRV_LENGTH, 22,
+    includes its gripper). The centre keeps the whole outline inside the rim, so no robot
     starts embedded in a wall. After 1000 rejected draws the last draw is accepted.
     """
     geom = RobotGeometry.from_config(config)
-    min_d = 2.0 * config.robots.length
+    min_d = 2.0 * geom.overall_length
     poses: list[tuple[float, float, float]] = []
     for _ in range(config.robots.count):
         x, y = _uniform_point(rng, config.table, geom.extent)

@@ -1,22 +1,23 @@
-"""The physical world on pymunk (Chipmunk2D): table rim, pucks and robots with scoops.
+"""The physical world on pymunk (Chipmunk2D): table rim, pucks and robots with grippers.
 
-This is the only module that imports the physics engine. The paper's simulator used JBox2D;
-its floor friction is Box2D damping, ``v <- v / (1 + dt * c)`` applied after the forces of
-each step. Chipmunk computes ``v <- v * damping**dt + dt * F / m``; with
-``damping**dt = 1 / (1 + dt * c)`` and the drive force scaled by the same factor, the two are
+This is the only module that imports the physics engine. The authors' simulator used JBox2D
+2.1.2.2 (BOTSlab/PuckSwarm, ivy.xml), whose floor friction is damping applied after the
+forces of each step as ``v <- v * clamp(1 - dt * c, 0, 1)`` (later Box2D versions use
+``v / (1 + dt * c)``; ``physics.damping_law`` picks either). Chipmunk computes
+``v <- v * damping**dt + dt * F / m``; with ``damping**dt`` equal to the law's factor and
+the drive force scaled so that full command settles at the configured speed, the two are
 the same recurrence, so the conversion is exact, not a fit.
 
-Chipmunk resolves penetration with bias velocities rather than Box2D's position solver, so
-at the paper's long step (1/14 s) a robot pushing pucks into the rim squeezes them by about
-a centimetre. Each physics step is therefore split into ``engine_substeps`` Chipmunk steps
-(default 2), with the damping split so that the velocity kept over the whole step is still
-exactly Box2D's ``1 / (1 + dt * c)``; ``engine_substeps = 1`` is the paper's single step.
+The code steps JBox2D once per physics step (1/14 s) with 100 position iterations, which
+keeps pushed pucks from overlapping. Chipmunk resolves penetration with bias velocities
+instead; ``collision_bias`` and ``collision_slop`` set how hard, and ``engine_substeps``
+splits a physics step into several Chipmunk steps (the damping split so that the velocity
+kept over the whole step is still the law's). The defaults come from the contact study in
+docs/fidelity/physics.md: overlap no larger than the old two-step default, in one step.
 
-Bodies sleep as in Box2D, whose default the paper's JBox2D world kept: a body idle (below
-``sleep_speed``) for ``sleep_time`` stops being simulated until something touches it. Most
-pucks rest most of the time, so a physics step of the paper's world costs 25-50 % less;
-``sleep_time = 0`` simulates every body every step. Robots never sleep: their drive is set
-on every step, which wakes a body in Chipmunk.
+Sleeping is off by default, as in the code (``new World(gravity, false)`` and
+``allowSleep = false`` on every body); ``sleep_time > 0`` lets idle bodies sleep, a speed
+option that changes trajectories.
 """
 
 from __future__ import annotations
@@ -35,7 +36,11 @@ from patchsort.world.gather import gather_poses
 from patchsort.world.state import WorldState
 
 WALL_RADIUS = 2.0  # half-thickness of the rim segments, cm: far thicker than a step's travel
-CAT_WALL, CAT_PUCK, CAT_ROBOT = 0b001, 0b010, 0b100
+ARC_RADIUS = 0.05  # cm: the pocket's arc is thin edges in the code; a hair here
+CAT_WALL, CAT_PUCK, CAT_ROBOT, CAT_BOW = 0b0001, 0b0010, 0b0100, 0b1000
+# the code's collision filters: pucks pass the bow, which stops walls, robots and bows
+PUCK_MASK = CAT_WALL | CAT_PUCK | CAT_ROBOT
+BOW_MASK = CAT_WALL | CAT_ROBOT | CAT_BOW
 _POSE = pbatch.BodyFields.BODY_ID | pbatch.BodyFields.POSITION | pbatch.BodyFields.ANGLE
 _POSE_LAYOUT = pbatch.get_body_layout(_POSE)
 _POS_COL = _POSE_LAYOUT[pbatch.BodyFields.POSITION][0]
@@ -47,9 +52,15 @@ def _clip(x: float) -> float:
     return -1.0 if x < -1.0 else 1.0 if x > 1.0 else x
 
 
-def box2d_damping_factor(c: float, dt: float) -> float:
-    """Velocity kept after one step of Box2D damping: 1 / (1 + dt * c)."""
-    return 1.0 / (1.0 + dt * c)
+def damping_factor(c: float, dt: float, law: str = "jbox2d_2_1") -> float:
+    """Velocity kept after one physics step of damping ``c``.
+
+    ``jbox2d_2_1``: ``clamp(1 - dt * c, 0, 1)`` (JBox2D 2.1.2's Island.solve), 0.286 for
+    c = 10 and dt = 1/14; ``box2d``: ``1 / (1 + dt * c)`` (Box2D 2.2 on), 0.583.
+    """
+    if law == "box2d":
+        return 1.0 / (1.0 + dt * c)
+    return min(1.0, max(0.0, 1.0 - dt * c))
 
 
 class PhysicsWorld:
@@ -64,13 +75,17 @@ class PhysicsWorld:
         self.engine_dt = ph.dt / ph.engine_substeps
         self.space = pymunk.Space()
         self.space.iterations = ph.iterations
+        self.space.collision_bias = ph.collision_bias
+        self.space.collision_slop = ph.collision_slop
         if ph.sleep_time > 0.0:  # resting pucks cost nothing until something touches them
             self.space.sleep_time_threshold = ph.sleep_time
             self.space.idle_speed_threshold = ph.sleep_speed
-        # velocity kept per Chipmunk step, so that over one physics step it is Box2D's factor
+        # velocity kept per Chipmunk step, so that over one physics step it is the law's
         root = 1.0 / ph.engine_substeps
-        lin = box2d_damping_factor(ph.linear_damping, ph.dt) ** root
-        ang = box2d_damping_factor(ph.angular_damping, ph.dt) ** root
+        lin = damping_factor(ph.linear_damping, ph.dt, ph.damping_law) ** root
+        ang = damping_factor(ph.angular_damping, ph.dt, ph.damping_law) ** root
+        if lin <= 0.0 or ang <= 0.0:
+            raise ValueError("physics: damping * dt >= 1 stops every body in one step")
         self._lin_keep, self._ang_keep = lin, ang
         # Chipmunk damps linear and angular velocity alike; a differing angular damping is
         # applied as a correction factor in a velocity callback (slower, so only if needed).
@@ -111,24 +126,32 @@ class PhysicsWorld:
         shape.density = p.density
         shape.friction = p.friction
         shape.elasticity = p.restitution
-        shape.filter = pymunk.ShapeFilter(categories=CAT_PUCK)
+        shape.filter = pymunk.ShapeFilter(categories=CAT_PUCK, mask=PUCK_MASK)
         self.space.add(body, shape)
         return body
 
     def _add_robot(self, x: float, y: float, heading: float) -> pymunk.Body:
+        """The code's robot: hull, two shoulder wedges, the pocket's arc (edges, no mass in
+        Box2D, so none here) and the bow disc (density 5 like the rest, as in the code)."""
         r, g = self.config.robots, self.geometry
         body = pymunk.Body()
         body.position = (float(x), float(y))
         body.angle = float(heading)
-        shapes = []
-        for x0, y0, x1, y1 in (g.hull, *g.scoop_arms):
-            shape = pymunk.Poly(body, [(x0, y0), (x1, y0), (x1, y1), (x0, y1)])
+        x0, y0, x1, y1 = g.hull
+        solid = [pymunk.Poly(body, [(x0, y0), (x1, y0), (x1, y1), (x0, y1)]),
+                 *(pymunk.Poly(body, pts) for pts in g.shoulders())]
+        arc = g.arc_points()
+        edges = [pymunk.Segment(body, a, b, ARC_RADIUS) for a, b in zip(arc[:-1], arc[1:],
+                                                                        strict=True)]
+        bow = pymunk.Circle(body, g.gripper_radius, (g.gripper_centre, 0.0))
+        for shape in (*solid, bow):
             shape.density = r.density
+        for shape in (*solid, *edges, bow):
             shape.friction = r.friction
             shape.elasticity = 0.0
             shape.filter = pymunk.ShapeFilter(categories=CAT_ROBOT)
-            shapes.append(shape)
-        self.space.add(body, *shapes)
+        bow.filter = pymunk.ShapeFilter(categories=CAT_BOW, mask=BOW_MASK)
+        self.space.add(body, *solid, *edges, bow)
         return body
 
     def _settling_force(self, body: pymunk.Body, speed: float) -> float:
@@ -201,14 +224,12 @@ class PhysicsWorld:
 
 
 def held_pucks(state: WorldState, geometry: RobotGeometry) -> list[list[int]]:
-    """Physics truth: for each robot, the indices of pucks whose centre sits in its scoop."""
+    """Physics truth: for each robot, the indices of pucks whose centre sits in its pocket
+    (``RobotGeometry.holds``: inside the pocket's circle)."""
     out: list[list[int]] = []
     for (x, y), h in zip(state.robot_xy, state.robot_heading, strict=True):
-        d = state.puck_xy - (x, y)
         c, s = math.cos(h), math.sin(h)
-        lx = d[:, 0] * c + d[:, 1] * s
-        ly = -d[:, 0] * s + d[:, 1] * c
-        inside = ((lx >= geometry.front) & (lx <= geometry.front + geometry.scoop_depth)
-                  & (np.abs(ly) <= geometry.scoop_opening / 2))
-        out.append([int(i) for i in np.flatnonzero(inside)])
+        centre = (x + c * geometry.gripper_centre, y + s * geometry.gripper_centre)
+        d = np.hypot(state.puck_xy[:, 0] - centre[0], state.puck_xy[:, 1] - centre[1])
+        out.append([int(i) for i in np.flatnonzero(d <= geometry.gripper_radius)])
     return out
