@@ -86,41 +86,76 @@ class PuckConfig(_Section):
 
 
 class RobotConfig(_Section):
-    """SRV-1 tracked robots with a passive front scoop (paper III; scoop idea from the code)."""
+    """SRV-1 tracked robots with the authors' circular gripper pocket (paper III; code)."""
 
     count: int = Field(3, ge=0, le=64, description="number of robots")
-    length: float = Field(12.5, gt=0, description="hull length (paper)")
+    length: float = Field(12.5, gt=0, description="hull length (paper: the SRV-1's 12.5 x "
+                          "10.8; the code's hull is 15.1 x 11.4, its gripper outside it)")
     width: float = Field(10.8, gt=0, description="hull width (paper)")
     height: float = Field(10.0, gt=0, description="hull height (ours)")
-    density: float = Field(5.0, gt=0, description="hull density per cm^2 (ours; as the pucks)")
+    density: float = Field(5.0, gt=0, description="hull and gripper density per cm^2 (code)")
     friction: float = Field(0.2, ge=0, description="hull friction (code)")
-    scoop_opening: float = Field(6.5, gt=0, description="inner width of the U scoop (code)")
-    scoop_depth: float = Field(4.8, gt=0, description="inner depth of the scoop (ours: < 1 puck)")
-    scoop_thickness: float = Field(0.6, gt=0, description="thickness of the scoop's arms (ours)")
-    max_speed: float = Field(20.0, gt=0, description="settled forward speed at full command")
-    max_turn_rate: float = Field(1.46, gt=0, description="settled turn rate at full command")
+    camera_setback: float = Field(
+        2.52, ge=0, description="camera this far behind the hull's front edge (code: the "
+        "body origin is the camera, the main hull ends 2.52 ahead of it)")
+    gripper_radius: float = Field(3.6, gt=0, description="radius of the gripper pocket's "
+                                  "arc and of the bow disc (code)")
+    gripper_offset: float = Field(6.12, gt=0, description="pocket centre ahead of the "
+                                  "camera (code)")
+    gripper_mouth_deg: float = Field(65.0, gt=0, lt=90, description="the arc spans this to "
+                                     "360 - this degrees: open at the front (code)")
+    gripper_height: float = Field(2.0, gt=0, description="height of the gripper's walls as "
+                                  "other cameras see them (ours)")
+    shoulder_inner: float = Field(4.5, gt=0, description="inner y of the shoulder wedges at "
+                                  "the hull's front edge (code)")
+    max_speed: float = Field(20.0, gt=0, description="settled forward speed at full command "
+                             "(code: its force and damping settle at about 20 cm/s)")
+    max_turn_rate: float = Field(1.46, gt=0, description="settled turn rate at full command "
+                                 "(code: 180 degrees in about 10 control steps)")
+
+    @model_validator(mode="after")
+    def _gripper(self) -> RobotConfig:
+        if self.gripper_offset - self.gripper_radius < self.camera_setback - 1e-9:
+            raise ValueError("robots.gripper_offset - gripper_radius must be >= "
+                             "camera_setback: the pocket lies ahead of the hull")
+        if not self.gripper_radius < self.shoulder_inner < self.width / 2:
+            raise ValueError("robots.shoulder_inner must lie between gripper_radius and "
+                             "width / 2")
+        return self
 
 
 class PhysicsConfig(_Section):
-    """Time stepping and floor friction (Box2D semantics, converted for Chipmunk)."""
+    """Time stepping and floor friction (JBox2D 2.1.2 semantics, converted for Chipmunk)."""
 
     dt: float = Field(1.0 / 14.0, gt=0, le=1.0, description="physics step, s (code)")
     substeps: int = Field(3, ge=1, le=100, description="physics steps per control step (code)")
     linear_damping: float = Field(10.0, ge=0, description="Box2D linear damping (code)")
     angular_damping: float = Field(10.0, ge=0, description="Box2D angular damping (code)")
-    iterations: int = Field(10, ge=1, le=100, description="Chipmunk solver iterations")
+    damping_law: Literal["jbox2d_2_1", "box2d"] = Field(
+        "jbox2d_2_1", description="jbox2d_2_1: v *= clamp(1 - dt c, 0, 1) per step, as the "
+        "JBox2D 2.1.2.2 the code pins (ivy.xml); box2d: v /= 1 + dt c, the later law")
+    iterations: int = Field(10, ge=1, le=100, description="Chipmunk solver iterations (ours: "
+                            "the contact study in docs/fidelity/physics.md)")
     engine_substeps: int = Field(
-        2, ge=1, le=32,
-        description="Chipmunk steps per physics step (ours): keeps contacts as stiff as "
-        "Box2D's position solver does; damping and settled speeds are exact for any value")
+        1, ge=1, le=32,
+        description="Chipmunk steps per physics step (1: the code's single step; ours: the "
+        "contact study); damping and settled speeds are exact for any value")
+    collision_bias: float = Field(
+        1e-4, gt=0, lt=1, description="Chipmunk: overlap left after 1 s of correction (ours: "
+        "the contact study; Chipmunk's default 0.0018 is softer than JBox2D's 100 position "
+        "iterations)")
+    collision_slop: float = Field(0.05, ge=0, description="Chipmunk: overlap allowed, cm "
+                                  "(ours; JBox2D's linear slop is 0.005 world units)")
     sleep_time: float = Field(
-        0.5, ge=0,
-        description="s a body must stay idle before it sleeps, as Box2D's default "
-        "(b2_timeToSleep; JBox2D allows sleep by default); 0 turns sleeping off")
+        0.0, ge=0,
+        description="s a body must stay idle before it sleeps; 0 (the default) never: the "
+        "code disables sleeping (World(gravity, false), allowSleep = false); an opt-in "
+        "speed option, its effect measured in docs/sensitivity")
     sleep_speed: float = Field(
         0.01, ge=0,
-        description="cm/s: a body is idle while its kinetic energy (spin included) is below "
-        "that of moving at this speed (Box2D's linear sleep tolerance, 0.01 world units/s)")
+        description="cm/s: while sleeping is on, a body is idle while its kinetic energy "
+        "(spin included) is below that of moving at this speed (Box2D's linear sleep "
+        "tolerance, 0.01 world units/s)")
 
 
 class CameraConfig(_Section):
@@ -130,14 +165,19 @@ class CameraConfig(_Section):
         "kannala_brandt", description="lens model: our fit to the SRV-1 data, or a file")
     width: int = Field(160, ge=16, le=1280, description="pixels")
     height: int = Field(120, ge=12, le=960, description="pixels")
-    focal: float = Field(52.0, gt=0, description="f in px/rad at 160 x 120 (scaled with width)")
-    k1: float = Field(-0.042, description="Kannala-Brandt theta^3 coefficient")
+    focal: float = Field(56.6, gt=0, description="f in px/rad at 160 x 120 (scaled with "
+                         "width); ours: refit to the SRV-1 grid data with the camera as the "
+                         "robot's origin, as the code takes it (docs/fidelity/camera.md)")
+    k1: float = Field(-0.049, description="Kannala-Brandt theta^3 coefficient (ours: refit)")
     fov_deg: float = Field(187.0, gt=0, lt=360, description="image circle, degrees (paper)")
-    mount_height: float = Field(6.2, gt=0, description="camera height above the floor")
-    pitch_deg: float = Field(5.0, ge=-90, le=90, description="downward pitch, degrees")
+    mount_height: float = Field(8.24, gt=0, description="camera height above the floor "
+                                "(ours: refit)")
+    pitch_deg: float = Field(2.6, ge=-90, le=90, description="downward pitch, degrees "
+                             "(ours: refit)")
     ocamcalib_file: str | None = Field(None, description="calib_results.txt for model=ocamcalib")
     principal_point: tuple[float, float] | None = Field(
-        None, description="Kannala-Brandt (col, row) at 160 x 120; None: the image centre")
+        (79.5, 54.4), description="Kannala-Brandt (col, row) at 160 x 120 (ours: refit, the "
+        "column kept on the image centre); None: the image centre")
     gripper_sample_radius: float = Field(
         0.5, gt=0, le=3.0, description="cm on a held puck's top sampled for the carried colour")
 
@@ -182,8 +222,8 @@ class ColourBackUpConfig(_Section):
                          "command (ours: full)")
     turn: float = Field(1.0, gt=0, le=1, description="turn command of the cycles' on-the-spot "
                         "turn; its steps follow from the angle and robots.max_turn_rate (ours)")
-    turn_forward: float = Field(0.1, ge=0, le=1, description="forward command during that "
-                                "turn: a pure spin slides a held puck out of the scoop (ours)")
+    turn_forward: float = Field(0.0, ge=0, le=1, description="forward command during that "
+                                "turn (code: 0, a pure spin; the pocket keeps a held puck)")
 
     @model_validator(mode="after")
     def _ranges(self) -> ColourBackUpConfig:
@@ -197,14 +237,15 @@ class ColourBackUpConfig(_Section):
 class SteerAwayConfig(_Section):
     robot_zone_radius: float = Field(20.0, gt=0, description="cm (code)")
     wall_zone_radius: float = Field(6.0, gt=0, description="cm (code)")
-    zone_offset: float = Field(5.0, ge=0, description="zone centres beyond the front, cm (code)")
+    zone_offset: float = Field(16.0, ge=0, description="zone centres ahead of the camera, cm "
+                               "(code: SRV_LENGTH / 2 + 5 from the body origin, the camera)")
     forward: float = Field(0.5, ge=-1, le=1, description="forward command while steering")
     big_turn_probability: float = Field(0.05, ge=0, le=1, description="paper (code: 0.01)")
     big_turn_max_steps: int = Field(10, ge=0, description="big turn lasts 0..this steps")
     turn: float = Field(1.0, gt=0, le=1, description="turn command while steering and in "
                         "the big turn (ours: full)")
-    big_turn_forward: float = Field(0.1, ge=0, le=1, description="forward command in the big "
-                                    "turn: a pure spin slides a held puck out (ours)")
+    big_turn_forward: float = Field(0.0, ge=0, le=1, description="forward command in the big "
+                                    "turn (code: 0, a pure spin)")
 
 
 class ColourSeekConfig(_Section):

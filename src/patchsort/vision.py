@@ -9,7 +9,8 @@ see. What each field means is the paper's (section II):
   per image half (steer-away);
 - ``robot_fraction``: p_r, ROBOT pixels over active (unmasked) pixels (escape);
 - ``carrying``: the colour shown by more than half of the gripper-centre pixels;
-- ``blobs``: 8-connected components per colour with their ground areas (colour-seek).
+- ``blobs``: 8-connected components per colour with their ground areas (colour-seek);
+  a laden robot's above its gripper rows only (the code's crop).
 
 >>> from patchsort import Config, Simulation
 >>> sim = Simulation(Config.paper(), seed=7)
@@ -125,7 +126,8 @@ class Sensor:
         cap = m * cal.width * cal.height
         if self._blobs.shape[0] < cap:
             self._blobs = np.empty((cap, ms.N_BLOB))
-        ms.measure_frames(flat, cal.height, cal.width, cal.gripper_rows, cal.flat_area,
+        ms.measure_frames(flat, cal.height, cal.width, cal.gripper_rows,
+                          len(cal.gripper_centre), cal.flat_area,
                           cal.flat_ground, cal.flat_has_ground, cal.camera_x,
                           cal.robot_filter_px, rows, counts, self._blobs,
                           self._ids if ids is None else ids.reshape(m, cal.height * cal.width),
@@ -225,7 +227,8 @@ def blob_ids(labels: np.ndarray, calibration: Calibration) -> np.ndarray:
     rows = np.empty((m, cal.height, 4), dtype=np.int32)
     ms.scan_frames(flat, cal.height, cal.width, cal.zones, counts, rows)
     ids = np.zeros((m, cal.height * cal.width), dtype=np.int32)
-    ms.measure_frames(flat, cal.height, cal.width, cal.gripper_rows, cal.flat_area,
+    ms.measure_frames(flat, cal.height, cal.width, cal.gripper_rows,
+                      len(cal.gripper_centre), cal.flat_area,
                       cal.flat_ground, cal.flat_has_ground, cal.camera_x,
                       cal.robot_filter_px, rows, counts,
                       np.empty((m * cal.height * cal.width, ms.N_BLOB)), ids, True)

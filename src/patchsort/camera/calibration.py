@@ -8,7 +8,11 @@ the backup zone BZ, the two avoidance zones split left/right at the meridian, th
 gripper-centre sample and the gripper rows.
 
 Robot frame: x forward, y left, z up, origin at the hull centre on the floor. The camera
-sits on the centre line at the hull's front face, ``mount_height`` up, pitched down.
+sits on the centre line ``robots.camera_setback`` behind the hull's front edge (the code's
+body origin), ``mount_height`` up, pitched down. The own hull hides the floor behind its
+front edge; the own gripper hides what the code's gripper-body mask hides: the image of the
+pocket (where a held puck may show) but for its *hole*, the part every held puck covers,
+through which the camera reads the carried colour.
 
 Ground area of a pixel: the area of the floor quadrilateral whose corners are the ground
 points of the pixel's four corner rays (corner rays that miss the floor are cut at
@@ -196,16 +200,18 @@ def build_calibration(config: Config) -> Calibration:
     geom = RobotGeometry.from_config(config)
     h, w, s = cam.height, cam.width, cam.scale
     pitch = math.radians(cam.pitch_deg)
-    cam_x, cam_h = geom.front, cam.mount_height
+    cam_x, cam_h = geom.camera_x, cam.mount_height
     rows, cols = np.mgrid[0:h, 0:w].astype(float)
     ray = robot_frame_rays(lens, rows, cols, pitch)
     cam_ray = lens.rays(rows, cols)
     back_r, back_c = lens.project(cam_ray)  # beyond the lens's range the inverse folds over
     valid = ((np.arccos(np.clip(cam_ray[..., 2], -1, 1)) <= lens.fov / 2 + 1e-12)
              & (np.hypot(back_r - rows, back_c - cols) < 0.1))
-    # a central camera on the hull's front face: rays pointing back go into the own hull
-    into_hull = ray[..., 0] < 0
     ground, down = _ground_points(ray, cam_x, cam_h)
+    pocket, hole = _pocket(config, geom, ray)
+    # rays pointing back, or down onto the floor behind the hull's front edge, meet the own
+    # hull; the own gripper's body hides its pocket but for the hole
+    into_hull = (ray[..., 0] < 0) | (down & (ground[..., 0] < geom.front)) | (pocket & ~hole)
     has_ground = valid & down & ~into_hull
     ground = np.where(has_ground[..., None], ground, np.nan)
     cr, cc = np.mgrid[0:h + 1, 0:w + 1].astype(float) - 0.5
@@ -220,7 +226,7 @@ def build_calibration(config: Config) -> Calibration:
     meridian = lens.projection.col0
 
     bz = _backup_zone(config, h, w, meridian) & valid
-    zx = geom.front + config.controller.steer_away.zone_offset
+    zx = cam_x + config.controller.steer_away.zone_offset
     dist = np.hypot(ground[..., 0] - zx, ground[..., 1])
     sa = config.controller.steer_away
     wall_zone = has_ground & (dist <= sa.wall_zone_radius)
@@ -230,7 +236,10 @@ def build_calibration(config: Config) -> Calibration:
     def flat(mask: np.ndarray) -> np.ndarray:
         return np.flatnonzero(mask).astype(np.int64)
 
-    gripper_centre, gripper_rows = _gripper(config, geom, lens, ray, valid, pitch)
+    gripper_centre = _gripper_sample(config, geom, ray, valid & ~into_hull)
+    gripper_rows = np.zeros(h, dtype=bool)
+    if (pocket & valid).any():
+        gripper_rows[int(np.flatnonzero((pocket & valid).any(axis=1))[0]):] = True
     grho = np.where(has_ground, np.hypot(ground[..., 0] - cam_x, ground[..., 1]), np.inf)
     prm = _render_params(config, geom, lens, pitch)
     return Calibration(
@@ -272,10 +281,10 @@ def _backup_zone(config: Config, h: int, w: int, meridian: float) -> np.ndarray:
 
 
 def robot_boxes(geom: RobotGeometry) -> np.ndarray:
-    """Solid parts of a robot as seen by others: hull and the two scoop arms (B, 6)."""
+    """Solid parts of a robot as seen by others: hull and the gripper's sides (B, 6)."""
     hull = (*geom.hull, 0.0, geom.height)
-    arms = [(*arm, 0.0, geom.scoop_height) for arm in geom.scoop_arms]
-    return np.array([hull, *arms], dtype=float)
+    sides = [(*side, 0.0, geom.gripper_height) for side in geom.gripper_boxes]
+    return np.array([hull, *sides], dtype=float)
 
 
 def box_spheres(boxes: np.ndarray) -> np.ndarray:
@@ -365,7 +374,7 @@ def _render_params(config: Config, geom: RobotGeometry, lens: Lens, pitch: float
     prm = np.zeros(render.N_PARAMS)
     p = lens.projection
     values = {
-        render.P_CAM_X: geom.front, render.P_CAM_H: config.camera.mount_height,
+        render.P_CAM_X: geom.camera_x, render.P_CAM_H: config.camera.mount_height,
         render.P_SIN: math.sin(pitch), render.P_COS: math.cos(pitch),
         render.P_THETA0: p.theta0, render.P_ROW0: p.row0, render.P_COL0: p.col0,
         render.P_C: p.c, render.P_D: p.d, render.P_E: p.e, render.P_THETA_MAX: lens.fov / 2,
@@ -379,54 +388,43 @@ def _render_params(config: Config, geom: RobotGeometry, lens: Lens, pitch: float
     return prm
 
 
-def held_centre_range(config: Config, geom: RobotGeometry) -> tuple[float, float, float]:
-    """Where a held puck's centre can lie: x from, x to (robot frame), and |y| max.
-
-    ``RobotGeometry.holds`` bounds it by the scoop; a real puck also cannot reach into the
-    hull or the arms, which narrows it to [front + radius, front + depth] and |y| <=
-    opening/2 - radius.
-    """
-    r = config.pucks.radius
-    x_lo = geom.front + min(r, geom.scoop_depth)
-    return x_lo, geom.front + geom.scoop_depth, max(0.0, geom.scoop_opening / 2 - r)
+def _plane_points(ray: np.ndarray, cam_x: float, cam_h: float, z: float) -> np.ndarray:
+    """Where rays from the camera cross the plane at height ``z`` (..., 2); NaN where they
+    do not (rays not pointing down toward it)."""
+    down = ray[..., 2] < 0
+    t = np.where(down, (z - cam_h) / np.where(down, ray[..., 2], -1.0), np.nan)
+    return np.stack([cam_x + t * ray[..., 0], t * ray[..., 1]], axis=-1)
 
 
-def _gripper(config: Config, geom: RobotGeometry, lens: Lens, ray: np.ndarray,
-             valid: np.ndarray, pitch: float) -> tuple[np.ndarray, np.ndarray]:
-    """Gripper-centre pixels and the gripper rows (where any held puck is imaged).
+def _pocket(config: Config, geom: RobotGeometry, ray: np.ndarray
+            ) -> tuple[np.ndarray, np.ndarray]:
+    """(pocket, hole) masks (H, W): rays meeting the volume a held puck may occupy (the
+    pocket's disc, a puck's height tall), and those meeting the *hole*, the disc on the
+    held puck's top that every puck in the pocket covers (radius 2 r - R about the
+    pocket's centre). A ray meets the volume where its path between the two planes comes
+    within R of the centre's vertical."""
+    cx, big_r = geom.gripper_centre, geom.gripper_radius
+    r, z = config.pucks.radius, config.pucks.height
+    cam_x, cam_h = geom.camera_x, config.camera.mount_height
+    top = _plane_points(ray, cam_x, cam_h, z)
+    floor = _plane_points(ray, cam_x, cam_h, 0.0)
+    a, d = top - (cx, 0.0), floor - top
+    t = np.clip(-(a * d).sum(-1) / np.maximum((d * d).sum(-1), 1e-18), 0.0, 1.0)
+    near = np.hypot(*np.moveaxis(a + t[..., None] * d, -1, 0))
+    pocket = np.nan_to_num(near, nan=np.inf) <= big_r
+    hole = np.nan_to_num(np.hypot(*np.moveaxis(a, -1, 0)), nan=np.inf) <= 2 * r - big_r
+    return pocket, hole & pocket
 
-    The sample is a small disc on the plane of a held puck's top, between the scoop's arms,
-    at ``front + depth - radius``: a puck covers its centre exactly while the puck's own
-    centre is within the scoop's depth, so "more than half of the sample shows one colour"
-    flips where ``RobotGeometry.holds`` does (a sample mid-scoop stays covered until the
-    puck is well past the scoop's end).
-    """
+
+def _gripper_sample(config: Config, geom: RobotGeometry, ray: np.ndarray,
+                    visible: np.ndarray) -> np.ndarray:
+    """Gripper-centre pixels: a small disc on the plane of a held puck's top, at the
+    pocket's centre; any puck the pocket holds covers it (flat pixel indices)."""
     cam = config.camera
-    ph, pr = config.pucks.height, config.pucks.radius
-    x_lo, x_hi, y_max = held_centre_range(config, geom)
-    cam_x, cam_h = geom.front, cam.mount_height
-    depth = geom.scoop_depth
-    xs = geom.front + (depth - pr if depth > pr else 0.5 * depth)
-    t = np.where(ray[..., 2] < 0, (ph - cam_h) / np.where(ray[..., 2] < 0, ray[..., 2], -1), -1)
-    px, py = cam_x + t * ray[..., 0], t * ray[..., 1]
-    sample = valid & (t > 0) & (np.hypot(px - xs, py) <= cam.gripper_sample_radius)
-    # rows: project the rims of held pucks at the corners of the held range
-    ang = np.linspace(0, 2 * np.pi, 64, endpoint=False)
-    pts = []
-    for cx in (x_lo, x_hi):
-        for cy in (-y_max, y_max):
-            for z in (0.0, ph):
-                pts.append(np.stack([cx + pr * np.cos(ang), cy + pr * np.sin(ang),
-                                     np.full_like(ang, z)], axis=-1))
-    p = np.concatenate(pts) - (cam_x, 0.0, cam_h)
-    sp, cp = math.sin(pitch), math.cos(pitch)
-    xyz = np.stack([-p[:, 1], -sp * p[:, 0] - cp * p[:, 2], cp * p[:, 0] - sp * p[:, 2]], -1)
-    theta = np.arctan2(np.hypot(xyz[:, 0], xyz[:, 1]), xyz[:, 2])
-    row, _ = lens.project(xyz[theta <= lens.fov / 2])
-    rows = np.zeros(cam.height, dtype=bool)
-    if row.size:
-        rows[max(0, int(math.floor(row.min()))):] = True
-    return np.flatnonzero(sample).astype(np.int64), rows
+    top = _plane_points(ray, geom.camera_x, cam.mount_height, config.pucks.height)
+    dist = np.hypot(top[..., 0] - geom.gripper_centre, top[..., 1])
+    sample = visible & (np.nan_to_num(dist, nan=np.inf) <= cam.gripper_sample_radius)
+    return np.flatnonzero(sample).astype(np.int64)
 
 
 def thresholds(config: Config) -> tuple[float, float]:

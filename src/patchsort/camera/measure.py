@@ -137,7 +137,7 @@ def _puck_runs(lab: np.ndarray, i: int, w: int, lo: int, hi: int, first_prev: in
 
 
 @nb.njit(cache=True, nogil=True, parallel=True)
-def measure_frames(labels: np.ndarray, h: int, w: int, grip_rows: np.ndarray,
+def measure_frames(labels: np.ndarray, h: int, w: int, grip_rows: np.ndarray, n_grip: int,
                    area: np.ndarray, ground: np.ndarray, has_ground: np.ndarray,
                    cam_x: float, radius_px: float, spans: np.ndarray, counts: np.ndarray,
                    blobs: np.ndarray, ids_out: np.ndarray, write_ids: bool) -> None:
@@ -151,8 +151,19 @@ def measure_frames(labels: np.ndarray, h: int, w: int, grip_rows: np.ndarray,
     ``counts[m, C_FIRST_BLOB]`` (so all blobs are one slice of the table). With
     ``write_ids`` the 1-based blob number of every puck pixel goes to ``ids_out``
     (M, H*W), which must be zero-filled.
+
+    A laden frame (more than half of the ``n_grip`` gripper-centre pixels show one colour,
+    the percept's rule) has its puck blobs labelled above the gripper rows only, as the
+    code's colour-seek crops those rows before it labels: the carried puck is no blob, and
+    a cluster just ahead keeps the part the gripper does not cover.
     """
     npx = h * w
+    n_col = (counts.shape[1] - N_FIXED) // 2
+    grip_top = h
+    for i in range(h):
+        if grip_rows[i]:
+            grip_top = i
+            break
     for m in nb.prange(labels.shape[0]):  # frames are independent: one thread each
         run_c0 = np.empty(npx, dtype=np.int32)
         run_c1 = np.empty(npx, dtype=np.int32)
@@ -165,14 +176,19 @@ def measure_frames(labels: np.ndarray, h: int, w: int, grip_rows: np.ndarray,
         runs_n = np.empty(h, dtype=np.int32)
         lab = labels[m]
         sp = spans[m]
+        top = h
+        for k in range(n_col):
+            if counts[m, N_FIXED + n_col + k] * 2 > n_grip:
+                top = grip_top  # laden: no puck blobs in the gripper rows
         # pass 1: ROBOT runs and puck runs joined into components, in the rows' spans only
         n_run = 0
         for i in range(h):
             runs_n[i] = _robot_runs(lab, i * w, sp[i, 2], sp[i, 3], runs_a[i], runs_b[i])
             first_prev = row_first[i - 1] if i > 0 else 0
             row_first[i] = n_run
-            n_run = _puck_runs(lab, i, w, sp[i, 0], sp[i, 1], first_prev, n_run, run_c0,
-                               run_c1, run_lab, parent)
+            if i < top:
+                n_run = _puck_runs(lab, i, w, sp[i, 0], sp[i, 1], first_prev, n_run, run_c0,
+                                   run_c1, run_lab, parent)
         row_first[h] = n_run
         first = m * npx  # frame m's own rows of the blob table (a frame has < npx blobs)
         n_blob = _sum_blobs(lab, m, h, w, row_first, run_c0, run_c1, parent, run_blob,

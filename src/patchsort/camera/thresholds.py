@@ -6,21 +6,23 @@ single puck does not. "Wholly inside" means the puck's footprint lies within the
 that BZ images (the paper's figure 2 draws that area in dotted lines).
 
 How the values are found, once per camera config: every puck placement on a fine grid of
-the floor ahead is tested (by the renderer's own ray-cylinder test on the BZ rays) for the
-proportion p of BZ pixels it covers, and for whether its footprint's rim projects inside
-BZ's pixel rectangle. With
+the floor ahead is tested (by the renderer's own ray-cylinder test on the BZ rays the own
+gripper does not hide) for the proportion p of BZ pixels it covers, and for whether its
+footprint's rim projects inside BZ's pixel rectangle. With
 
 - ``p1_inside``: the smallest p of a single puck wholly inside BZ,
 - ``p1_max``: the largest p of a single puck anywhere,
 - ``p2_inside``: the smallest p of two touching pucks both wholly inside BZ (any pair
   orientation),
+- ``p2_line_max``: the largest p of two touching pucks in line with the robot's axis
+  (met end-on; they never fit wholly inside BZ, which images only about 6 cm of depth),
 
-the rule holds for any tau_match in [p1_max / 2, min(p1_inside, p2_inside / 2)); we take
-the middle of that interval. For the default camera (160 x 120, BZ rows 76-90, 50 columns)
-this gives p1_inside = 0.339, p1_max = 0.497, p2_inside = 0.669, so tau_match = 0.292 and
-tau_no_match = 0.583 (the authors' code used 0.25, about the interval's lower end). Two
-touching pucks fit wholly inside BZ only side by side and only just; at 80 x 60 they do not
-fit at all, and the rule's two-puck half is then vacuous (tau_match = 0.301 there).
+the rule holds for any tau_match in [p1_max / 2, min(p1_inside, p2_inside / 2,
+p2_line_max / 2)); we take the middle of that interval. The last bound is ours: without it
+a pair met end-on could never be spared (with the authors' 0.25 / 0.5 it is not either).
+For the default camera and gripper (160 x 120, BZ rows 76-90, 50 columns, the ring of the
+pocket hiding part of BZ's lower rows) this gives p1_inside = 0.280, p1_max = 0.399,
+p2_inside = 0.565 and p2_line_max = 0.443, so tau_match = 0.210 and tau_no_match = 0.420.
 """
 
 from __future__ import annotations
@@ -31,7 +33,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from patchsort.camera.calibration import Calibration, calibration_for, calibration_key
-from patchsort.camera.render import cover_counts
+from patchsort.camera.render import KIND_MASKED, cover_counts
 from patchsort.config import Config
 
 STEP = 0.1  # cm, placement grid
@@ -52,6 +54,7 @@ class Thresholds:
     p1_inside: float
     p1_max: float
     p2_inside: float
+    p2_line_max: float
     single_inside: np.ndarray
     pair_inside: np.ndarray
     consistent: bool
@@ -96,10 +99,13 @@ def _inside(calib: Calibration, centres: np.ndarray, radius: float) -> np.ndarra
 
 def _coverage(calib: Calibration, centres: np.ndarray, radius: float, height: float
               ) -> np.ndarray:
-    rays = calib.flat_ray[calib.bz_index]
+    """Proportion of BZ's pixels that pucks at ``centres`` (M, n, 2) cover; pixels the own
+    gripper hides count in BZ but never show a puck (as the code's hidden pixels)."""
+    seen = calib.kind[calib.bz_index] != KIND_MASKED
+    rays = np.ascontiguousarray(calib.flat_ray[calib.bz_index[seen]])
     rel = np.ascontiguousarray(centres - (calib.camera_x, 0.0))
     h = calib.camera_height
-    return cover_counts(rays, rel, radius, -h, height - h) / len(rays)
+    return cover_counts(rays, rel, radius, -h, height - h) / len(calib.bz_index)
 
 
 def _derive(calib: Calibration, radius: float, height: float) -> Thresholds:
@@ -120,12 +126,25 @@ def _derive(calib: Calibration, radius: float, height: float) -> Thresholds:
     p1_in = float(_coverage(calib, single, radius, height).min()) if len(single) else math.nan
     pair = _pairs_inside(calib, x0, x1, y1, radius)
     p2_in = float(_coverage(calib, pair, radius, height).min()) if len(pair) else math.nan
+    p2_line = _best_line_pair(calib, near, x1, radius, height)
     lo = p1_max / 2
-    hi = min(v for v in (p1_in, p2_in / 2, 1.0) if not math.isnan(v))
+    hi = min(v for v in (p1_in, p2_in / 2, p2_line / 2, 1.0) if not math.isnan(v))
     consistent = lo < hi and not math.isnan(p1_in)
     tau = 0.5 * (lo + hi) if consistent else hi * (1 - 1e-6)
-    return Thresholds(tau, min(1.0, 2 * tau), p1_in, p1_max, p2_in,
+    return Thresholds(tau, min(1.0, 2 * tau), p1_in, p1_max, p2_in, p2_line,
                       single.reshape(-1, 2), pair.reshape(-1, 2, 2), consistent)
+
+
+def _best_line_pair(calib: Calibration, near: float, x1: float, radius: float,
+                    height: float) -> float:
+    """The largest BZ proportion two touching pucks in line with the robot's axis (met
+    end-on) can cover: tau_no_match must stay below it for such a pair to be spared."""
+    xs = np.arange(near - radius, x1 + radius + 1e-9, STEP)
+    ys = np.arange(-1.0, 1.0 + 1e-9, 0.25)
+    mid = np.stack(np.meshgrid(xs, ys, indexing="ij"), axis=-1).reshape(-1, 2)
+    off = np.array([radius, 0.0])
+    pairs = np.stack([mid - off, mid + off], axis=1)
+    return float(_coverage(calib, pairs, radius, height).max()) if len(pairs) else math.nan
 
 
 def _pairs_inside(calib: Calibration, x0: float, x1: float, y1: float, radius: float

@@ -103,8 +103,8 @@ class ColourBackUp(_Timed):
     The random turn is on the spot by an angle uniform in [turn_min_deg, turn_max_deg], away
     from the wall zone's side with more wall if any wall is seen there, else to a random side.
     It is timed open loop (steps = angle / settled turn per step), so a robot pushing a puck
-    turns somewhat less; a slight forward command (``turn_forward``) keeps a carried puck in
-    the scoop, out of which a pure spin would slide it.
+    turns somewhat less; it is a pure spin (``turn_forward`` 0, as in the code): the pocket
+    keeps a carried puck.
     tau_match (one puck wholly in BZ exceeds it) and tau_no_match = 2 * tau_match (two pucks
     exceed it, one does not) are derived from the camera unless the config sets them.
     """
@@ -180,12 +180,14 @@ class ColourBackUp(_Timed):
 class SteerAway(_Timed):
     """*steer-away*: keep clear of walls and robots in the avoidance zones (paper II-A-3).
 
-    Ready when wall pixels fall in the wall zone or robot pixels in the robot zone; turns
-    toward the side with fewer of them at reduced forward speed, walls before robots. On
-    every trigger, with probability ``big_turn_probability``, it instead turns on the spot
-    to a random side for a random 0..``big_turn_max_steps`` steps (0: a turn of no length,
-    so the robot steers as usual), which stops it tracing the rim for long. As in the
-    cycles' turns, a slight forward command (``big_turn_forward``) keeps a carried puck.
+    Ready when one side of the wall zone holds more wall pixels than the other, or else
+    one side of the robot zone more robot pixels; it turns toward the side with fewer at
+    reduced forward speed, walls before robots. An exact tie between the sides does not
+    trigger it (the paper is silent; the code's ``getTurnSign`` gives 0 then). On every
+    trigger, with probability ``big_turn_probability``, it instead turns on the spot toward
+    that same side, away from the obstacle (the code's BIG_TURN keeps the steering sign), for
+    a random 0..``big_turn_max_steps`` steps (0: a turn of no length, so the robot steers as
+    usual), which stops it tracing the rim for long; a pure spin (``big_turn_forward`` 0).
     """
 
     name = "steer_away"
@@ -200,26 +202,24 @@ class SteerAway(_Timed):
         self._side = 0.0
 
     def ready(self, percept: Percept) -> bool:
-        if not (_sees_wall(percept) or percept.robot_left + percept.robot_right > 0):
+        side = self.steer_side(percept)
+        if side == 0.0:
             return False
         self.triggers += 1
+        self._side = side
         p = self.params
         if self.rng.random() < p.big_turn_probability:
             self.big_turns += 1
             steps = int(self.rng.integers(0, p.big_turn_max_steps + 1))
-            side = _random_side(self.rng)
             self._plan = deque([(p.big_turn_forward, side * p.turn)] * steps)
-        self._side = self._steer_side(percept) if not self._plan else 0.0
         return True
 
-    def _steer_side(self, percept: Percept) -> float:
-        if _sees_wall(percept):
-            return away_from_wall(percept, self.rng)
-        if percept.robot_left > percept.robot_right:
-            return -1.0
-        if percept.robot_right > percept.robot_left:
-            return 1.0
-        return _random_side(self.rng)
+    @staticmethod
+    def steer_side(percept: Percept) -> float:
+        """+1 (left) or -1 (right) away from the obstacle: the wall zone's verdict if it
+        has one, else the robot zone's; 0 when neither zone's sides differ."""
+        wall = _fewer_side(percept.wall_left, percept.wall_right)
+        return wall if wall != 0.0 else _fewer_side(percept.robot_left, percept.robot_right)
 
     def act(self, percept: Percept) -> Command:
         if self._plan:
@@ -232,7 +232,7 @@ class ColourSeek:
 
     Targets, among the blobs not within ``robot_filter_px`` of another robot, the smallest
     blob of any colour when unladen and the largest blob of the carried colour when laden
-    (blobs in the own gripper's rows are ignored then: they are the carried puck). Sizes are
+    (a laden robot's blobs are labelled above its gripper rows only: the code's crop). Sizes are
     ground areas, not pixel counts. Hysteresis: while the carried state is unchanged, a new
     target must lie within ``hysteresis_px`` of the last target's centre; if none does, the
     target is lost for this frame and the next frame chooses afresh. Steers with a turn
@@ -250,12 +250,14 @@ class ColourSeek:
         self._carrying: object = _UNSEEN
 
     def candidates(self, percept: Percept) -> list[Blob]:
-        """The blobs the rule may choose from (robot filter; gripper rows when laden)."""
+        """The blobs the rule may choose from: not near a robot, and of the carried colour
+        when laden (a laden robot's vision labels blobs above its gripper rows only, as the
+        code crops them, so the carried puck is not among them)."""
         c = percept.carrying
         blobs = [b for b in percept.blobs if not b.near_robot]
         if c is None:
             return blobs
-        return [b for b in blobs if b.colour == c and not b.touches_gripper]
+        return [b for b in blobs if b.colour == c]
 
     def choose(self, percept: Percept) -> Blob | None:
         """This frame's target under the size rule and the hysteresis."""
@@ -316,9 +318,6 @@ def resolve_thresholds(config: Config) -> tuple[float, float]:
     return float(tau_match), float(tau_no_match)
 
 
-def _sees_wall(percept: Percept) -> bool:
-    return percept.wall_left + percept.wall_right > 0
-
-
-def _random_side(rng: np.random.Generator) -> float:
-    return 1.0 if rng.random() < 0.5 else -1.0
+def _fewer_side(left: int, right: int) -> float:
+    """+1 (turn left) if the right side has more, -1 if the left has, 0 on a tie."""
+    return 1.0 if right > left else -1.0 if left > right else 0.0
