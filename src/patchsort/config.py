@@ -137,15 +137,16 @@ class PhysicsConfig(_Section):
     iterations: int = Field(10, ge=1, le=100, description="Chipmunk solver iterations (ours: "
                             "the contact study in docs/fidelity/physics.md)")
     engine_substeps: int = Field(
-        1, ge=1, le=32,
-        description="Chipmunk steps per physics step (1: the code's single step; ours: the "
-        "contact study); damping and settled speeds are exact for any value")
+        2, ge=1, le=32,
+        description="Chipmunk steps per physics step (ours: the contact study, "
+        "docs/fidelity/physics.md: one step lets pushed pucks overlap 2-3x more than JBox2D's "
+        "100 position iterations would); the damping is applied in the first, so settled "
+        "speeds and the velocity law are exact for any value")
     collision_bias: float = Field(
-        1e-4, gt=0, lt=1, description="Chipmunk: overlap left after 1 s of correction (ours: "
-        "the contact study; Chipmunk's default 0.0018 is softer than JBox2D's 100 position "
-        "iterations)")
-    collision_slop: float = Field(0.05, ge=0, description="Chipmunk: overlap allowed, cm "
-                                  "(ours; JBox2D's linear slop is 0.005 world units)")
+        (1.0 - 0.1) ** 60, gt=0, lt=1, description="Chipmunk: overlap left after 1 s of "
+        "correction (Chipmunk's default; the contact study found smaller values no help)")
+    collision_slop: float = Field(0.1, ge=0, description="Chipmunk: overlap allowed, cm "
+                                  "(Chipmunk's default)")
     sleep_time: float = Field(
         0.0, ge=0,
         description="s a body must stay idle before it sleeps; 0 (the default) never: the "

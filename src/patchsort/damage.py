@@ -7,7 +7,7 @@ into its two cycles, ``deposit`` and ``turning``; a new cycle of a timed behavio
 behaviour was in control the step before, so one episode is one cycle.
 
 An episode *takes a puck out of a cluster* when at its end the robot holds a puck (physics
-truth, ``held_pucks``: the puck's centre sits in the scoop) that at its start it did not
+truth, ``held_pucks``: the puck's centre sits in the gripper pocket) that at its start it did not
 hold and that was then a member of a cluster of at least two pucks of its colour (clusters
 as the completion metric counts them). Pucks pushed out of a cluster without being held
 are not counted: this attributes pick-ups, not shoves.

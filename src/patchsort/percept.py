@@ -24,7 +24,8 @@ class Blob:
             (positive = left).
         distance: distance of that ground point from the camera, cm.
         near_robot: some pixel lies within ``robot_filter_px`` of a ROBOT pixel.
-        touches_gripper: some pixel lies in the rows where the robot's own scoop is imaged.
+        touches_gripper: some pixel lies in the rows where the robot's own gripper pocket
+            is imaged (an unladen robot's blobs only: a laden one's stop above them).
     """
 
     colour: int

@@ -100,8 +100,8 @@ def clear_robot_poses(config: Config, seed: int, clearance: float = CLEARANCE,
     least two robot lengths apart (as the simulator's placement) and clear of every puck."""
     rng = np.random.default_rng([seed, 0x57AB1E])
     geom = RobotGeometry.from_config(config)
-    # two robot lengths, whole outline where the geometry knows it (as ``place_robots``)
-    t, min_robot = config.table, 2.0 * getattr(geom, "overall_length", config.robots.length)
+    # two robot lengths, hull and gripper (as ``place_robots``)
+    t, min_robot = config.table, 2.0 * geom.overall_length
     poses: list[tuple[float, float, float]] = []
     for _ in range(tries):
         if len(poses) == config.robots.count:

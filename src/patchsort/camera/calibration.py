@@ -53,7 +53,7 @@ class Calibration:
         wall_left, wall_right, robot_left, robot_right: flat indices of the avoidance
             zones' pixels, split at the meridian (left = image left = the robot's left).
         gripper_centre: flat indices of the pixels sampled for the carried colour.
-        gripper_rows: (H,) rows in which a puck held in the own scoop is imaged.
+        gripper_rows: (H,) rows from the first one imaging the own gripper pocket down.
         meridian: column of the principal point (the image's vertical centre line).
         robot_filter_px: blob-to-ROBOT distance below which blobs are dropped, px.
         hysteresis_px: colour-seek's target shift limit, px (scaled with resolution).

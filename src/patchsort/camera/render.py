@@ -1,10 +1,11 @@
 """Label rendering: every robot's camera view of one world snapshot, in one compiled call.
 
 Each pixel's ray (fixed in the robot frame, from the calibration) is cast into the 3-D scene:
-the floor, puck cylinders, other robots' boxes (hull and scoop arms) and the table's rim, an
-opaque wall of ``wall_height``; beyond the rim, and the floor outside the table, is WALL.
-The observer's own hull masks the rays that point into it; its own scoop is invisible, so a
-puck it holds is seen.
+the floor, puck cylinders, other robots' boxes (hull and the gripper's sides) and the
+table's rim, an opaque wall of ``wall_height``; beyond the rim, and the floor outside the
+table, is WALL.
+The observer's own hull and gripper mask the pixels they hide (static, from the calibration);
+the gripper's hole shows a puck it holds.
 
 How it is fast (SPEC asks for a frame to cost little more than touching its pixels once):
 

@@ -20,9 +20,10 @@ footprint's rim projects inside BZ's pixel rectangle. With
 the rule holds for any tau_match in [p1_max / 2, min(p1_inside, p2_inside / 2,
 p2_line_max / 2)); we take the middle of that interval. The last bound is ours: without it
 a pair met end-on could never be spared (with the authors' 0.25 / 0.5 it is not either).
-For the default camera and gripper (160 x 120, BZ rows 76-90, 50 columns, the ring of the
-pocket hiding part of BZ's lower rows) this gives p1_inside = 0.280, p1_max = 0.399,
-p2_inside = 0.565 and p2_line_max = 0.443, so tau_match = 0.210 and tau_no_match = 0.420.
+For the default camera and gripper (160 x 120, BZ rows 76-90, 50 columns, the pocket's ring
+hiding a few pixels of BZ's last row) this gives p1_inside = 0.228, p1_max = 0.363,
+p2_inside = 0.469 and p2_line_max = 0.427, so tau_match = 0.197 and tau_no_match = 0.395
+(the authors' code used 0.25 / 0.5, which spares no pair met end-on here).
 """
 
 from __future__ import annotations

@@ -80,21 +80,25 @@ class PhysicsWorld:
         if ph.sleep_time > 0.0:  # resting pucks cost nothing until something touches them
             self.space.sleep_time_threshold = ph.sleep_time
             self.space.idle_speed_threshold = ph.sleep_speed
-        # velocity kept per Chipmunk step, so that over one physics step it is the law's
-        root = 1.0 / ph.engine_substeps
-        lin = damping_factor(ph.linear_damping, ph.dt, ph.damping_law) ** root
-        ang = damping_factor(ph.angular_damping, ph.dt, ph.damping_law) ** root
+        # velocity kept per physics step; all of it is applied in the first Chipmunk step of
+        # each physics step (the others keep everything): a coasting body then moves
+        # dt * k * v per physics step as in JBox2D for any number of substeps, and a keep
+        # factor below 0.5 lets resting velocities decay to exact zero, not to denormals
+        lin = damping_factor(ph.linear_damping, ph.dt, ph.damping_law)
+        ang = damping_factor(ph.angular_damping, ph.dt, ph.damping_law)
         if lin <= 0.0 or ang <= 0.0:
             raise ValueError("physics: damping * dt >= 1 stops every body in one step")
         self._lin_keep, self._ang_keep = lin, ang
-        # Chipmunk damps linear and angular velocity alike; a differing angular damping is
-        # applied as a correction factor in a velocity callback (slower, so only if needed).
-        self.space.damping = lin ** (1.0 / self.engine_dt)
+        self._damping = lin ** (1.0 / self.engine_dt)  # Chipmunk: keeps damping ** dt
+        self._ang_ratio = self._ang_keep / self._lin_keep
+        self.space.damping = self._damping
         self._add_walls()
         self.pucks = [self._add_puck(x, y) for x, y in layout.puck_xy]
         self.puck_colour = np.asarray(layout.puck_colour, dtype=np.int64).copy()
         self.robots = [self._add_robot(x, y, h) for x, y, h in layout.robots]
         self.colours = tuple(config.pucks.colours)
+        # Chipmunk damps linear and angular velocity alike; a differing angular damping is
+        # applied as a correction factor in a velocity callback (slower, so only if needed).
         if ang != lin:
             for body in self.pucks + self.robots:
                 body.velocity_func = self._angular_correction
@@ -155,16 +159,17 @@ class PhysicsWorld:
         return body
 
     def _settling_force(self, body: pymunk.Body, speed: float) -> float:
-        """Force whose settled speed under the damping is ``speed``: v = v*k + h*F/m."""
-        return body.mass * speed * (1.0 - self._lin_keep) / self.engine_dt
+        """Force whose settled speed under the damping is ``speed``: over one physics step
+        v <- v * k + dt * F / m (the substeps add up the same impulse)."""
+        return body.mass * speed * (1.0 - self._lin_keep) / self.dt
 
     def _settling_torque(self, body: pymunk.Body, rate: float) -> float:
-        return body.moment * rate * (1.0 - self._ang_keep) / self.engine_dt
+        return body.moment * rate * (1.0 - self._ang_keep) / self.dt
 
     def _angular_correction(self, body: pymunk.Body, gravity: tuple[float, float],
                             damping: float, dt: float) -> None:
         pymunk.Body.update_velocity(body, gravity, damping, dt)
-        body.angular_velocity *= self._ang_keep / self._lin_keep
+        body.angular_velocity *= self._ang_ratio
 
     # ---- stepping ------------------------------------------------------------
     def set_drive(self, commands: np.ndarray | Sequence[tuple[float, float]]) -> None:
@@ -179,12 +184,17 @@ class PhysicsWorld:
                                strict=True)]
 
     def step(self) -> None:
-        """One physics step of ``dt`` with the current drive commands."""
-        for _ in range(self.engine_substeps):
+        """One physics step of ``dt`` with the current drive commands: ``engine_substeps``
+        Chipmunk steps, the damping all in the first."""
+        split = self.engine_substeps > 1
+        for k in range(self.engine_substeps):
             for body, force, torque in self._pushes:  # Chipmunk clears forces every step
                 if force != 0.0:
                     body.apply_force_at_local_point((force, 0.0), (0.0, 0.0))
                 body.torque = torque
+            if split:
+                self.space.damping = self._damping if k == 0 else 1.0
+                self._ang_ratio = self._ang_keep / self._lin_keep if k == 0 else 1.0
             self.space.step(self.engine_dt)
 
     # ---- reading -------------------------------------------------------------
