@@ -1,4 +1,4 @@
-"""Renderer: occlusion, own scoop, culling against the brute-force oracle, determinism,
+"""Renderer: occlusion, own gripper and held puck, culling against the brute-force oracle, determinism,
 golden label images, the paper's thresholds."""
 
 from __future__ import annotations
@@ -15,6 +15,7 @@ from patchsort.camera.render import render_labels
 from patchsort.camera.thresholds import derive_thresholds
 from patchsort.config import Config
 from patchsort.vision import Sensor
+from patchsort.world.bodies import RobotGeometry
 
 from .conftest import config, scene
 
@@ -41,14 +42,48 @@ def test_robot_in_front_of_the_rim_hides_the_rim(sensor: Sensor) -> None:
     assert (centre == ROBOT).sum() > 500
 
 
-def test_own_body_and_scoop_are_invisible_a_held_puck_is_visible(sensor: Sensor,
-                                                                  front: float) -> None:
+GEOM = RobotGeometry.from_config(Config.paper())
+#: a puck resting at the back of the pocket (against the arc; the pocket's centre is
+#: ``gripper_centre``, and a puck inside it has its centre within R - r = 0.45 of there)
+HELD_X = GEOM.gripper_centre - 0.4
+
+
+def test_own_body_and_gripper_are_invisible_a_held_puck_is_visible(sensor: Sensor) -> None:
     empty = sensor.sense(scene())[0]
     assert empty.blobs == () and empty.carrying is None
-    assert not (sensor.labels[0] == ROBOT).any()  # not its own hull, nor its scoop arms
-    held = sensor.sense(scene([(front + 3.3, 0.0, 2)]))[0]
+    assert not (sensor.labels[0] == ROBOT).any()  # not its own hull, nor its gripper
+    held = sensor.sense(scene([(HELD_X, 0.0, 2)]))[0]
     assert held.carrying == 2
-    assert any(b.touches_gripper and b.colour == 2 for b in held.blobs)
+    # the held puck shows in the label image (through the gripper's hole, at the sample) ...
+    lab = sensor.labels[0].ravel()
+    assert (lab[sensor.calibration.gripper_centre] == PUCK0 + 2).all()
+    assert (lab == PUCK0 + 2).sum() >= len(sensor.calibration.gripper_centre)
+    # ... but a laden frame labels blobs above the gripper rows only: it is no blob
+    assert held.blobs == ()
+
+
+@pytest.mark.parametrize("colour", [0, 1, 2])
+def test_camera_reads_the_held_puck_at_the_gripper_centre_sample(sensor: Sensor,
+                                                                 colour: int) -> None:
+    """Wherever a puck sits in the pocket (centre within R - r of the pocket's centre: the
+    arc keeps it there) it covers the gripper-centre sample: carrying is its colour; with
+    the pocket empty nothing is carried, even with pucks just outside the pocket's mouth."""
+    slack = GEOM.gripper_radius - Config.paper().pucks.radius
+    assert slack > 0
+    places = [(GEOM.gripper_centre, 0.0)] + [
+        (GEOM.gripper_centre + slack * np.cos(a), slack * np.sin(a))
+        for a in np.radians(np.arange(0.0, 360.0, 30.0))]
+    for x, y in places:
+        assert GEOM.holds(x, y)
+        p = sensor.sense(scene([(x, y, colour)]))[0]
+        assert p.carrying == colour, (x, y)
+    # empty pocket: a puck beyond the bow's front (not held) or beside the mouth
+    outside = GEOM.gripper_centre + GEOM.gripper_radius + Config.paper().pucks.radius
+    for x, y in [(outside, 0.0), (GEOM.gripper_centre, 8.0), (outside + 10.0, 0.0)]:
+        assert not GEOM.holds(x, y)
+        p = sensor.sense(scene([(x, y, colour)]))[0]
+        assert p.carrying is None, (x, y)
+    assert sensor.sense(scene())[0].carrying is None
 
 
 def test_robots_see_each_other_sky_is_masked(sensor: Sensor) -> None:
@@ -68,7 +103,7 @@ def random_scene(rng: np.random.Generator, near: bool) -> tuple[np.ndarray, np.n
     c, s = np.cos(rob[0, 2]), np.sin(rob[0, 2])
     local = np.column_stack([rng.uniform(-5, 45, p), rng.uniform(-30, 30, p)])
     if near:
-        local[0] = (9.4, 0.0)  # in robot 0's scoop
+        local[0] = (HELD_X, 0.0)  # in robot 0's gripper
     pucks = rob[0, :2] + local @ np.array([[c, s], [-s, c]])
     return rob, pucks, rng.integers(0, 3, p)
 
@@ -148,9 +183,28 @@ def test_thresholds_follow_the_paper_rule(width: int) -> None:
         assert p.bz[2] > tau_no_match
 
 
+def test_a_pair_met_end_on_can_exceed_tau_no_match(sensor: Sensor) -> None:
+    """The end-on bound (``p2_line_max``): two touching pucks in line with the robot's axis
+    never fit wholly inside BZ, yet somewhere on the approach they exceed tau_no_match (so
+    a turning cycle can spare such a pair), and never beyond ``p2_line_max``."""
+    cfg = Config.paper()
+    t = derive_thresholds(cfg)
+    d = cfg.pucks.diameter
+    seen = [sensor.sense(scene([(x, 0.0, 1), (x + d, 0.0, 1)]))[0].bz[1]
+            for x in np.arange(10.0, 24.0, 0.25)]
+    assert max(seen) > t.tau_no_match
+    assert max(seen) <= t.p2_line_max + 0.01
+
+
 def test_default_thresholds_and_config_overrides() -> None:
     tau, no = thresholds(Config.paper())
-    assert 0.25 <= tau < 0.337 and no == pytest.approx(2 * tau)
+    t = derive_thresholds(Config.paper())
+    # the middle of the paper rule's interval, with our end-on pair bound (SPEC 3)
+    lo, hi = t.p1_max / 2, min(t.p1_inside, t.p2_inside / 2, t.p2_line_max / 2)
+    assert t.consistent and lo <= tau < hi and tau == pytest.approx((lo + hi) / 2)
+    assert no == pytest.approx(2 * tau)
+    # at the default camera and gripper: 0.197 / 0.395, below the authors' 0.25 / 0.5
+    assert tau == pytest.approx(0.197, abs=0.003)
     cfg = Config.paper().with_overrides({"controller.colour_back_up.tau_match": 0.25})
     assert thresholds(cfg) == (0.25, 0.5)
     cfg = cfg.with_overrides({"controller.colour_back_up.tau_no_match": 0.7})
