@@ -119,7 +119,8 @@ def test_deposit_cycle_forward_back_up_then_turn_away_from_wall() -> None:
     assert commands[:3] == [(1.0, 0.0)] * 3
     assert commands[3:8] == [(-1.0, 0.0)] * 5
     turn = commands[8:]
-    assert turn and all(c == (0.1, -1.0) for c in turn)
+    p = cfg.controller.colour_back_up
+    assert turn and all(c == (p.turn_forward, -p.turn) for c in turn)  # a pure spin, right
     assert ctl.layer("colour_back_up").deposits == 1
 
 
@@ -172,21 +173,75 @@ def test_steer_away_not_ready_without_obstacles_and_no_draw() -> None:
     assert r.bit_generator.state == before
 
 
+@pytest.mark.parametrize("fields", [
+    {"wall_left": 7, "wall_right": 7},
+    {"robot_left": 30, "robot_right": 30},
+    {"wall_left": 4, "wall_right": 4, "robot_left": 12, "robot_right": 12},
+])
+def test_steer_away_exact_tie_does_not_trigger_and_makes_no_draw(fields) -> None:
+    """An exact tie between a zone's halves gives no side (the code's getTurnSign is 0)."""
+    r = rng(14)
+    sa = SteerAway(config(), r)
+    before = r.bit_generator.state
+    assert SteerAway.steer_side(percept(**fields)) == 0.0
+    assert not sa.ready(percept(**fields)) and sa.triggers == 0
+    assert r.bit_generator.state == before
+
+
+@pytest.mark.parametrize(("fields", "side"), [
+    # a wall tie leaves the verdict to the robot zone
+    ({"wall_left": 5, "wall_right": 5, "robot_left": 0, "robot_right": 9}, 1.0),
+    ({"wall_left": 5, "wall_right": 5, "robot_left": 9, "robot_right": 0}, -1.0),
+    # a robot tie does not stop a wall verdict
+    ({"wall_left": 6, "wall_right": 0, "robot_left": 9, "robot_right": 9}, -1.0),
+])
+def test_steer_away_a_tie_in_one_zone_leaves_the_other_to_decide(fields, side) -> None:
+    sa = SteerAway(no_big_turns(), rng(15))
+    assert sa.ready(percept(**fields))
+    assert sa.act(percept(**fields)) == (0.5, side)
+
+
 def test_big_turn_happens_at_about_5_percent_of_triggers() -> None:
-    sa = SteerAway(config(), rng(10))
+    cfg = config()
+    p = cfg.controller.steer_away
+    sa = SteerAway(cfg, rng(10))
     wall = percept(wall_left=5)
     n_steps, spins = 0, 0
     while sa.triggers < 20000:
         assert sa.ready(wall)
         first = sa.act(wall)
-        if first[0] != 0.5:
+        if first[0] != p.forward:
             spins += 1
+            assert first == (p.big_turn_forward, -p.turn)  # on the spot, away from the wall
+        else:
+            assert first == (p.forward, -p.turn)
         while sa.busy:
-            assert sa.act(wall)[0] == 0.1  # (nearly) on the spot
+            # the whole big turn spins toward the steering side (right: the wall is left)
+            assert sa.act(wall) == (p.big_turn_forward, -p.turn)
         n_steps += 1
     assert binomial_ok(sa.big_turns, sa.triggers, 0.05)
     # a big turn of 0 steps is no turn: about 10/11 of the big turns are visible spins
     assert binomial_ok(spins, sa.triggers, 0.05 * 10 / 11)
+
+
+@pytest.mark.parametrize(("fields", "side"), [
+    ({"wall_left": 9, "wall_right": 1}, -1.0), ({"wall_left": 0, "wall_right": 2}, 1.0),
+    ({"robot_left": 3, "robot_right": 40}, 1.0), ({"robot_left": 40, "robot_right": 3}, -1.0),
+])
+def test_big_turn_spins_away_from_the_obstacle_never_toward_it(fields, side) -> None:
+    """The code's BIG_TURN keeps the steering sign: over many big turns, every one spins
+    to the side with fewer obstacle pixels (not a random side)."""
+    cfg = config(**{"controller.steer_away.big_turn_probability": 1.0})
+    p = cfg.controller.steer_away
+    sa = SteerAway(cfg, rng(16))
+    sides = set()
+    for _ in range(300):
+        assert sa.ready(percept(**fields))
+        while sa.busy:
+            fwd, turn = sa.act(percept(**fields))
+            assert fwd == p.big_turn_forward
+            sides.add(turn)
+    assert sides == {side * p.turn}
 
 
 def test_big_turn_keeps_control_for_its_duration() -> None:
@@ -220,13 +275,24 @@ def test_blobs_near_other_robots_are_dropped() -> None:
     assert not seek().ready(percept(blobs=(blob(0, 5.0, near_robot=True),)))
 
 
-def test_laden_targets_the_largest_matching_blob_ignoring_the_gripper() -> None:
+def test_laden_targets_the_largest_matching_blob() -> None:
+    """(A laden frame has no blob of the carried puck: the vision labels it above the
+    gripper rows only, tests/test_vision.py; so every blob of the colour is a candidate.)"""
     cs = seek()
-    blobs = (blob(1, 90.0, row=115, touches_gripper=True),  # the carried puck itself
-             blob(1, 40.0, col=40), blob(1, 60.0, col=100), blob(0, 200.0, col=130))
+    blobs = (blob(1, 40.0, col=40), blob(1, 60.0, col=100), blob(0, 200.0, col=130))
     assert cs.ready(percept(carrying=1, blobs=blobs))
-    assert cs.target is blobs[2]
+    assert cs.target is blobs[1]
+    assert cs.candidates(percept(carrying=1, blobs=blobs)) == list(blobs[:2])
     assert not seek().ready(percept(carrying=2, blobs=blobs))
+
+
+def test_laden_keeps_a_cluster_that_reaches_the_gripper_rows() -> None:
+    """A cluster just ahead whose blob (the part above the gripper rows) reaches them is
+    still a target: the carried puck is kept out by the vision's crop, not by this flag."""
+    cs = seek()
+    blobs = (blob(1, 20.0, col=40), blob(1, 80.0, row=88, touches_gripper=True))
+    assert cs.ready(percept(carrying=1, blobs=blobs))
+    assert cs.target is blobs[1]
 
 
 def test_no_blobs_not_ready() -> None:

@@ -1,10 +1,12 @@
 """The paper's figures 2 and 4 as scenarios through the real camera, built with [layout].
 
-Geometry at the defaults (SPEC 1-2): the robot's hull front (and camera) is 6.25 ahead of
-its centre; a puck centred ``HELD`` ahead on the axis sits in the scoop; the backup zone BZ
-(rows 76-90) sees the floor 7.6-14 cm ahead of the camera, so a puck centred ``IN_BZ``
-ahead lies wholly in it
-(about 9.75 cm ahead of the camera covers the largest share of BZ).
+Geometry at the defaults (SPEC 1-2, read from the config): the camera is ``CAM`` (3.73)
+ahead of the robot's centre, 2.52 behind the hull's front edge; the gripper pocket's centre
+is 6.12 ahead of the camera, and a puck centred ``HELD`` ahead on the axis rests at the back
+of the pocket. The backup zone BZ (rows 76-90) images the floor about 10.8-18 cm ahead of
+the camera; a single puck on the axis lies wholly in it while its centre is about 13.0-15.2
+cm ahead of the camera, two side by side about 12.8-15.0 (``derive_thresholds``'s
+placements), so pucks centred ``IN_BZ`` (13.75 ahead of the camera) lie wholly in it.
 """
 
 from __future__ import annotations
@@ -19,10 +21,12 @@ pytest.importorskip("patchsort.vision", reason="the camera (issue 3) is not buil
 
 from patchsort.config import Config  # noqa: E402
 from patchsort.simulation import Simulation  # noqa: E402
+from patchsort.world.bodies import RobotGeometry  # noqa: E402
 
-FRONT = 6.25
-HELD = FRONT + 3.2
-IN_BZ = FRONT + 9.75
+GEOM = RobotGeometry.from_config(Config.paper())
+CAM = GEOM.camera_x
+HELD = GEOM.gripper_centre - 0.4  # against the back of the pocket's arc
+IN_BZ = CAM + 13.75
 D = 6.3  # puck diameter
 RED, GREEN, PINK = 0, 1, 2
 
@@ -161,7 +165,7 @@ def target_clusters(pair_x: float, pair_y: float, hysteresis_px: float, steps: i
             seq += "B" if sim.behaviours()[0] == "colour_back_up" else "-"
             continue
         h = st.robot_heading[0]
-        cam = st.robot_xy[0] + FRONT * np.array([math.cos(h), math.sin(h)])
+        cam = st.robot_xy[0] + CAM * np.array([math.cos(h), math.sin(h)])
         seen = cam + t.distance * np.array([math.cos(h + t.bearing), math.sin(h + t.bearing)])
         seq += min(centres, key=lambda k: float(np.linalg.norm(centres[k] - seen)))
     return seq
