@@ -6,11 +6,13 @@ import numpy as np
 import pytest
 from scipy import ndimage
 
-from patchsort.camera.labels import MASKED, PUCK0, ROBOT, WALL
+from patchsort.camera.calibration import Calibration
+from patchsort.camera.labels import FLOOR, MASKED, PUCK0, ROBOT, WALL
 from patchsort.config import Config
 from patchsort.percept import Percept
 from patchsort.simulation import Simulation
 from patchsort.vision import Sensor, blob_ids
+from patchsort.world.bodies import RobotGeometry
 from patchsort.world.state import WorldState
 
 EIGHT = np.ones((3, 3), dtype=int)
@@ -33,20 +35,40 @@ def random_labels(rng: np.random.Generator, n: int, shape: tuple[int, int]) -> n
     return labels
 
 
+def laden_by_hand(labels: np.ndarray, cal: Calibration) -> bool:
+    """The percept's rule: one colour on more than half of the gripper-centre pixels."""
+    grip = labels.ravel()[cal.gripper_centre]
+    return any(2 * (grip == PUCK0 + k).sum() > len(grip) for k in range(len(cal.colours)))
+
+
 def test_blob_finder_agrees_with_scipy(sensor: Sensor) -> None:
     """Property test: the same 8-connected components as ``scipy.ndimage.label``, the same
-    pixel counts and ground areas, on random label images."""
+    pixel counts and ground areas, on random label images. A laden frame (the code's crop)
+    is labelled above the gripper rows only: the oracle labels it with those rows cut off."""
     cal = sensor.calibration
+    grip_top = int(np.flatnonzero(cal.gripper_rows)[0])
     rng = np.random.default_rng(11)
-    for _ in range(6):
+    laden_seen = unladen_seen = 0
+    for batch in range(6):
         labels = random_labels(rng, 3, cal.shape)
+        # one frame per batch carries: its gripper-centre sample shows one puck colour
+        labels[0].ravel()[cal.gripper_centre] = PUCK0 + batch % 3
         ids = blob_ids(labels, cal)
         percepts = sensor.percepts(labels)
         for m in range(len(labels)):
             blobs = percepts[m].blobs
+            seen = labels[m].copy()
+            if laden_by_hand(labels[m], cal):
+                laden_seen += 1
+                assert percepts[m].carrying is not None
+                seen[grip_top:] = FLOOR  # nothing of these rows is labelled
+                assert not ids[m].reshape(cal.shape)[grip_top:].any()
+                assert all(b.row < grip_top for b in blobs)
+            else:
+                unladen_seen += 1
             n_scipy = 0
             for k in range(3):
-                comp, n = ndimage.label(labels[m] == PUCK0 + k, structure=EIGHT)
+                comp, n = ndimage.label(seen == PUCK0 + k, structure=EIGHT)
                 n_scipy += n
                 for c in range(1, n + 1):
                     mine = np.unique(ids[m][comp == c])
@@ -57,6 +79,7 @@ def test_blob_finder_agrees_with_scipy(sensor: Sensor) -> None:
                     rows, cols = np.nonzero(comp == c)
                     assert (blob.row, blob.col) == pytest.approx((rows.mean(), cols.mean()))
             assert len(blobs) == n_scipy  # and none merged
+    assert laden_seen >= 6 and unladen_seen >= 6
 
 
 def test_near_robot_agrees_with_a_distance_transform(sensor: Sensor) -> None:
@@ -103,10 +126,13 @@ def test_renderer_spans_give_the_same_percepts_as_a_full_scan() -> None:
             b.robot_fraction, b.carrying, b.wall_left, b.robot_right)
 
 
+GEOM = RobotGeometry.from_config(Config.paper())
+
+
 def test_simulation_percepts_and_carrying() -> None:
-    front = 6.25
+    held = GEOM.gripper_centre - 0.4  # resting at the back of the pocket
     cfg = Config.from_dict({"robots": {"count": 2}, "controller": {"name": "wander"},
-                            "layout": {"pucks": [[front + 3.3, 0.0, "green"], [30, 0, "red"]],
+                            "layout": {"pucks": [[held, 0.0, "green"], [30, 0, "red"]],
                                        "robots": [[0, 0, 0], [-40, 30, 90]]}})
     sim = Simulation(cfg, seed=1)
     percepts = sim.percepts()
@@ -120,7 +146,38 @@ def test_blob_bearing_and_distance(sensor: Sensor) -> None:
                     ("red", "green", "pink"))
     blob = sensor.sense(st)[0].blobs[0]
     assert blob.bearing == pytest.approx(np.arctan2(12, 30), abs=0.05)  # left is positive
-    assert blob.distance == pytest.approx(np.hypot(30 - 6.25, 12), rel=0.15)
+    assert blob.distance == pytest.approx(np.hypot(30 - GEOM.camera_x, 12), rel=0.15)
+
+
+def test_laden_frame_has_no_blob_of_the_carried_puck_and_keeps_the_cluster_ahead(
+        sensor: Sensor) -> None:
+    """As the code's colour-seek crops the gripper rows: carrying, the held puck is no
+    blob; a cluster just ahead (reaching into the gripper rows) keeps the part above them;
+    unladen, the same cluster is labelled whole."""
+    cal = sensor.calibration
+    grip_top = int(np.flatnonzero(cal.gripper_rows)[0])
+    d = Config.paper().pucks.diameter + 0.05
+    r = Config.paper().pucks.radius
+    ahead = GEOM.gripper_centre + GEOM.gripper_radius + r  # touching the bow's front
+    cluster = [(ahead, 0.0, 1), (ahead, d, 1), (ahead + d, d / 2, 1)]
+
+    def state(pucks: list[tuple[float, float, int]]) -> WorldState:
+        xy = np.array([(x, y) for x, y, _ in pucks])
+        col = np.array([c for _, _, c in pucks])
+        return WorldState(0, xy, col, np.zeros((1, 2)), np.zeros(1), ("red", "green", "pink"))
+
+    free = sensor.sense(state(cluster))[0]
+    assert free.carrying is None and len(free.blobs) == 1
+    whole = free.blobs[0]
+    assert whole.touches_gripper  # its lowest pixels are in the gripper rows
+    laden = sensor.sense(state([(GEOM.gripper_centre - 0.4, 0.0, 1), *cluster]))[0]
+    assert laden.carrying == 1
+    assert len(laden.blobs) == 1  # the cluster, cropped; the carried puck is none
+    part = laden.blobs[0]
+    assert part.colour == 1 and 0 < part.pixels < whole.pixels and part.row < grip_top
+    rows = np.nonzero(sensor.labels[0] == PUCK0 + 1)[0]
+    assert (rows >= grip_top).any()  # the carried puck and the cluster's foot are imaged ...
+    assert part.pixels == (rows < grip_top).sum()  # ... but only what lies above is a blob
 
 
 def test_no_robots_no_percepts_and_a_robot_subset_is_measured_in_order() -> None:

@@ -97,10 +97,10 @@ def test_status_line_reports_simulated_time_and_completion(sim: Simulation) -> N
 def test_seek_target_lies_at_the_blobs_bearing_and_camera_distance(bearing: float,
                                                                    distance: float) -> None:
     """Vision's convention: bearing atan2(y, x) in the robot frame (origin at the body
-    centre), distance from the camera on the front face."""
+    centre), distance from the camera (``camera_x``, 2.52 behind the hull's front edge)."""
     s = Simulation(WANDER, seed=3)
     st = s.state()
-    front = RobotGeometry.from_config(WANDER).front
+    cam = RobotGeometry.from_config(WANDER).camera_x
     blob = Blob(colour=0, pixels=10, area=5.0, row=70.0, col=80.0, bearing=bearing,
                 distance=distance, near_robot=False, touches_gripper=False)
     s.controllers[1].target = blob  # type: ignore[attr-defined]
@@ -111,7 +111,7 @@ def test_seek_target_lies_at_the_blobs_bearing_and_camera_distance(bearing: floa
     dx, dy = targets[1][0] - x, targets[1][1] - y
     u, v = math.cos(h) * dx + math.sin(h) * dy, -math.sin(h) * dx + math.cos(h) * dy
     assert math.atan2(v, u) == pytest.approx(bearing)
-    assert math.hypot(u - front, v) == pytest.approx(distance)
+    assert math.hypot(u - cam, v) == pytest.approx(distance)
     # and the frame marks it (target ring colour near that point)
     frame = render_frame(s, options=ViewOptions(camera=False))
     col, row = frame.layout.table_px(*targets[1])
