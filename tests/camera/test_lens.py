@@ -21,7 +21,6 @@ from patchsort.world.bodies import RobotGeometry
 
 from .conftest import config
 
-
 #: the SPEC's lens (SPEC 2), for which its row -> floor table was worked out
 SPEC_LENS = {"focal": 52.0, "k1": -0.042, "mount_height": 6.2, "pitch_deg": 5.0,
              "principal_point": None}

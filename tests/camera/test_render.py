@@ -1,5 +1,5 @@
-"""Renderer: occlusion, own gripper and held puck, culling against the brute-force oracle, determinism,
-golden label images, the paper's thresholds."""
+"""Renderer: occlusion, own gripper and held puck, culling against the brute-force oracle,
+determinism, golden label images, the paper's thresholds."""
 
 from __future__ import annotations
 
