@@ -18,7 +18,19 @@ def test_paper_defaults_follow_spec() -> None:
     assert (c.robots.length, c.robots.width) == (12.5, 10.8)
     assert math.isclose(c.physics.dt, 1 / 14) and c.physics.substeps == 3
     assert c.physics.linear_damping == 10 and c.physics.angular_damping == 10
-    assert c.camera.focal == 52 and c.camera.k1 == -0.042 and c.camera.fov_deg == 187
+    # SPEC 1: the code's gripper pocket and camera relation; JBox2D 2.1.2 damping; no sleep
+    assert (c.robots.gripper_radius, c.robots.gripper_mouth_deg) == (3.6, 65.0)
+    assert (c.robots.gripper_offset, c.robots.camera_setback) == (6.12, 2.52)
+    assert c.physics.damping_law == "jbox2d_2_1" and c.physics.sleep_time == 0.0
+    # SPEC 2's 187 degree field; the lens and mount are our refit with the camera as the
+    # robot's origin (docs/fidelity/camera.md), not SPEC 2's table (f 52, k1 -0.042, 6.2 cm,
+    # 5 degrees, image centre), which predates it
+    assert c.camera.fov_deg == 187
+    assert (c.camera.focal, c.camera.k1) == (56.6, -0.049)
+    assert (c.camera.mount_height, c.camera.pitch_deg) == (8.24, 2.6)
+    assert c.camera.principal_point == (79.5, 54.4)
+    assert c.controller.colour_back_up.turn_forward == 0.0  # the code's pure spins
+    assert c.controller.steer_away.big_turn_forward == 0.0
     assert c.controller.escape.k == 0.1 and c.controller.escape.duration == 60
     assert c.controller.steer_away.big_turn_probability == 0.05
     assert c.experiment.steps == 60000 and c.metrics.log_every == 100

@@ -1,4 +1,4 @@
-"""Long-run invariants: nothing leaves the table, tunnels, goes NaN; a scoop holds <= 1 puck."""
+"""Long-run invariants: nothing leaves the table, tunnels, goes NaN; a gripper holds <= 1 puck."""
 
 from __future__ import annotations
 
