@@ -26,10 +26,6 @@ HELD = GEOM.gripper_centre - 0.4  # robot-frame x of a puck resting at the pocke
 #: the velocity at physics-step ends settles at the configured value but sags within the
 #: step, so bodies travel slower: 16.4 cm/s and 1.20 rad/s at the defaults, 17.9 and 1.31
 #: with the box2d law; with engine_substeps = 1 both are exact
-TRAVEL_BUG = ("src bug: with engine_substeps > 1 the damping is applied in the first "
-              "Chipmunk step only, so the mean travel speed within a physics step is below "
-              "the settled end-of-step speed (16.4 cm/s, 1.20 rad/s at the defaults)")
-
 
 def _lone_robot(heading_deg: float = 0.0, **overrides: object) -> PhysicsWorld:
     cfg = wander_config(**{"robots.count": 1, "layout.pucks": [],
@@ -53,7 +49,6 @@ def test_full_forward_settles_at_20_cm_per_s(law: str) -> None:
     assert abs(v[0] - 20.0) < 0.2 and abs(v[1]) < 1e-6
 
 
-@pytest.mark.xfail(strict=True, reason=TRAVEL_BUG)
 @pytest.mark.parametrize("law", LAWS)
 def test_full_forward_travels_at_20_cm_per_s(law: str) -> None:
     world = _lone_robot(**{"physics.damping_law": law})
@@ -74,7 +69,6 @@ def test_full_turn_settles_at_1_46_rad_per_s(law: str) -> None:
     assert abs(w[2] - 1.46) < 0.02
 
 
-@pytest.mark.xfail(strict=True, reason=TRAVEL_BUG)
 @pytest.mark.parametrize("law", LAWS)
 def test_full_turn_half_turn_takes_about_10_control_steps(law: str) -> None:
     world = _lone_robot(**{"physics.damping_law": law})

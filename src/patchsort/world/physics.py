@@ -80,10 +80,10 @@ class PhysicsWorld:
         if ph.sleep_time > 0.0:  # resting pucks cost nothing until something touches them
             self.space.sleep_time_threshold = ph.sleep_time
             self.space.idle_speed_threshold = ph.sleep_speed
-        # velocity kept per physics step; all of it is applied in the first Chipmunk step of
-        # each physics step (the others keep everything): a coasting body then moves
-        # dt * k * v per physics step as in JBox2D for any number of substeps, and a keep
-        # factor below 0.5 lets resting velocities decay to exact zero, not to denormals
+        # velocity kept per physics step; all of it (and all the drive's impulse) is applied
+        # in the first Chipmunk step of each physics step, the others keep everything: the
+        # velocity recurrence is the law's for any number of substeps, and a keep factor
+        # below 0.5 lets resting velocities decay to exact zero, not to denormals
         lin = damping_factor(ph.linear_damping, ph.dt, ph.damping_law)
         ang = damping_factor(ph.angular_damping, ph.dt, ph.damping_law)
         if lin <= 0.0 or ang <= 0.0:
@@ -160,7 +160,7 @@ class PhysicsWorld:
 
     def _settling_force(self, body: pymunk.Body, speed: float) -> float:
         """Force whose settled speed under the damping is ``speed``: over one physics step
-        v <- v * k + dt * F / m (the substeps add up the same impulse)."""
+        v <- v * k + dt * F / m (``step`` gives the whole impulse in the first substep)."""
         return body.mass * speed * (1.0 - self._lin_keep) / self.dt
 
     def _settling_torque(self, body: pymunk.Body, rate: float) -> float:
@@ -185,16 +185,23 @@ class PhysicsWorld:
 
     def step(self) -> None:
         """One physics step of ``dt`` with the current drive commands: ``engine_substeps``
-        Chipmunk steps, the damping all in the first."""
-        split = self.engine_substeps > 1
-        for k in range(self.engine_substeps):
-            for body, force, torque in self._pushes:  # Chipmunk clears forces every step
-                if force != 0.0:
-                    body.apply_force_at_local_point((force, 0.0), (0.0, 0.0))
-                body.torque = torque
-            if split:
-                self.space.damping = self._damping if k == 0 else 1.0
-                self._ang_ratio = self._ang_keep / self._lin_keep if k == 0 else 1.0
+        Chipmunk steps, the damping and the drive's whole impulse in the first (JBox2D's
+        order: integrate the force, then damp), the others only resolving contacts, so a
+        settled robot moves at its settled speed through every substep."""
+        n = self.engine_substeps
+        for body, force, torque in self._pushes:  # Chipmunk clears forces every step
+            if force != 0.0:
+                body.apply_force_at_local_point((force * n, 0.0), (0.0, 0.0))
+            body.torque = torque * n
+        if n == 1:
+            self.space.step(self.engine_dt)
+            return
+        self.space.damping = self._damping
+        self._ang_ratio = self._ang_keep / self._lin_keep
+        self.space.step(self.engine_dt)
+        self.space.damping = 1.0
+        self._ang_ratio = 1.0
+        for _ in range(n - 1):
             self.space.step(self.engine_dt)
 
     # ---- reading -------------------------------------------------------------
