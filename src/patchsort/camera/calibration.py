@@ -19,7 +19,7 @@ points of the pixel's four corner rays (corner rays that miss the floor are cut 
 ``GROUND_RANGE``). Summed over a blob this is the blob's size in the paper's sense; it is
 exact for flat objects, and for pucks of real height it overestimates with distance,
 because the puck's top face is imaged where the ground plane lies farther away (for the
-default 0.6 cm puck about 1.3x at 8 cm and 2.5x at 40 cm ahead of the camera).
+default 0.6 cm puck about 1.3x at 13 cm and 1.8x at 40 cm ahead of the camera).
 """
 
 from __future__ import annotations

@@ -4,8 +4,9 @@ Two models, one interface:
 
 - ``KannalaBrandt`` (OpenCV fisheye), the default: the distance of a pixel from the
   principal point is ``r = f * (theta + k1 * theta**3)``, theta the angle between the ray and
-  the optical axis. Defaults are our fit to the public SRV-1 grid calibrations
-  (f = 52 px/rad at 160 px width, k1 = -0.042, principal point at the image centre).
+  the optical axis. Defaults are our refit to the authors' SRV-1 grid calibrations with
+  the camera as the robot's origin (f = 56.6 px/rad at 160 px width, k1 = -0.049,
+  principal point (79.5, 54.4); docs/fidelity/camera.md).
 - ``OCamCalib`` (Scaramuzza's polynomial model), read from a ``calib_results.txt`` exactly
   as the toolbox writes it, so a user with a real calibration can plug it in. The paper
   calibrated its lens with this toolbox (III-A).
