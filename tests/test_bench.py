@@ -11,7 +11,8 @@ from patchsort.cli import main
 def test_bench_quick_prints_the_whole_table(capsys: pytest.CaptureFixture[str]) -> None:
     assert main(["bench", "--quick"]) == 0
     out = capsys.readouterr().out
-    for needle in ("physics only", "full SEEKER trial", "Enki peer", "one numba thread",
+    for needle in ("physics only", "full SEEKER trial", "sleeping bodies", "Enki peer",
+                   "one numba thread", "sleeping off / on",
                    "cost per step", "| physics |",
                    "| render |", "| vision |", "| behaviours |", "| metrics |",
                    "full SEEKER / physics-only ceiling", "start-up"):

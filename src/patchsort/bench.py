@@ -165,10 +165,15 @@ def run_bench(plan: BenchPlan, progress: Callable[[str], None] = lambda s: None
         full.values.append(steps_per_second(seeker, plan.steps, seed=1 + rep, clock=clock))
         for name in SECTIONS:
             split[name].values.append(clock.totals.get(name, 0.0) / plan.steps * 1e6)
+    progress("sleeping bodies")
+    sleepy = seeker.with_overrides({"physics.sleep_time": 0.5})
+    slept = _repeat(Figure("full SEEKER with sleeping bodies (opt-in; the code never sleeps)",
+                           "steps/s"),
+                    plan.repeats, lambda: steps_per_second(sleepy, plan.steps, seed=1))
     progress("Enki peer")
     enki = _repeat(Figure("Enki peer (3 robots, 60-pixel line cameras)", "steps/s"),
                    plan.repeats, lambda: enki_steps_per_second(3, plan.enki_steps))
-    figures = [phys, phys1, full, enki]
+    figures = [phys, phys1, full, slept, enki]
     progress("one thread")
     figures.append(_repeat(Figure("full SEEKER, one numba thread (a sweep worker)", "steps/s"),
                            plan.repeats, lambda: _one_thread(seeker, plan.steps)))
@@ -191,7 +196,8 @@ def run_bench(plan: BenchPlan, progress: Callable[[str], None] = lambda s: None
     progress("start-up")
     figures.append(_repeat(Figure("`patchsort run --steps 0` start-up (cached)", "s"),
                            min(plan.repeats, 3), startup_seconds))
-    ratios = [f"full SEEKER / physics-only ceiling: {full.median / phys.median:.2f}"]
+    ratios = [f"full SEEKER / physics-only ceiling: {full.median / phys.median:.2f}",
+              f"full SEEKER, sleeping off / on: {full.median / slept.median:.2f}"]
     if enki.values:
         ratios.append(f"full SEEKER / Enki peer: {full.median / enki.median:.2f}")
     else:
