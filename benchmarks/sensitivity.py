@@ -124,7 +124,8 @@ def write_report(cells: list[Cell], out: Path, docs: Path, steps: int) -> None:
              "(the stability benchmark), mean (min). Rebuild with "
              "`python benchmarks/sensitivity.py`.", "",
              "| cell | what | SEEKER end | SEEKER 95 % CI | SEEKER reached 100 % | PROXIMAL "
-             "end | SEEKER sorted start | PROXIMAL sorted start |", "|---|---|---|---|---|---|---|---|"]
+             "end | SEEKER sorted start | PROXIMAL sorted start |",
+             "|---|---|---|---|---|---|---|---|"]
     for c in cells:
         s, p = data[c.name].get("seeker", {}), data[c.name].get("proximal", {})
 

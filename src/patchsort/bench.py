@@ -167,9 +167,10 @@ def run_bench(plan: BenchPlan, progress: Callable[[str], None] = lambda s: None
             split[name].values.append(clock.totals.get(name, 0.0) / plan.steps * 1e6)
     progress("sleeping bodies")
     sleepy = seeker.with_overrides({"physics.sleep_time": 0.5})
-    slept = _repeat(Figure("full SEEKER with sleeping bodies (opt-in; the code never sleeps)",
-                           "steps/s"),
-                    plan.repeats, lambda: steps_per_second(sleepy, plan.steps, seed=1))
+    slept = Figure("full SEEKER with sleeping bodies (opt-in; the code never sleeps)",
+                   "steps/s")
+    for rep in range(plan.repeats):  # the seeds of the full SEEKER figure, for a fair ratio
+        slept.values.append(steps_per_second(sleepy, plan.steps, seed=1 + rep))
     progress("Enki peer")
     enki = _repeat(Figure("Enki peer (3 robots, 60-pixel line cameras)", "steps/s"),
                    plan.repeats, lambda: enki_steps_per_second(3, plan.enki_steps))

@@ -104,8 +104,9 @@ class RobotConfig(_Section):
                                   "camera (code)")
     gripper_mouth_deg: float = Field(65.0, gt=0, lt=90, description="the arc spans this to "
                                      "360 - this degrees: open at the front (code)")
-    gripper_height: float = Field(2.0, gt=0, description="height of the gripper's walls as "
-                                  "other cameras see them (ours)")
+    gripper_height: float = Field(2.0, gt=0, description="height of the gripper's sides as "
+                                  "other cameras see them, as ROBOT (ours; SPEC: a robot's "
+                                  "gripper is ROBOT; the code hides grippers from cameras)")
     shoulder_inner: float = Field(4.5, gt=0, description="inner y of the shoulder wedges at "
                                   "the hull's front edge (code)")
     max_speed: float = Field(20.0, gt=0, description="settled forward speed at full command "
@@ -239,7 +240,9 @@ class SteerAwayConfig(_Section):
     robot_zone_radius: float = Field(20.0, gt=0, description="cm (code)")
     wall_zone_radius: float = Field(6.0, gt=0, description="cm (code)")
     zone_offset: float = Field(16.0, ge=0, description="zone centres ahead of the camera, cm "
-                               "(code: SRV_LENGTH / 2 + 5 from the body origin, the camera)")
+                               "(code: Robot.java draws the CRV paper's zones at SRV_LENGTH / "
+                               "2 + 5 from the body origin, the camera, in a commented-out "
+                               "block)")
     forward: float = Field(0.5, ge=-1, le=1, description="forward command while steering")
     big_turn_probability: float = Field(0.05, ge=0, le=1, description="paper (code: 0.01)")
     big_turn_max_steps: int = Field(10, ge=0, description="big turn lasts 0..this steps")
@@ -318,6 +321,29 @@ class Config(_Section):
     def paper(cls) -> Config:
         """The paper's setup: every default of SPEC.md."""
         return cls()
+
+    @model_validator(mode="after")
+    def _gripper_fits_pucks(self) -> Config:
+        """A puck must pass the pocket's mouth, fit inside it, and cover the gripper-centre
+        sample wherever it sits in the pocket (else no robot ever reads itself laden)."""
+        r, rob = self.pucks.radius, self.robots
+        mouth = 2 * rob.gripper_radius * math.sin(math.radians(rob.gripper_mouth_deg))
+        hole = 2 * r - rob.gripper_radius
+        if not (2 * r < mouth and r < rob.gripper_radius):
+            raise ValueError(f"pucks.diameter: {self.pucks.diameter:g} must be below the "
+                             f"gripper's mouth ({mouth:.2f}, from robots.gripper_radius and "
+                             "gripper_mouth_deg) so a puck can enter the pocket")
+        if hole < self.camera.gripper_sample_radius:
+            raise ValueError(f"camera.gripper_sample_radius: {self.camera.gripper_sample_radius:g}"
+                             f" must be at most 2 * puck radius - robots.gripper_radius "
+                             f"({hole:.2f}), the part of the pocket every held puck covers")
+        ph = self.physics
+        if (ph.damping_law == "jbox2d_2_1"
+                and max(ph.linear_damping, ph.angular_damping) * ph.dt >= 1.0):
+            raise ValueError("physics.linear_damping and angular_damping times physics.dt "
+                             "must be below 1 under damping_law jbox2d_2_1 (the damping "
+                             "would stop every body in one step)")
+        return self
 
     @model_validator(mode="after")
     def _layout(self) -> Config:

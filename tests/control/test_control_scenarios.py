@@ -176,7 +176,9 @@ def test_laden_seeks_the_largest_matching_cluster_and_hysteresis_holds_it() -> N
     first = seq[0]
     assert first in "LR"
     held = len(seq) - len(seq.lstrip(first))
-    assert held >= 20, seq  # one pair, frame after frame, all the way in
+    # one pair, frame after frame, all the way in (about 4 cm a step over 75 cm: at least
+    # 15 frames) ...
+    assert held >= 15, seq
     assert "B" in seq[held:held + 2], seq  # ... until colour_back_up deposits there
     # without the hysteresis the noisy ground areas make it flip between the pairs
     free = target_clusters(20.0, 30.0, hysteresis_px=1000.0, steps=20)

@@ -372,3 +372,16 @@ def test_negative_sleep_settings_are_refused(field: str) -> None:
 
     with pytest.raises(ConfigError, match=field.split(".")[1]):
         wander_config(**{field: -1.0})
+
+
+@pytest.mark.parametrize("substeps", [1, 2])
+@pytest.mark.parametrize("angular", [5.0, 12.0])
+def test_settled_speeds_hold_when_angular_and_linear_damping_differ(angular: float,
+                                                                    substeps: int) -> None:
+    """The angular-damping correction scales the damping only, not the torque's push."""
+    world = _lone_robot(**{"physics.angular_damping": angular,
+                           "physics.engine_substeps": substeps})
+    assert abs(_settle(world, (0.0, 1.0), 60)[2] - 1.46) < 0.02
+    world = _lone_robot(**{"physics.angular_damping": angular,
+                           "physics.engine_substeps": substeps})
+    assert abs(_settle(world, (1.0, 0.0), 30)[0] - 20.0) < 0.2

@@ -31,11 +31,11 @@ def turn_per_step(config: Config, command: float = 1.0) -> float:
 
 
 def away_from_wall(percept: Percept, rng: np.random.Generator) -> float:
-    """+1 (left) or -1 (right): the side with fewer wall-zone pixels; random on a tie."""
-    if percept.wall_left > percept.wall_right:
-        return -1.0
-    if percept.wall_right > percept.wall_left:
-        return 1.0
+    """+1 (left) or -1 (right): the side with fewer wall-zone pixels; random on a tie (the
+    code's colour-back-up turn; a draw is made only on a tie)."""
+    side = _fewer_side(percept.wall_left, percept.wall_right)
+    if side != 0.0:
+        return side
     return 1.0 if rng.random() < 0.5 else -1.0
 
 

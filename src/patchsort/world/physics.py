@@ -11,9 +11,12 @@ the same recurrence, so the conversion is exact, not a fit.
 The code steps JBox2D once per physics step (1/14 s) with 100 position iterations, which
 keeps pushed pucks from overlapping. Chipmunk resolves penetration with bias velocities
 instead; ``collision_bias`` and ``collision_slop`` set how hard, and ``engine_substeps``
-splits a physics step into several Chipmunk steps (the damping split so that the velocity
-kept over the whole step is still the law's). The defaults come from the contact study in
-docs/fidelity/physics.md: overlap no larger than the old two-step default, in one step.
+splits a physics step into several Chipmunk steps, the damping and the drive's impulse all
+in the first, so the velocity recurrence per physics step is still the law's. The contact
+study (docs/fidelity/physics.md) found two Chipmunk steps the fewest that keep overlap at
+or below the previous default. Chipmunk integrates positions before velocities, so a body
+answers a command one Chipmunk step later than in JBox2D (a robot coasts that much
+farther).
 
 Sleeping is off by default, as in the code (``new World(gravity, false)`` and
 ``allowSleep = false`` on every body); ``sleep_time > 0`` lets idle bodies sleep, a speed
@@ -86,8 +89,6 @@ class PhysicsWorld:
         # below 0.5 lets resting velocities decay to exact zero, not to denormals
         lin = damping_factor(ph.linear_damping, ph.dt, ph.damping_law)
         ang = damping_factor(ph.angular_damping, ph.dt, ph.damping_law)
-        if lin <= 0.0 or ang <= 0.0:
-            raise ValueError("physics: damping * dt >= 1 stops every body in one step")
         self._lin_keep, self._ang_keep = lin, ang
         self._damping = lin ** (1.0 / self.engine_dt)  # Chipmunk: keeps damping ** dt
         self._ang_ratio = self._ang_keep / self._lin_keep
@@ -168,8 +169,9 @@ class PhysicsWorld:
 
     def _angular_correction(self, body: pymunk.Body, gravity: tuple[float, float],
                             damping: float, dt: float) -> None:
-        pymunk.Body.update_velocity(body, gravity, damping, dt)
+        # correct the damping before Chipmunk adds the torque's push, which it must not scale
         body.angular_velocity *= self._ang_ratio
+        pymunk.Body.update_velocity(body, gravity, damping, dt)
 
     # ---- stepping ------------------------------------------------------------
     def set_drive(self, commands: np.ndarray | Sequence[tuple[float, float]]) -> None:
@@ -185,9 +187,10 @@ class PhysicsWorld:
 
     def step(self) -> None:
         """One physics step of ``dt`` with the current drive commands: ``engine_substeps``
-        Chipmunk steps, the damping and the drive's whole impulse in the first (JBox2D's
-        order: integrate the force, then damp), the others only resolving contacts, so a
-        settled robot moves at its settled speed through every substep."""
+        Chipmunk steps, the damping and the drive's whole impulse in the first (with the
+        force calibrated to the settled speed, the same recurrence as JBox2D's force then
+        damping), the others only resolving contacts, so a settled robot keeps its settled
+        speed through every substep."""
         n = self.engine_substeps
         for body, force, torque in self._pushes:  # Chipmunk clears forces every step
             if force != 0.0:
