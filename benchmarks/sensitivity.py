@@ -169,13 +169,16 @@ def main() -> int:
     ap.add_argument("--steps", type=int, default=20_000)
     ap.add_argument("--stability-seeds", type=int, default=10)
     ap.add_argument("--cells", default=",".join(c.name for c in CELLS))
+    ap.add_argument("--sweep-cells", default=None,
+                    help="cells whose random-start sweep runs (default: --cells)")
     ap.add_argument("--workers", type=int, default=2)
     ap.add_argument("--out", default="results/sensitivity")
     ap.add_argument("--docs", default="docs/sensitivity")
     ap.add_argument("--report-only", action="store_true")
     a = ap.parse_args()
     names = a.cells.split(",")
-    unknown = sorted(set(names) - {c.name for c in CELLS})
+    sweep_names = a.sweep_cells.split(",") if a.sweep_cells else names
+    unknown = sorted((set(names) | set(sweep_names)) - {c.name for c in CELLS})
     if unknown:
         print(f"error: --cells: unknown {', '.join(unknown)} (choose from "
               f"{', '.join(c.name for c in CELLS)})", file=sys.stderr)
@@ -187,7 +190,7 @@ def main() -> int:
         for cell in cells:  # the cheap sorted-start runs of every cell first
             run_stability(cell, out, a.stability_seeds, a.workers)
             write_report(cells, out, Path(a.docs), a.steps)
-        for cell in cells:
+        for cell in (c for c in cells if c.name in sweep_names):
             run_sweep(cell, out, a.trials, a.steps, a.workers)
             write_report(cells, out, Path(a.docs), a.steps)
     write_report(cells, out, Path(a.docs), a.steps)
