@@ -30,7 +30,7 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--controllers", metavar="LIST", help="controllers (default proximal,seeker)")
     p.add_argument("--quick", action="store_true",
                    help=f"a first look: {QUICK.trials} trials of {QUICK.steps} steps per cell "
-                   "(about a minute on 2 cores); other flags still apply")
+                   "(about 75 seconds on 2 cores); other flags still apply")
     add_run_flags(p)
 
 

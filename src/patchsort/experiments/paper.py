@@ -27,7 +27,7 @@ class Preset:
 #: the paper's experiment
 PAPER = Preset(controllers=("proximal", "seeker"), robots=(2, 3, 4, 5), trials=5, steps=60_000)
 
-#: a first look in about a minute on 2 cores: every robot count, 2 trials, a short run
+#: a first look in about 75 seconds on 2 cores: every robot count, 2 trials, a short run
 QUICK = Preset(controllers=("proximal", "seeker"), robots=(2, 3, 4, 5), trials=2, steps=4_000)
 
 
