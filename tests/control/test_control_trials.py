@@ -103,10 +103,11 @@ def _final_completion(args: tuple[str, int, int]) -> float:
 def test_seeker_beats_proximal() -> None:
     """3 robots, 5 seeds, 20,000 steps: SEEKER's mean completion is higher.
 
-    Recorded before the fidelity work (U scoop, tau_match 0.292); after it the 60,000-step
-    reproduction has SEEKER well ahead at 3 robots (76.7 % against 50.7 %). Then: SEEKER 34.0 % [36.7, 36.7, 30.0, 43.3, 23.3], PROXIMAL 31.3 %
-    [30.0, 30.0, 26.7, 30.0, 40.0] (``python -m pytest tests/control -m slow -s``, about
-    5 minutes on 2 cores then, over 7 minutes now). Five trials of 20,000 steps are few: the margin is small.
+    Recorded before the fidelity work (U scoop, tau_match 0.292): SEEKER 34.0 %
+    [36.7, 36.7, 30.0, 43.3, 23.3], PROXIMAL 31.3 % [30.0, 30.0, 26.7, 30.0, 40.0]
+    (``python -m pytest tests/control -m slow -s``; about 5 minutes on 2 cores then, over
+    7 now). After it the 60,000-step reproduction has SEEKER well ahead at 3 robots
+    (76.7 % against 50.7 %). Five trials of 20,000 steps are few: the margin is small.
     """
     seeds, steps = range(5), 20000
     jobs = [(name, s, steps) for name in ("seeker", "proximal") for s in seeds]
