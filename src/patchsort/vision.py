@@ -148,7 +148,7 @@ class Sensor:
             carrying = None
             if nc and n_grip:
                 k = grip.index(max(grip))  # the first most frequent, as argmax
-                if grip[k] * 2 > n_grip:
+                if grip[k] * 2 > n_grip:  # the rule measure_frames crops laden frames by
                     carrying = k
             first, n, active = row[ms.C_FIRST_BLOB], row[ms.C_BLOBS], row[ms.C_ACTIVE]
             out.append(_frozen(Percept, {

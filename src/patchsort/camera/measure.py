@@ -178,7 +178,7 @@ def measure_frames(labels: np.ndarray, h: int, w: int, grip_rows: np.ndarray, n_
         sp = spans[m]
         top = h
         for k in range(n_col):
-            if counts[m, N_FIXED + n_col + k] * 2 > n_grip:
+            if counts[m, N_FIXED + n_col + k] * 2 > n_grip:  # Percept.carrying's rule
                 top = grip_top  # laden: no puck blobs in the gripper rows
         # pass 1: ROBOT runs and puck runs joined into components, in the rows' spans only
         n_run = 0
