@@ -3,16 +3,15 @@
 Every figure is the median of several repetitions, with the min-max range: the physics-only
 ceiling of the paper's world, a full SEEKER trial, the split of its step into physics,
 rendering, vision, behaviours, metrics and the rest, the Enki peer (a C++ simulator with
-60-pixel line cameras, when Debian's ``python3-enki2`` is present) and the ratios between
-them. Scaling with robots and pucks, and the start-up time of ``patchsort run --steps 0``,
-complete the table. Speed is reported, never asserted.
+60-pixel line cameras, when Debian's ``python3-enki2`` is present; ``patchsort.peer`` finds
+it) and the ratios between them. Scaling with robots and pucks, and the start-up time of
+``patchsort run --steps 0``, complete the table. Speed is reported, never asserted.
 """
 
 from __future__ import annotations
 
 import os
 import platform
-import re
 import statistics
 import subprocess
 import sys
@@ -22,9 +21,9 @@ from dataclasses import dataclass, field
 from pathlib import Path
 
 from patchsort.config import Config
+from patchsort.peer import find_peer, run_peer
 from patchsort.simulation import SectionClock, Simulation
 
-ENKI_PYTHON = "/usr/bin/python3"
 SECTIONS = ("physics", "render", "vision", "behaviours", "metrics", "snapshot", "rest")
 
 
@@ -85,28 +84,20 @@ def physics_steps_per_second(config: Config, steps: int, seed: int = 1) -> float
     return steps / (time.perf_counter() - t0)
 
 
-def enki_script() -> Path | None:
-    """The shared Enki peer script, looked for beside the checkout or via PATCHSORT_ENKI_PEER."""
-    env = os.environ.get("PATCHSORT_ENKI_PEER")
-    candidates = [Path(env)] if env else []
-    here = Path(__file__).resolve()
-    candidates += [p / "shared" / "bench" / "enki_peer.py" for p in here.parents]
-    candidates.append(Path.cwd().parent / "shared" / "bench" / "enki_peer.py")
-    return next((c for c in candidates if c.is_file()), None)
-
-
-def enki_steps_per_second(robots: int, steps: int) -> float | None:
-    """The Enki peer's steps per second, or None when its bindings are not installed."""
-    script = enki_script()
-    if script is None or not Path(ENKI_PYTHON).exists():
-        return None
-    probe = subprocess.run([ENKI_PYTHON, "-c", "import pyenki"], capture_output=True)
-    if probe.returncode != 0:
-        return None
-    res = subprocess.run([ENKI_PYTHON, str(script), "--robots", str(robots), "--steps",
-                          str(steps)], capture_output=True, text=True)
-    match = re.search(r"steps_per_s=([0-9.]+)", res.stdout)
-    return float(match.group(1)) if match else None
+def enki_figure(fig: Figure, robots: int, steps: int, repeats: int) -> str | None:
+    """Fill ``fig`` with the Enki peer's steps per second; None, or why it was not measured
+    (no script, no interpreter with the bindings and the command to install them, a
+    failure)."""
+    peer = find_peer()
+    if isinstance(peer, str):
+        return peer
+    try:
+        for _ in range(repeats):
+            fig.values.append(run_peer(peer, robots, steps))
+    except (RuntimeError, OSError, subprocess.TimeoutExpired) as err:
+        fig.values.clear()
+        return str(err)
+    return None
 
 
 def startup_seconds() -> float:
@@ -172,8 +163,8 @@ def run_bench(plan: BenchPlan, progress: Callable[[str], None] = lambda s: None
     for rep in range(plan.repeats):  # the seeds of the full SEEKER figure, for a fair ratio
         slept.values.append(steps_per_second(sleepy, plan.steps, seed=1 + rep))
     progress("Enki peer")
-    enki = _repeat(Figure("Enki peer (3 robots, 60-pixel line cameras)", "steps/s"),
-                   plan.repeats, lambda: enki_steps_per_second(3, plan.enki_steps))
+    enki = Figure("Enki peer (3 robots, 60-pixel line cameras)", "steps/s")
+    enki_missing = enki_figure(enki, 3, plan.enki_steps, plan.repeats)
     figures = [phys, phys1, full, slept, enki]
     progress("one thread")
     figures.append(_repeat(Figure("full SEEKER, one numba thread (a sweep worker)", "steps/s"),
@@ -202,7 +193,7 @@ def run_bench(plan: BenchPlan, progress: Callable[[str], None] = lambda s: None
     if enki.values:
         ratios.append(f"full SEEKER / Enki peer: {full.median / enki.median:.2f}")
     else:
-        ratios.append("Enki peer: not measured (apt-get install python3-enki2 to compare)")
+        ratios.append(f"Enki peer: not measured ({enki_missing})")
     ratios += scaling_lines(costs, plan)
     return figures, split, ratios
 

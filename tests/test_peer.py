@@ -1,0 +1,115 @@
+"""The Enki peer: its script found in the checkout, an interpreter with the bindings found on
+PATH or in the system, the install command named when there is none, and the real peer run
+when the bindings are installed."""
+
+from __future__ import annotations
+
+import os
+import stat
+from pathlib import Path
+
+import pytest
+
+from patchsort import peer
+from patchsort.bench import Figure, enki_figure
+
+ROOT = Path(__file__).resolve().parents[1]
+
+
+def fake_python(folder: Path, imports: bool, output: str = "steps_per_s=123.5") -> Path:
+    """A stand-in ``python3`` in ``folder``: ``-c CODE`` succeeds iff ``imports``; running a
+    script prints ``output``."""
+    folder.mkdir(parents=True, exist_ok=True)
+    exe = folder / "python3"
+    exe.write_text("#!/bin/sh\n"
+                   f'if [ "$1" = "-c" ]; then exit {0 if imports else 1}; fi\n'
+                   f'echo "enki robots=3 {output}"\n')
+    exe.chmod(exe.stat().st_mode | stat.S_IXUSR | stat.S_IXGRP | stat.S_IXOTH)
+    return exe
+
+
+@pytest.fixture
+def no_system_python(monkeypatch: pytest.MonkeyPatch, tmp_path: Path) -> None:
+    """The system interpreter is absent, so only the test's PATH counts."""
+    monkeypatch.setattr(peer, "SYSTEM_PYTHON", str(tmp_path / "no" / "python3"))
+
+
+def test_the_script_is_found_in_the_checkout(monkeypatch: pytest.MonkeyPatch) -> None:
+    monkeypatch.delenv(peer.SCRIPT_ENV, raising=False)
+    assert peer.enki_script() == ROOT / "benchmarks" / "enki_peer.py"
+    assert "import pyenki" in (ROOT / "benchmarks" / "enki_peer.py").read_text()
+
+
+def test_the_environment_names_another_script(monkeypatch: pytest.MonkeyPatch,
+                                              tmp_path: Path) -> None:
+    script = tmp_path / "my_peer.py"
+    script.write_text("print('steps_per_s=1')\n")
+    monkeypatch.setenv(peer.SCRIPT_ENV, str(script))
+    assert peer.enki_script() == script
+    monkeypatch.setenv(peer.SCRIPT_ENV, str(tmp_path / "missing.py"))
+    assert peer.enki_script() is None
+    assert "not found" in str(peer.find_peer())
+
+
+def test_the_first_python_on_path_that_imports_enki_wins(tmp_path: Path,
+                                                          no_system_python: None) -> None:
+    without = fake_python(tmp_path / "a", imports=False)
+    with_ = fake_python(tmp_path / "b", imports=True)
+    also = fake_python(tmp_path / "c", imports=True)
+    path = os.pathsep.join(str(p.parent) for p in (without, with_, also))
+    assert peer.python_candidates(path) == [str(without), str(with_), str(also)]
+    assert peer.enki_python(path) == str(with_)
+
+
+def test_the_system_python_is_tried_after_path(tmp_path: Path,
+                                               monkeypatch: pytest.MonkeyPatch) -> None:
+    without = fake_python(tmp_path / "a", imports=False)
+    system = fake_python(tmp_path / "usr" / "bin", imports=True)
+    monkeypatch.setattr(peer, "SYSTEM_PYTHON", str(system))
+    assert peer.python_candidates(str(without.parent)) == [str(without), str(system)]
+    assert peer.enki_python(str(without.parent)) == str(system)
+
+
+def test_links_and_non_executables_are_skipped(tmp_path: Path, no_system_python: None) -> None:
+    real = fake_python(tmp_path / "real", imports=True)
+    (tmp_path / "link").mkdir()
+    (tmp_path / "link" / "python3").symlink_to(real)
+    (tmp_path / "plain").mkdir()
+    (tmp_path / "plain" / "python3").write_text("not a program")
+    path = os.pathsep.join(str(tmp_path / d) for d in ("plain", "real", "link"))
+    assert peer.python_candidates(path) == [str(real)]
+
+
+def test_no_interpreter_names_the_install_command(tmp_path: Path, no_system_python: None,
+                                                  monkeypatch: pytest.MonkeyPatch) -> None:
+    fake_python(tmp_path / "a", imports=False)
+    monkeypatch.setenv("PATH", str(tmp_path / "a"))
+    reason = peer.find_peer()
+    assert isinstance(reason, str)
+    assert "sudo apt-get install python3-enki2" in reason
+    fig = Figure("enki", "steps/s")
+    assert enki_figure(fig, 3, 100, 2) == reason and fig.values == []
+
+
+def test_the_peer_runs_in_the_interpreter_found(tmp_path: Path, no_system_python: None,
+                                                monkeypatch: pytest.MonkeyPatch) -> None:
+    fake_python(tmp_path / "a", imports=True, output="steps_per_s=812.25")
+    monkeypatch.setenv("PATH", str(tmp_path / "a"))
+    found = peer.find_peer()
+    assert isinstance(found, peer.Peer) and found.python == str(tmp_path / "a" / "python3")
+    fig = Figure("enki", "steps/s")
+    assert enki_figure(fig, 3, 100, 2) is None and fig.values == [812.25, 812.25]
+
+
+def test_a_peer_without_a_figure_is_an_error(tmp_path: Path) -> None:
+    exe = fake_python(tmp_path / "a", imports=True, output="crashed")
+    with pytest.raises(RuntimeError, match="Enki peer failed"):
+        peer.run_peer(peer.Peer(ROOT / "benchmarks" / "enki_peer.py", str(exe)), 3, 10)
+
+
+def test_the_real_peer_runs_a_few_hundred_steps(monkeypatch: pytest.MonkeyPatch) -> None:
+    monkeypatch.delenv(peer.SCRIPT_ENV, raising=False)
+    found = peer.find_peer()
+    if isinstance(found, str):
+        pytest.skip(f"Enki peer not runnable here: {found}")
+    assert peer.run_peer(found, robots=3, steps=300, timeout=120) > 0
