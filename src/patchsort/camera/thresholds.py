@@ -35,7 +35,7 @@ import numpy as np
 
 from patchsort.camera.calibration import Calibration, calibration_for, calibration_key
 from patchsort.camera.render import KIND_MASKED, cover_counts
-from patchsort.config import Config
+from patchsort.config import Config, ConfigError
 
 STEP = 0.1  # cm, placement grid
 RIM_POINTS = 48
@@ -68,8 +68,31 @@ def derive_thresholds(config: Config) -> Thresholds:
     """Derive tau_match and tau_no_match from ``config``'s camera (cached)."""
     key = calibration_key(config)
     if key not in _CACHE:
-        _CACHE[key] = _derive(calibration_for(config), config.pucks.radius, config.pucks.height)
+        calib = calibration_for(config)
+        check_bz_floor(calib, config)
+        _CACHE[key] = _derive(calib, config.pucks.radius, config.pucks.height)
     return _CACHE[key]
+
+
+#: farthest floor, cm ahead of or beside the camera, that BZ may image for the derivation
+BZ_REACH = 40.0
+
+
+def check_bz_floor(calib: Calibration, config: Config) -> None:
+    """Refuse a BZ that images no floor near the robot: the derivation tests puck placements
+    over the floor BZ sees, which is unbounded as BZ's rows near the horizon (row 0 of the
+    paper's camera sees floor kilometres away), and BZ is meant to see what the gripper is
+    about to meet. ``BZ_REACH`` is under twice the 22 cm the paper's BZ reaches; the
+    derivation's cost grows with the square of the reach (about a minute at 60 cm)."""
+    g = calib.ground[calib.bz]
+    far = float(np.nanmax(np.abs(g))) if np.isfinite(g).any() else math.inf
+    if far > BZ_REACH:
+        cb = config.controller.colour_back_up
+        seen = "no floor" if math.isinf(far) else f"floor {far:.0f} cm away"
+        raise ConfigError(f"controller.colour_back_up.bz_row_start: BZ (rows {cb.bz_row_start}"
+                          f"-{cb.bz_row_end}, {cb.bz_width} px wide) images {seen}; it must "
+                          f"image floor within {BZ_REACH:g} cm of the camera to derive "
+                          "tau_match (move BZ down the image, or set tau_match)")
 
 
 def thresholds(config: Config) -> tuple[float, float]:
