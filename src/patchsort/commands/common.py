@@ -43,10 +43,22 @@ def parse_sets(items: list[str]) -> dict[str, Any]:
     return overrides
 
 
+def load_config(path: str) -> Config:
+    """``Config.load`` with a file that cannot be read as text (not UTF-8, a folder, no
+    permission) reported as one line naming ``--config``, like a missing one."""
+    try:
+        return Config.load(path)
+    except UnicodeDecodeError as err:
+        raise ConfigError(f"--config: {path}: not a text file (not UTF-8 at byte "
+                          f"{err.start})") from None
+    except OSError as err:
+        raise ConfigError(f"--config: {path}: cannot be read ({err.strerror})") from None
+
+
 def config_from_args(args: argparse.Namespace) -> Config:
     """The config file (or the paper's defaults) with the flags applied, validated: the
     ``--layout`` section first, then ``--set`` fields, then the named flags."""
-    config = Config.load(args.config) if args.config else Config.paper()
+    config = load_config(args.config) if args.config else Config.paper()
     layout = getattr(args, "layout", None)
     overrides = layout_overrides(layout) if layout is not None else {}
     overrides.update(parse_sets(args.set))  # --set may still change a layout field

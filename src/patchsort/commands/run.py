@@ -1,8 +1,13 @@
-"""``patchsort run``: one seeded trial, its metrics log and final state written to a folder."""
+"""``patchsort run``: one seeded trial, its metrics log and final state written to a folder.
+
+The files are written only once the trial has run and all three are made, so a run that
+fails or is interrupted leaves no partial folder (a folder it created is removed).
+"""
 
 from __future__ import annotations
 
 import argparse
+import shutil
 from pathlib import Path
 from typing import TYPE_CHECKING
 
@@ -46,17 +51,26 @@ def run(args: argparse.Namespace) -> int:
     out = Path(args.out)
     sim = Simulation(config)  # validates everything (controller name included) first
     recorder = make_recorder(args, sim)
+    created = not out.exists()
     try:
         prepare_out_dir(out, args.force)
-        atomic_write(out / "config.toml", config.to_toml())
-        if recorder is not None:
-            recorder.start(sim)
-        _advance(sim, config.experiment.steps, args.quiet, "run" if recorder is None else "record")
-    finally:
-        if recorder is not None:
-            recorder.close()
-    atomic_write(out / "metrics.csv", csv_text(sim.metrics_columns(), sim.log))
-    atomic_write(out / "final_state.json", json_text(sim.final_state()))
+        try:
+            if recorder is not None:
+                recorder.start(sim)
+            _advance(sim, config.experiment.steps, args.quiet,
+                     "run" if recorder is None else "record")
+        finally:
+            if recorder is not None:
+                recorder.close()
+        files = {"config.toml": config.to_toml(),
+                 "metrics.csv": csv_text(sim.metrics_columns(), sim.log),
+                 "final_state.json": json_text(sim.final_state())}
+        for name, text in files.items():  # all made before any is written
+            atomic_write(out / name, text)
+    except BaseException:
+        if created:  # a failed or interrupted run leaves no folder of its own behind
+            shutil.rmtree(out, ignore_errors=True)
+        raise
     st = sim.state()
     m = sorting_metrics(st.puck_xy, st.puck_colour, config)
     print(f"step {st.step}: completion {m.completion:.1f} %, {m.n_clusters} clusters -> {out}")

@@ -11,7 +11,7 @@ from __future__ import annotations
 import argparse
 from pathlib import Path
 
-from patchsort.commands.common import parse_sets
+from patchsort.commands.common import load_config, parse_sets
 from patchsort.config import Config, ConfigError
 from patchsort.experiments.flags import add_run_flags, run_options, whole
 from patchsort.experiments.grid import ExperimentSpec, check_axes, parse_grid
@@ -35,7 +35,7 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
 
 def base_config(args: argparse.Namespace) -> Config:
     """The base config file (or the paper's) with ``--set`` and ``--steps`` applied."""
-    config = Config.load(args.config) if args.config else Config.paper()
+    config = load_config(args.config) if args.config else Config.paper()
     overrides = parse_sets(args.set)
     steps = whole(args.steps, "--steps", 1)
     if steps is not None:
