@@ -201,12 +201,12 @@ class CameraConfig(_Section):
 
 class EscapeConfig(_Section):
     k: float = Field(0.1, ge=0, description="trigger probability per unit robot fraction (paper)")
-    duration: int = Field(6, ge=1, description=(
-        "t_e, control steps the random move is held blind. The paper gives 60 'time steps' "
-        "and never their length; what matters is how far the blind move goes: 60 steps at "
-        "the code's 3/14 s are 12.9 s, up to 2.6 m, and sweep through clusters (sorted "
-        "table kept at 75 % after 4,000 steps). The code's EscapeOthersBehaviour holds 6 "
-        "steps (1.3 s): 91 % (docs/sensitivity/report.md). Paper's steps: 60"))
+    duration: int = Field(60, ge=1, description=(
+        "t_e, control steps the random move is held blind (paper). The paper never gives a "
+        "step's length: at the code's 3/14 s, 60 steps are a 12.9 s drive of up to 2.6 m "
+        "that sweeps through clusters. The code's EscapeOthersBehaviour holds 6 steps: a "
+        "sorted table then keeps 91 % instead of 75 %, but PROXIMAL sorts as well as SEEKER "
+        "and the paper's contrast is lost (docs/sensitivity/report.md)"))
     max_forward: float = Field(1.0, ge=0, le=1, description="random forward command drawn "
                                "uniform in [-this, this] (SPEC: full command)")
     max_turn: float = Field(1.0, ge=0, le=1, description="random turn command drawn uniform "

@@ -31,7 +31,7 @@ def test_paper_defaults_follow_spec() -> None:
     assert c.camera.principal_point == (79.5, 54.4)
     assert c.controller.colour_back_up.turn_forward == 0.0  # the code's pure spins
     assert c.controller.steer_away.big_turn_forward == 0.0
-    assert c.controller.escape.k == 0.1 and c.controller.escape.duration == 6
+    assert c.controller.escape.k == 0.1 and c.controller.escape.duration == 60
     assert c.controller.steer_away.big_turn_probability == 0.05
     assert c.experiment.steps == 60000 and c.metrics.log_every == 100
 
