@@ -14,6 +14,7 @@ import io
 import json
 import math
 import signal
+import time
 import traceback
 import types
 import typing
@@ -135,18 +136,23 @@ class Hang(Exception):
 
 @contextlib.contextmanager
 def time_limit(seconds: float) -> Iterator[None]:
-    """Raise ``Hang`` in this (the main) thread after ``seconds`` of wall time."""
+    """Raise ``Hang`` in this (the main) thread after ``seconds`` of wall time. An outer
+    alarm (pytest-timeout's) is put back afterwards with the time it had left."""
 
     def alarm(signum: int, frame: Any) -> None:
         raise Hang(f"still running after {seconds:g} s")
 
     old = signal.signal(signal.SIGALRM, alarm)
-    signal.setitimer(signal.ITIMER_REAL, seconds)
+    start = time.monotonic()
+    outer, interval = signal.setitimer(signal.ITIMER_REAL, seconds)
     try:
         yield
     finally:
         signal.setitimer(signal.ITIMER_REAL, 0)
         signal.signal(signal.SIGALRM, old)
+        if outer:
+            left = max(outer - (time.monotonic() - start), 1e-3)
+            signal.setitimer(signal.ITIMER_REAL, left, interval)
 
 
 @dataclass(frozen=True)
