@@ -1,7 +1,9 @@
 """The ``patchsort`` command line: one subcommand per module in ``patchsort.commands``.
 
 Bad input (flags, config files, result folders) ends with one line naming the problem and
-exit status 2, never a traceback.
+exit status 2, never a traceback. A run that cannot finish for another reason (pool workers
+that keep dying) ends with one line and exit status 1; ``verify`` exits 1 when it finds a
+problem.
 """
 
 from __future__ import annotations
@@ -13,7 +15,7 @@ from collections.abc import Sequence
 from typing import NoReturn
 
 from patchsort.config import ConfigError
-from patchsort.outputs import OutputError
+from patchsort.outputs import OutputError, RunError
 
 #: subcommand name -> module in patchsort.commands; modules not present are skipped
 COMMANDS = {
@@ -22,6 +24,7 @@ COMMANDS = {
     "reproduce": "reproduce",
     "sweep": "sweep",
     "report": "report",
+    "verify": "verify",
     "view": "view",
     "bench": "bench",
 }
@@ -72,6 +75,9 @@ def main(argv: Sequence[str] | None = None) -> int:
     except (ConfigError, OutputError) as err:
         print(f"error: {err}", file=sys.stderr)
         return 2
+    except RunError as err:
+        print(f"error: {err}", file=sys.stderr)
+        return 1
     except KeyboardInterrupt:
         print("interrupted", file=sys.stderr)
         return 130

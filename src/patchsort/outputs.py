@@ -18,6 +18,11 @@ class OutputError(ValueError):
     """A user-facing problem with an output folder."""
 
 
+class RunError(RuntimeError):
+    """A run that could not finish for a reason outside the user's input (workers that keep
+    dying): one line, exit status 1; the trials that finished are saved."""
+
+
 def atomic_write(path: Path, text: str) -> None:
     """Write ``text`` to ``path`` so that it appears whole or not at all."""
     path.parent.mkdir(parents=True, exist_ok=True)

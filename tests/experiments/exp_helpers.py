@@ -6,6 +6,7 @@ from pathlib import Path
 
 from patchsort.experiments.grid import ExperimentSpec
 from patchsort.experiments.paper import Preset, paper_spec
+from patchsort.experiments.store import deterministic_text
 
 
 def tiny_spec(steps: int = 600, trials: int = 2, robots: tuple[int, ...] = (2, 3)
@@ -14,5 +15,7 @@ def tiny_spec(steps: int = 600, trials: int = 2, robots: tuple[int, ...] = (2, 3
 
 
 def trial_bytes(folder: Path) -> dict[str, bytes]:
-    """Every trial file of a store folder by name."""
-    return {p.name: p.read_bytes() for p in sorted((folder / "trials").iterdir())}
+    """Every trial file of a store folder by name, without its provenance block (wall time,
+    versions): the deterministic part that the same seeds give byte for byte."""
+    return {p.name: deterministic_text(p.read_text()).encode()
+            for p in sorted((folder / "trials").glob("*.json"))}

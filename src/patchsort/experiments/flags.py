@@ -61,7 +61,8 @@ def name_list(text: str | None, flag: str) -> tuple[str, ...] | None:
 
 
 def add_run_flags(p: argparse.ArgumentParser) -> None:
-    """Flags every experiment command shares: seeds, workers, scheduler, progress."""
+    """Flags every experiment command shares: seeds, workers, scheduler, progress, and
+    whether trials of another patchsort version may join a folder."""
     p.add_argument("--seed-base", metavar="N", help="seed of the first trial of every cell; "
                    "trial i uses seed N + i (default 0)")
     p.add_argument("--workers", metavar="N", help="local worker processes (default: all cores; "
@@ -69,10 +70,14 @@ def add_run_flags(p: argparse.ArgumentParser) -> None:
     p.add_argument("--scheduler", metavar="ADDRESS", help="run the trials on a running Dask "
                    "scheduler, e.g. tcp://head:8786 (see patchsort.experiments.sweep)")
     p.add_argument("--quiet", action="store_true", help="no progress bar")
+    p.add_argument("--allow-mixed-versions", action="store_true",
+                   help="add trials to a folder that holds trials of another patchsort "
+                   "version (refused by default; the report then says it is mixed)")
 
 
 def run_options(args: argparse.Namespace) -> dict[str, object]:
-    """Checked workers / scheduler / progress options for ``run_experiment``."""
+    """Checked workers / scheduler / progress / mixed-versions options for
+    ``run_experiment``."""
     workers = whole(args.workers, "--workers", 1, 1024)
     scheduler = args.scheduler
     if scheduler is not None:
@@ -82,4 +87,5 @@ def run_options(args: argparse.Namespace) -> dict[str, object]:
         if workers is not None:
             raise ConfigError("--workers: not used with --scheduler (the cluster's workers run "
                               "the trials); give one or the other")
-    return {"workers": workers, "scheduler": scheduler, "progress": not args.quiet}
+    return {"workers": workers, "scheduler": scheduler, "progress": not args.quiet,
+            "allow_mixed_versions": bool(getattr(args, "allow_mixed_versions", False))}

@@ -8,10 +8,12 @@ from __future__ import annotations
 
 import os
 import sys
+from collections.abc import Mapping
 from pathlib import Path
 from typing import Any
 
 from patchsort.experiments.grid import ExperimentSpec
+from patchsort.experiments.provenance import UNKNOWN
 from patchsort.experiments.store import MANIFEST, Store, check_out_dir, manifest_difference
 from patchsort.experiments.sweep import connect, run_tasks
 from patchsort.outputs import OutputError
@@ -35,9 +37,20 @@ def check_store(out: Path, spec: ExperimentSpec, flag: str = "--out") -> None:
                               "use another folder")
 
 
+def mixed_versions_problem(versions: Mapping[str, int], mine: str) -> str | None:
+    """Why adding trials of patchsort ``mine`` to a store holding ``versions`` (version ->
+    trials) would mix versions, in words; None when every stored trial is of ``mine``."""
+    other = {v: n for v, n in versions.items() if v != mine}
+    if not other:
+        return None
+    held = ", ".join(f"{n} of {'an unknown version (legacy files)' if v == UNKNOWN else v}"
+                     for v, n in sorted(other.items()))
+    return f"holds trials of another patchsort version ({held}); this is patchsort {mine}"
+
+
 def run_experiment(spec: ExperimentSpec, out: Path, *, workers: int | None = None,
                    scheduler: str | None = None, progress: bool = True,
-                   report: bool = True) -> dict[str, int]:
+                   report: bool = True, allow_mixed_versions: bool = False) -> dict[str, int]:
     """Run the experiment's missing trials into ``out`` and rebuild the report.
 
     Args:
@@ -47,22 +60,36 @@ def run_experiment(spec: ExperimentSpec, out: Path, *, workers: int | None = Non
         scheduler: address of a running Dask scheduler to run the trials on.
         progress: show a progress bar.
         report: rebuild tables, figures and ``report.md`` afterwards.
+        allow_mixed_versions: add trials to a store that holds trials of another patchsort
+            version (refused by default: results of two versions of the physics would mix
+            in one report).
 
     Returns:
         Counts: ``total`` trials, ``stored`` before the run, ``ran`` now.
+
+    Raises:
+        OutputError: the folder cannot hold this experiment, is in use, or holds trials of
+            another version (without ``allow_mixed_versions``).
     """
+    from patchsort import __version__
+
     tasks = spec.tasks()
     check_store(out, spec)
     client: Any = connect(scheduler) if scheduler else None
     try:
         with Store(out).open(spec) as store:
-            done = store.finished(tasks)
+            scan = store.scan(tasks)  # bad files are quarantined here, and rerun
+            done = scan.done
             todo = [t for t in tasks if t.key not in done]
+            problem = mixed_versions_problem(scan.versions, __version__)
+            if todo and problem and not allow_mixed_versions:
+                raise OutputError(f"--out: {out} {problem}; pass --allow-mixed-versions to "
+                                  "add trials anyway, or use another folder")
             if progress and done:
                 print(f"resuming: {len(done)} of {len(tasks)} trials already in {out}",
                       file=sys.stderr)
             ran = run_tasks(todo, store, workers=workers or default_workers(), client=client,
-                            progress=progress)
+                            progress=progress, allow_mixed_versions=allow_mixed_versions)
             if client is not None:
                 client.close()
                 client = None

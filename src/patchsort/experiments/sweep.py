@@ -34,6 +34,12 @@ Backends:
   job must see the same Python environment (``job_script_prologue=["source venv/bin/activate"]``).
   Results come back to the machine that runs ``patchsort``, which alone writes the store.
 
+A worker that dies is not a lost trial. On a pool, the dead process breaks the pool: the
+runner says so in one line, builds a new pool and reruns the trials that had not finished
+(at most ``POOL_RESTARTS`` times). On Dask, the scheduler reschedules the trials of a dead
+worker by itself (a nanny restarts the worker). Either way the rerun gives the same result:
+a trial is a pure function of its config and seed.
+
 Per-trial progress reaches the bar through a multiprocessing queue (pool) or Dask worker
 events (``log_event``/``subscribe_topic``); the bar counts trials done, with the running
 trials' fractions, and an ETA.
@@ -49,20 +55,25 @@ import threading
 import time
 from collections.abc import Callable
 from concurrent.futures import FIRST_COMPLETED, Future, ProcessPoolExecutor, wait
-from dataclasses import dataclass
+from concurrent.futures.process import BrokenProcessPool
+from dataclasses import dataclass, field
 from typing import Any
 
 from tqdm import tqdm
 
 from patchsort.config import ConfigError
 from patchsort.experiments.grid import Task
+from patchsort.experiments.provenance import trial_provenance, version_of
 from patchsort.experiments.store import Store
 from patchsort.experiments.trial import TrialResult, run_trial
+from patchsort.outputs import OutputError, RunError
 
 PROGRESS_TOPIC = "patchsort-progress"
 #: what a Dask scheduler address looks like: [scheme://]host:port (IPv6 hosts in brackets)
 ADDRESS = re.compile(r"^((tcp|tls|ws|wss|ucx)://)?(\[[0-9a-fA-F:.]+\]|[A-Za-z0-9_.-]+):\d{1,5}$")
 _QUEUE: Any = None  # the pool worker's progress queue (set by the initializer)
+#: times a broken process pool (a worker process died) is rebuilt before the run stops
+POOL_RESTARTS = 3
 
 
 class SchedulerError(ConfigError):
@@ -71,12 +82,14 @@ class SchedulerError(ConfigError):
 
 @dataclass(frozen=True)
 class TaskOutput:
-    """What a worker sends back: the result, plus wall time and host for ``run.log`` only."""
+    """What a worker sends back: the result, wall time and host for ``run.log``, and the
+    worker's provenance block for the trial file (versions it ran with, wall time)."""
 
     key: str
     result: TrialResult
     seconds: float
     host: str
+    provenance: dict[str, Any] = field(default_factory=dict)
 
 
 def execute_task(task: Task, channel: str = "none") -> TaskOutput:
@@ -99,8 +112,9 @@ def execute_task(task: Task, channel: str = "none") -> TaskOutput:
     t0 = time.perf_counter()
     _one_numba_thread()  # a worker runs one trial per core (pool and Dask workers alike)
     result = run_trial(task.config(), task.seed, report)
-    return TaskOutput(task.key, result, time.perf_counter() - t0,
-                      f"{socket.gethostname()}:{os.getpid()}")
+    seconds = time.perf_counter() - t0
+    return TaskOutput(task.key, result, seconds, f"{socket.gethostname()}:{os.getpid()}",
+                      trial_provenance(seconds))
 
 
 def _init_pool_worker(queue: Any) -> None:
@@ -136,6 +150,11 @@ class Progress:
         with self.lock:
             if key not in self.finished_keys:
                 self.running[key] = min(frac, 0.999)
+
+    def forget(self, key: str) -> None:
+        """A running trial was lost (its worker died): drop its fraction until it reruns."""
+        with self.lock:
+            self.running.pop(key, None)
 
     def finish(self, key: str) -> None:
         with self.lock:
@@ -174,7 +193,7 @@ def connect(address: str, timeout: float = 5.0) -> Any:
 
 
 def run_tasks(tasks: list[Task], store: Store, *, workers: int = 1, client: Any = None,
-              progress: bool = True) -> int:
+              progress: bool = True, allow_mixed_versions: bool = False) -> int:
     """Run ``tasks`` and save each result to ``store`` as it finishes; returns how many ran.
 
     Args:
@@ -183,6 +202,13 @@ def run_tasks(tasks: list[Task], store: Store, *, workers: int = 1, client: Any 
         workers: local processes (1: in this process); ignored with ``client``.
         client: a ``distributed.Client``: run on its cluster instead.
         progress: show a progress bar on stderr.
+        allow_mixed_versions: store results of workers that run another patchsort version
+            (by default such a result stops the run with one line).
+
+    Raises:
+        OutputError: a worker runs another patchsort version (without
+            ``allow_mixed_versions``).
+        RunError: pool workers kept dying, or Dask gave up on a trial.
     """
     if not tasks:
         return 0
@@ -197,7 +223,12 @@ def run_tasks(tasks: list[Task], store: Store, *, workers: int = 1, client: Any 
     t0 = time.perf_counter()
 
     def finished(out: TaskOutput, task: Task) -> None:
-        store.save(task, out.result)
+        theirs = version_of(out.provenance)
+        if theirs != __version__ and not allow_mixed_versions:
+            raise OutputError(f"a worker ({out.host}) runs patchsort {theirs}, this is "
+                              f"patchsort {__version__}; install the same version there, or "
+                              "pass --allow-mixed-versions to store its trials anyway")
+        store.save(task, out.result, out.provenance)
         bar.finish(task.key)
         bar.refresh()
         store.log(f"trial {task.key} {out.seconds:.2f}s on {out.host}")
@@ -206,7 +237,7 @@ def run_tasks(tasks: list[Task], store: Store, *, workers: int = 1, client: Any 
         if client is not None:
             _run_dask(tasks, client, bar, finished)
         elif workers > 1:
-            _run_pool(tasks, workers, bar, finished)
+            _run_pool(tasks, workers, bar, finished, store.log)
         else:
             for task in tasks:
                 def report(done: int, total: int, key: str = task.key) -> None:
@@ -214,7 +245,9 @@ def run_tasks(tasks: list[Task], store: Store, *, workers: int = 1, client: Any 
                     bar.refresh()
                 t1 = time.perf_counter()
                 result = run_trial(task.config(), task.seed, report)
-                finished(TaskOutput(task.key, result, time.perf_counter() - t1, "local"), task)
+                seconds = time.perf_counter() - t1
+                finished(TaskOutput(task.key, result, seconds, "local",
+                                    trial_provenance(seconds)), task)
     finally:
         bar.close()
     store.log(f"ran {len(tasks)} trials in {time.perf_counter() - t0:.2f}s on {where}")
@@ -236,12 +269,44 @@ def longest_first(tasks: list[Task]) -> list[Task]:
 
 
 def _run_pool(tasks: list[Task], workers: int, bar: Progress,
-              finished: Callable[[TaskOutput, Task], None]) -> None:
+              finished: Callable[[TaskOutput, Task], None], log: Callable[[str], None]) -> None:
+    """Run ``tasks`` on a process pool; when a worker process dies (killed, out of memory)
+    the pool breaks, so say so in one line, build a new pool and rerun the trials that did
+    not finish, at most ``POOL_RESTARTS`` times."""
+    left = tasks
+    for restart in range(POOL_RESTARTS + 1):
+        left = _pool_round(left, workers, bar, finished)
+        if not left:
+            return
+        if restart == POOL_RESTARTS:
+            raise RunError(f"pool worker processes died {POOL_RESTARTS + 1} times; "
+                           f"{len(left)} trials not run (finished trials are saved; rerun to "
+                           "resume)")
+        line = (f"a pool worker process died; rerunning the {len(left)} unfinished trials on "
+                f"a new pool (restart {restart + 1} of at most {POOL_RESTARTS})")
+        print(f"warning: {line}", file=sys.stderr)
+        log(line)
+
+
+def _pool_round(tasks: list[Task], workers: int, bar: Progress,
+                finished: Callable[[TaskOutput, Task], None]) -> list[Task]:
+    """One pool's life: the tasks left unfinished because the pool broke (none if it did
+    not). A fresh progress queue per pool: a killed worker may have held the old one's lock."""
     import multiprocessing as mp
     import queue as queue_mod
 
     ctx = mp.get_context("spawn")
     q = ctx.Queue()
+    lost: list[Task] = []
+
+    def drain() -> None:
+        while True:
+            try:
+                key, frac = q.get_nowait()
+            except (queue_mod.Empty, OSError, EOFError, ValueError):
+                return
+            bar.partial(key, frac)
+
     with ProcessPoolExecutor(max_workers=min(workers, len(tasks)), mp_context=ctx,
                              initializer=_init_pool_worker, initargs=(q,)) as pool:
         pending: dict[Future[TaskOutput], Task] = {
@@ -249,18 +314,27 @@ def _run_pool(tasks: list[Task], workers: int, bar: Progress,
         try:
             while pending:
                 done, _ = wait(pending, timeout=0.5, return_when=FIRST_COMPLETED)
-                while True:
-                    try:
-                        key, frac = q.get_nowait()
-                    except queue_mod.Empty:
-                        break
-                    bar.partial(key, frac)
+                drain()
+                if any(isinstance(f.exception(), BrokenProcessPool) for f in done):
+                    wait(pending, timeout=60)  # the broken pool fails every pending future
+                    done = {f for f in pending if f.done()}
                 for fut in done:
-                    finished(fut.result(), pending.pop(fut))
+                    task = pending.pop(fut)
+                    if isinstance(fut.exception(), BrokenProcessPool):
+                        lost.append(task)
+                    else:
+                        finished(fut.result(), task)
+                if lost:
+                    lost.extend(pending.values())  # (none, unless the pool hung)
+                    break
                 bar.refresh()
         except BaseException:  # Ctrl-C or a failed trial: finished trials are already saved
             pool.shutdown(wait=False, cancel_futures=True)
             raise
+    for task in lost:
+        bar.forget(task.key)
+    q.close()
+    return lost
 
 
 def _run_dask(tasks: list[Task], client: Any, bar: Progress,
@@ -289,7 +363,15 @@ def _run_dask(tasks: list[Task], client: Any, bar: Progress,
         by_future[fut] = t
     try:
         for fut in as_completed(list(by_future), loop=client.loop):
-            finished(fut.result(), by_future[fut])
+            try:
+                out = fut.result()
+            except Exception as err:
+                if type(err).__name__ != "KilledWorker":
+                    raise
+                raise RunError(f"Dask gave up on trial {by_future[fut].key}: the workers "
+                               "running it died too often (finished trials are saved; rerun "
+                               "to resume)") from None
+            finished(out, by_future[fut])
     finally:
         try:
             client.unsubscribe_topic(PROGRESS_TOPIC)
