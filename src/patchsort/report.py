@@ -6,7 +6,8 @@
 controller), ``fig7a.png`` (minimum over the trials of each trial's peak completion vs
 robots: the level every trial reached, as the paper's Fig. 7a), ``fig7b.png`` (time to
 40 % vs robots), ``completion.png`` (completion over time, mean +- std band) and ``report.md``
-(setup, claims computed from the trials, table, figures). Every plotting function returns
+(setup, the versions that computed the trials, claims computed from the trials, table,
+figures). Every plotting function returns
 the numbers it drew, so tests can check them against ``summary.csv`` rather than pixels.
 
 Matplotlib is used through ``Figure`` and the Agg canvas directly: no pyplot, no global
@@ -29,6 +30,7 @@ from matplotlib.figure import Figure
 from patchsort.config import Config
 from patchsort.experiments.claims import Claim, paper_claims
 from patchsort.experiments.grid import ExperimentSpec, value_text
+from patchsort.experiments.provenance import version_lines
 from patchsort.experiments.store import Store, StoredTrial
 from patchsort.experiments.summary import (
     LEVEL,
@@ -307,12 +309,24 @@ def _diff(a: Any, b: Any, prefix: str) -> list[str]:
 
 
 def report_markdown(spec: ExperimentSpec, cell_list: list[Cell], names: Sequence[str],
-                    claims: list[Claim], n_stored: int) -> str:
-    """The text of ``report.md`` (deterministic: no times, no hosts)."""
+                    claims: list[Claim], n_stored: int,
+                    versions: Sequence[str] = ()) -> str:
+    """The text of ``report.md`` (deterministic: no times, no hosts).
+
+    ``versions`` are the provenance lines (``provenance.version_lines``): which patchsort
+    versions and environments computed the trials; a mixed store is said so at the top."""
+    mixed = [v for v in versions if v.startswith("- **mixed**")]
     out = ["# Accelerated patch sorting: reproduction report", "",
-           "Computed by `patchsort report` from the trial files in `trials/` alone.", "",
-           "## Setup", "", *_setup_lines(spec, n_stored), "",
-           "## The paper's claims", "",
+           "Computed by `patchsort report` from the trial files in `trials/` alone.", ""]
+    if mixed:
+        out += ["> **This store is mixed:** " + mixed[0].removeprefix("- **mixed**: ")
+                + " (see Provenance).", ""]
+    out += ["## Setup", "", *_setup_lines(spec, n_stored), ""]
+    if versions:
+        out += ["## Provenance", "", "The software that computed the stored trials (each trial "
+                "file's provenance block; `patchsort verify` checks the files):", "",
+                *versions, ""]
+    out += ["## The paper's claims", "",
            "| # | claim | this run | evidence | significance |", "|---|---|---|---|---|"]
     for i, claim in enumerate(claims, 1):
         verdict = f"**{claim.verdict}**" if claim.verdict != "not tested" else claim.verdict
@@ -381,7 +395,8 @@ def build_report(folder: str | Path) -> dict[str, Any]:
         "completion": plot_completion(cell_list, names, root / "completion.png"),
     }
     claims = paper_claims(cell_list, names)
+    versions = version_lines(t.provenance for t in trials)
     atomic_write(root / "report.md",
-                 report_markdown(spec, cell_list, names, claims, len(trials)))
+                 report_markdown(spec, cell_list, names, claims, len(trials), versions))
     data["claims"] = claims
     return data
