@@ -1,7 +1,8 @@
 """Sensitivity study: which paper-silent parameter does the paper's result hinge on?
 
 Each cell changes one parameter the paper does not give (or gives in units it does not
-define) from the faithful defaults, and is measured two ways, 3 robots, both controllers:
+define) from the faithful model (``T_E_60``: the defaults, the paper's t_e = 60 steps
+spelled out), and is measured two ways, 3 robots, both controllers:
 
 - completion from a random start, with ``patchsort sweep`` (one resumable store per cell
   under ``--out``; ``--trials`` seeds, ``--steps`` control steps);
@@ -40,20 +41,36 @@ class Cell:
     what: str
 
 
+#: the study's base, spelled out so that the cells keep their meaning if a default moves:
+#: the faithful model with the paper's t_e = 60 steps; the cells but the escape ones vary
+#: one parameter from it
+T_E_60 = {"controller.escape.duration": 60}
+
 CELLS = (
-    Cell("faithful", {}, "the defaults: the code's physics, robot and camera"),
-    Cell("speed_15", {"robots.max_speed": 15.0}, "15 cm/s forward at 3/14 s per step "
-         "(3.2 cm between two looks at BZ instead of 4.3)"),
-    Cell("speed_10", {"robots.max_speed": 10.0}, "10 cm/s forward at 3/14 s (2.1 cm)"),
-    Cell("period_3_60", {"physics.dt": 1.0 / 60.0},
+    Cell("faithful", T_E_60, "the faithful model: the code's physics, robot and camera, the "
+         "paper's t_e = 60 steps (12.9 s): the defaults"),
+    Cell("speed_15", {**T_E_60, "robots.max_speed": 15.0}, "15 cm/s forward at 3/14 s per "
+         "step (3.2 cm between two looks at BZ instead of 4.3)"),
+    Cell("speed_10", {**T_E_60, "robots.max_speed": 10.0}, "10 cm/s forward at 3/14 s "
+         "(2.1 cm)"),
+    Cell("period_3_60", {**T_E_60, "physics.dt": 1.0 / 60.0},
          "20 cm/s at 3/60 s per step (1.0 cm), the code's commented-out 1/60 s physics "
          "step; every duration in steps is then 4.3x shorter in seconds"),
+    Cell("testbed_60hz", {**T_E_60, "physics.dt": 1.0 / 60.0, "robots.max_speed": 58.33,
+                          "robots.max_turn_rate": 4.26},
+         "the code's interactive runner (PuckSwarmTest on the JBox2D testbed, 60 Hz by "
+         "default) with the code's forces, which settle 2.92x faster at 1/60 s: 58 cm/s, "
+         "2.9 cm per look, t_e = 60 steps = 3 s but up to 1.75 m"),
     Cell("escape_code", {"controller.escape.k": 0.5, "controller.escape.duration": 6},
          "the code's escape: k = 0.5, t_e = 6 steps (paper: 0.1, 60)"),
-    Cell("tau_code", {"controller.colour_back_up.tau_match": 0.25,
+    Cell("t_e_6", {"controller.escape.duration": 6}, "the paper's k = 0.1 with the code's "
+         "t_e = 6 steps (1.3 s)"),
+    Cell("t_e_14", {"controller.escape.duration": 14}, "t_e = 14 steps (3.0 s): the "
+         "paper's 60 steps if a step were 3/60 s"),
+    Cell("tau_code", {**T_E_60, "controller.colour_back_up.tau_match": 0.25,
                       "controller.colour_back_up.tau_no_match": 0.5},
          "the code's thresholds 0.25 / 0.5 (derived: see the config reference)"),
-    Cell("sleep", {"physics.sleep_time": 0.5}, "bodies sleep as Box2D's default "
+    Cell("sleep", {**T_E_60, "physics.sleep_time": 0.5}, "bodies sleep as Box2D's default "
          "(0.5 s below 0.01 cm/s); the code turns sleeping off"),
 )
 CONTROLLERS = ("seeker", "proximal")
