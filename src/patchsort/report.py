@@ -7,8 +7,9 @@ controller), ``fig7a.png`` (minimum over the trials of each trial's peak complet
 robots: the level every trial reached, as the paper's Fig. 7a), ``fig7b.png`` (time to
 40 % vs robots), ``completion.png`` (completion over time, mean +- std band) and ``report.md``
 (setup, the versions that computed the trials, claims computed from the trials, table,
-figures). Every plotting function returns
-the numbers it drew, so tests can check them against ``summary.csv`` rather than pixels.
+figures). Every plotting function returns the numbers it drew, so tests can check them
+against ``summary.csv`` rather than pixels. A trial file that does not parse or check is
+quarantined as the store is read (``Store.load``), and left out.
 
 Matplotlib is used through ``Figure`` and the Agg canvas directly: no pyplot, no global
 backend switch.
