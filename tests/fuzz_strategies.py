@@ -192,8 +192,9 @@ def toml_file(fields: list[Field], data: st.DataObject) -> bytes:
 
 def grid_spec(fields: list[Field], data: st.DataObject) -> str:
     """A ``--grid`` spec: FIELD=V1,V2 with fields and values of any kind, or mangled."""
-    name = data.draw(st.one_of(st.sampled_from(["robots", "controller"]),
-                               st.sampled_from([f.dotted for f in fields]), _ANY_TEXT))
+    known = st.one_of(st.sampled_from(["robots", "controller"]),
+                      st.sampled_from([f.dotted for f in fields]))
+    name = data.draw(st.one_of(known, known, known, _ANY_TEXT))
     f = next((x for x in fields if x.dotted == name), None)
     if f is not None and f.kind in ("int", "float", "literal", "str"):
         ok = in_range(f).map(toml_value)

@@ -37,7 +37,7 @@ RUN = ["run", "--steps", "5", "--quiet"]
 CONTROLLERS = st.sampled_from(["wander", "seeker", "wander", "proximal"])
 _FUZZ = dict(deadline=None, derandomize=True, database=None,
              suppress_health_check=[HealthCheck.too_slow, HealthCheck.data_too_large])
-DEFAULT = settings(max_examples=40, **_FUZZ)  # type: ignore[arg-type]
+DEFAULT = settings(max_examples=60, **_FUZZ)  # type: ignore[arg-type]
 SLOW = settings(max_examples=1500, **_FUZZ)  # type: ignore[arg-type]
 
 
@@ -100,7 +100,7 @@ def test_set_any_field_runs_clean_or_is_refused(case: tuple[str, str, str]) -> N
     _run_set(*case)
 
 
-@settings(DEFAULT, max_examples=12)
+@settings(DEFAULT, max_examples=25)
 @given(field_and_allowed_value())
 def test_allowed_values_run_clean_or_are_refused(case: tuple[str, str, str]) -> None:
     """Values within each field's own bounds: most run, the rest break a rule that joins
@@ -125,7 +125,7 @@ def _run_config(data: st.DataObject) -> None:
         check_clean_or_refused(o, out)
 
 
-@settings(DEFAULT, max_examples=12)
+@settings(DEFAULT, max_examples=20)
 @given(st.data())
 def test_config_files_run_clean_or_are_refused(data: st.DataObject) -> None:
     _run_config(data)
@@ -138,9 +138,15 @@ def test_config_files_run_clean_or_are_refused_many(data: st.DataObject) -> None
     _run_config(data)
 
 
-def _run_grid(data: st.DataObject) -> None:
-    specs = data.draw(st.integers(1, 2), label="axes")
-    grid = [g for _ in range(specs) for g in ("--grid", grid_spec(FIELDS, data))]
+@st.composite
+def grid_flags(draw: st.DrawFn) -> list[str]:
+    """One or two ``--grid`` flags with their specs."""
+    data = draw(st.data())
+    return [g for _ in range(draw(st.integers(1, 2), label="axes"))
+            for g in ("--grid", grid_spec(FIELDS, data))]
+
+
+def _run_grid(grid: list[str]) -> None:
     for spec in grid[1::2]:
         field, _, values = spec.partition("=")
         field = {"robots": "robots.count", "controller": "controller.name"}.get(field, field)
@@ -161,17 +167,18 @@ def _run_grid(data: st.DataObject) -> None:
             assert (out / "report.md").is_file() and (out / "trials.csv").is_file(), explain(o)
 
 
-@settings(DEFAULT, max_examples=10)
-@given(st.data())
-def test_grid_specs_run_clean_or_are_refused(data: st.DataObject) -> None:
-    _run_grid(data)
+@settings(DEFAULT, max_examples=15)
+@given(grid_flags())
+@example(["--grid", "robots=1,2", "--grid", "controller.steer_away.forward=0.5"])
+def test_grid_specs_run_clean_or_are_refused(grid: list[str]) -> None:
+    _run_grid(grid)
 
 
 @pytest.mark.slow
 @settings(SLOW, max_examples=300)
-@given(st.data())
-def test_grid_specs_run_clean_or_are_refused_many(data: st.DataObject) -> None:
-    _run_grid(data)
+@given(grid_flags())
+def test_grid_specs_run_clean_or_are_refused_many(grid: list[str]) -> None:
+    _run_grid(grid)
 
 
 def test_a_config_file_that_is_not_text_is_one_line(tmp_path: Path) -> None:
