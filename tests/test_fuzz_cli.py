@@ -96,6 +96,7 @@ def test_every_config_field_is_fuzzed() -> None:
 @given(field_and_value())
 @example(("controller.colour_back_up.bz_row_start", "0", "seeker"))  # floor 430 m off: 292 GiB
 @example(("controller.colour_back_up.bz_row_start", "200", "seeker"))  # below the image
+@example(("camera.principal_point", "[0.0, 0.0]", "wander"))  # inf * 0: a RuntimeWarning
 def test_set_any_field_runs_clean_or_is_refused(case: tuple[str, str, str]) -> None:
     _run_set(*case)
 

@@ -173,7 +173,9 @@ def _ground_points(ray: np.ndarray, cam_x: float, cam_h: float,
     t = np.where(down, cam_h / np.where(down, -ray[..., 2], 1.0), np.inf)
     horiz = np.hypot(ray[..., 0], ray[..., 1])
     t = np.minimum(t, limit / np.maximum(horiz, 1e-12))
-    pts = np.stack([cam_x + t * ray[..., 0], t * ray[..., 1]], axis=-1)
+    with np.errstate(invalid="ignore"):  # inf * 0 on a ray with no floor and a zero x or
+        # y (a principal point on a pixel corner): NaN, the value of a pixel without floor
+        pts = np.stack([cam_x + t * ray[..., 0], t * ray[..., 1]], axis=-1)
     return pts, down
 
 
