@@ -108,6 +108,8 @@ def test_seeker_beats_proximal() -> None:
     (``python -m pytest tests/control -m slow -s``; about 5 minutes on 2 cores then, over
     7 now). After it the 60,000-step reproduction has SEEKER well ahead at 3 robots
     (76.7 % against 50.7 %). Five trials of 20,000 steps are few: the margin is small.
+    On the fidelity defaults (2026-12-16): SEEKER 74.0 % [73.3, 66.7, 76.7, 76.7, 76.7],
+    PROXIMAL 58.0 % [83.3, 46.7, 50.0, 40.0, 70.0].
     """
     seeds, steps = range(5), 20000
     jobs = [(name, s, steps) for name in ("seeker", "proximal") for s in seeds]
