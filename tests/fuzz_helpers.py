@@ -217,8 +217,9 @@ def pytest_fail(message: str, o: Outcome) -> Any:
     raise AssertionError(f"{message}\n{explain(o)}")
 
 
-#: the largest magnitude of a float field the proposed config patch allows (issue 14)
-MAGNITUDE_CAP = 1e6
+#: the largest and smallest non-zero magnitudes of a float field the proposed config patch
+#: allows (issue 14)
+MAGNITUDE_CAP, MAGNITUDE_FLOOR = 1e6, 1e-9
 
 
 def _floats(data: Any, path: str = "") -> Iterator[tuple[str, float]]:
@@ -241,7 +242,7 @@ def config_patch_pending(config: Config) -> str | None:
     reached and those tests pass, and both are to be removed.
     """
     for dotted, v in _floats(config.model_dump(mode="python")):
-        if not math.isfinite(v) or abs(v) > MAGNITUDE_CAP:
+        if not (math.isfinite(v) and (v == 0 or MAGNITUDE_FLOOR <= abs(v) <= MAGNITUDE_CAP)):
             return f"{dotted} = {v!r}: not finite or of no physical scale"
     from patchsort.world.bodies import RobotGeometry
 

@@ -171,6 +171,7 @@ def _run_grid(grid: list[str]) -> None:
 @settings(DEFAULT, max_examples=15)
 @given(grid_flags())
 @example(["--grid", "robots=1,2", "--grid", "controller.steer_away.forward=0.5"])
+@example(["--grid", "controller.wander.turn_max_steps=1" + "0" * 60])  # file name too long
 def test_grid_specs_run_clean_or_are_refused(grid: list[str]) -> None:
     _run_grid(grid)
 
@@ -210,11 +211,13 @@ def test_a_run_that_fails_leaves_no_folder(tmp_path: Path,
 
 
 #: configs the config validates today but cannot run (found by the fuzzer); the config.py
-#: patch of issue 14 refuses them: non-finite numbers, numbers of no physical scale, and a
+#: patch of issue 14 refuses them: non-finite numbers, numbers of no physical scale (huge or
+#: denormal), and a
 #: table with no room to place a robot (placement then never ends)
 CANNOT_RUN = [("camera.k1", "nan"), ("camera.focal", "inf"), ("pucks.density", "inf"),
               ("table.length", "inf"), ("robots.max_speed", "1e300"),
-              ("table.length", "1e300"), ("table.width", "5e-324"), ("robots.length", "125")]
+              ("table.length", "1e300"), ("table.width", "5e-324"), ("robots.length", "125"),
+              ("robots.density", "5e-324"), ("pucks.density", "5e-324")]
 
 
 @pytest.mark.xfail(strict=True, reason="awaits the config.py patch of issue 14 (then remove "

@@ -23,6 +23,8 @@ from patchsort.outputs import fmt
 ALIASES = {"controller": "controller.name", "robots": "robots.count"}
 SHORT = {v: k for k, v in ALIASES.items()}
 MANIFEST_FORMAT = "patchsort-experiment/1"
+#: longest grid value, as text: values name the trial files (a file name has 255 bytes)
+MAX_VALUE_TEXT = 40
 
 
 def parse_value(text: str) -> Any:
@@ -84,6 +86,10 @@ def parse_grid(items: list[str], flag: str = "--grid") -> list[Axis]:
             raise ConfigError(f"{flag} {name}: given twice; put all its values in one --grid")
         if len(set(map(value_text, values))) != len(values):
             raise ConfigError(f"{flag} {name}: a value is repeated")
+        long = next((v for v in values if len(value_text(v)) > MAX_VALUE_TEXT), None)
+        if long is not None:
+            raise ConfigError(f"{flag} {name}: {value_text(long)[:20]}...: a value must be at "
+                              f"most {MAX_VALUE_TEXT} characters (it names the trial files)")
         axes.append(Axis(field, values))
     return axes
 
