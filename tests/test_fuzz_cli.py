@@ -220,8 +220,6 @@ CANNOT_RUN = [("camera.k1", "nan"), ("camera.focal", "inf"), ("pucks.density", "
               ("robots.density", "5e-324"), ("pucks.density", "5e-324")]
 
 
-@pytest.mark.xfail(strict=True, reason="awaits the config.py patch of issue 14 (then remove "
-                   "this mark and config_patch_pending)")
 @pytest.mark.parametrize("dotted, text", CANNOT_RUN)
 def test_the_config_refuses_what_cannot_run(dotted: str, text: str) -> None:
     with pytest.raises(ConfigError):

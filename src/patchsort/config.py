@@ -15,15 +15,44 @@ from pathlib import Path
 from typing import Any, Literal
 
 import tomli_w
-from pydantic import BaseModel, ConfigDict, Field, ValidationError, model_validator
+from pydantic import (
+    BaseModel,
+    ConfigDict,
+    Field,
+    ValidationError,
+    field_validator,
+    model_validator,
+)
 
 
 class ConfigError(ValueError):
     """A user-facing configuration error: one line naming the field and what is allowed."""
 
 
+#: the largest and the smallest non-zero magnitude of any float field: no length (cm), time
+#: (s), speed, angle or coefficient of this simulator comes near either, and beyond them the
+#: physics overflows (1e300 cm/s) or divides by nothing (a density of 5e-324)
+MAGNITUDE_CAP = 1e6
+MAGNITUDE_FLOOR = 1e-9
+
+
 class _Section(BaseModel):
-    model_config = ConfigDict(extra="forbid", validate_assignment=True, frozen=False)
+    model_config = ConfigDict(extra="forbid", validate_assignment=True, frozen=False,
+                              allow_inf_nan=False)
+
+    @field_validator("*", mode="after")
+    @classmethod
+    def _physical_scale(cls, value: Any) -> Any:
+        """Refuse floats of no physical scale (1e300 cm/s and a density of 5e-324 pass every
+        bound but break the physics), in plain fields and in the layout's tuples."""
+        items = value if isinstance(value, list | tuple) else [value]
+        for v in items:
+            for x in (v if isinstance(v, tuple) else (v,)):
+                if isinstance(x, float) and not (x == 0 or MAGNITUDE_FLOOR <= abs(x)
+                                                 <= MAGNITUDE_CAP):
+                    raise ValueError(f"must be 0 or of size {MAGNITUDE_FLOOR:g} to "
+                                     f"{MAGNITUDE_CAP:g}")
+        return value
 
 
 class TableConfig(_Section):
@@ -348,6 +377,24 @@ class Config(_Section):
             raise ValueError("physics.linear_damping and angular_damping times physics.dt "
                              "must be below 1 under damping_law jbox2d_2_1 (the damping "
                              "would stop every body in one step)")
+        return self
+
+    @model_validator(mode="after")
+    def _room_on_the_table(self) -> Config:
+        """Random placement draws points at least a robot's reach (a puck's radius) inside
+        the rim; on a table narrower than twice that it never finds one."""
+        rob, room = self.robots, self.table.end_radius
+        camera_x = rob.length / 2 - rob.camera_setback
+        reach = max(camera_x + rob.gripper_offset + rob.gripper_radius,
+                    math.hypot(rob.length / 2, rob.width / 2))
+        if self.layout.robots is None and rob.count and 2 * reach > room:
+            raise ValueError(f"table.width: {self.table.width:g} leaves no room to place a "
+                             f"robot: it must be at least {4 * reach:.1f} (4 x the robot's "
+                             "reach from its centre, hull and gripper)")
+        if self.layout.pucks is None and self.pucks.count and 2 * self.pucks.radius > room:
+            raise ValueError(f"table.width: {self.table.width:g} leaves no room to place a "
+                             f"puck: it must be at least {2 * self.pucks.diameter:g} "
+                             "(2 x pucks.diameter)")
         return self
 
     @model_validator(mode="after")
