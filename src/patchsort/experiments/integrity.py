@@ -34,6 +34,7 @@ from patchsort.experiments.store import (
     TrialFileError,
     completeness_problem,
     decode_trial,
+    flatten,
 )
 from patchsort.outputs import OutputError
 
@@ -52,15 +53,6 @@ class Findings:
         return not self.problems
 
 
-def _flat(data: Any, prefix: str = "") -> dict[str, Any]:
-    if isinstance(data, dict):
-        out: dict[str, Any] = {}
-        for k, v in data.items():
-            out.update(_flat(v, f"{prefix}{k}."))
-        return out
-    return {prefix.rstrip("."): data}
-
-
 def config_problem(stored_toml: str, task: Task, spec: ExperimentSpec,
                    base: dict[str, Any]) -> str | None:
     """How a trial's config differs from its experiment's: the manifest's base config with
@@ -69,7 +61,7 @@ def config_problem(stored_toml: str, task: Task, spec: ExperimentSpec,
     if stored_toml == task.config_toml:
         return None
     try:
-        have = _flat(tomllib.loads(stored_toml))
+        have = flatten(tomllib.loads(stored_toml))
     except tomllib.TOMLDecodeError as err:
         return f"config_toml is not TOML ({err})"
     want = dict(base)
@@ -123,7 +115,7 @@ def verify_store(root: Path) -> Findings:
     if list(listed) != list(tasks):
         found.problems.append(f"{root / MANIFEST}: its task list does not match its grid, "
                               "trials and seeds")
-    base = _flat(tomllib.loads(spec.base_toml))
+    base = flatten(tomllib.loads(spec.base_toml))
     legacy = 0
     versions: Counter[str] = Counter()
     names = sorted(store.trials_dir.glob("*.json")) if store.trials_dir.is_dir() else []

@@ -233,11 +233,12 @@ def check_out_dir(root: Path, flag: str = "--out") -> None:
                               "choose a new or empty folder")
 
 
-def _flatten(data: Any, prefix: str = "") -> dict[str, Any]:
+def flatten(data: Any, prefix: str = "") -> dict[str, Any]:
+    """A nested mapping (a parsed TOML config) as one level of dotted field names."""
     if isinstance(data, dict):
         out: dict[str, Any] = {}
         for k, v in data.items():
-            out.update(_flatten(v, f"{prefix}{k}."))
+            out.update(flatten(v, f"{prefix}{k}."))
         return out
     return {prefix.rstrip("."): data}
 
@@ -255,8 +256,8 @@ def manifest_difference(stored: dict[str, Any], new: dict[str, Any]) -> str | No
                 return f"grid {field}: stored {s_grid.get(field)}, now {n_grid.get(field)}"
         return "grid order differs"
     if stored.get("base_config") != new.get("base_config"):
-        a = _flatten(tomllib.loads(stored.get("base_config", "")))
-        b = _flatten(tomllib.loads(new.get("base_config", "")))
+        a = flatten(tomllib.loads(stored.get("base_config", "")))
+        b = flatten(tomllib.loads(new.get("base_config", "")))
         for field in sorted(set(a) | set(b)):
             if a.get(field) != b.get(field):
                 return f"{field}: stored {a.get(field)}, now {b.get(field)}"
