@@ -11,10 +11,9 @@ from __future__ import annotations
 
 import tempfile
 from pathlib import Path
-from typing import Any
 
 import pytest
-from hypothesis import HealthCheck, assume, event, example, given, settings
+from hypothesis import HealthCheck, event, example, given, settings
 from hypothesis import strategies as st
 
 from patchsort.commands.common import parse_value
@@ -23,7 +22,6 @@ from patchsort.simulation import Simulation
 from tests.fuzz_helpers import (
     check_clean_or_refused,
     config_fields,
-    config_patch_pending,
     explain,
     run_cli,
     toml_value,
@@ -51,18 +49,7 @@ def warm() -> None:
         assert o.status == 0, explain(o)
 
 
-def _skip_pending(build: Any) -> None:
-    """Skip a draw whose config is one of the known holes awaiting the config.py patch
-    (``config_patch_pending``); ``build()`` makes the config as the command would."""
-    try:
-        config = build()
-    except Exception:  # refused (or a bug, which the command's own run then shows)
-        return
-    assume(config_patch_pending(config) is None)
-
-
 def _run_set(dotted: str, text: str, controller: str) -> None:
-    _skip_pending(lambda: Config.paper().with_overrides({dotted: parse_value(text)}))
     with tempfile.TemporaryDirectory() as tmp:
         out = Path(tmp) / "out"
         o = run_cli([*RUN, "--controller", controller, "--set", f"{dotted}={text}",
@@ -120,7 +107,6 @@ def _run_config(data: st.DataObject) -> None:
     with tempfile.TemporaryDirectory() as tmp:
         path, out = Path(tmp) / "c.toml", Path(tmp) / "out"
         path.write_bytes(toml_file(FIELDS, data))
-        _skip_pending(lambda: Config.load(path))
         o = run_cli([*RUN, "--controller", data.draw(CONTROLLERS), "--config", str(path),
                      "--out", str(out)])
         check_clean_or_refused(o, out)
@@ -148,12 +134,6 @@ def grid_flags(draw: st.DrawFn) -> list[str]:
 
 
 def _run_grid(grid: list[str]) -> None:
-    for spec in grid[1::2]:
-        field, _, values = spec.partition("=")
-        field = {"robots": "robots.count", "controller": "controller.name"}.get(field, field)
-        for v in values.split(","):
-            _skip_pending(lambda f=field, v=v: Config.paper().with_overrides(
-                {f: parse_value(v.strip())}))
     with tempfile.TemporaryDirectory() as tmp:
         out = Path(tmp) / "out"
         o = run_cli(["sweep", *grid, "--trials", "1", "--steps", "5", "--workers", "1",
@@ -224,13 +204,3 @@ CANNOT_RUN = [("camera.k1", "nan"), ("camera.focal", "inf"), ("pucks.density", "
 def test_the_config_refuses_what_cannot_run(dotted: str, text: str) -> None:
     with pytest.raises(ConfigError):
         Config.paper().with_overrides({dotted: parse_value(text)})
-
-
-@pytest.mark.parametrize("dotted, text", CANNOT_RUN)
-def test_what_cannot_run_is_skipped_by_the_fuzzer(dotted: str, text: str) -> None:
-    """Until the patch lands, each known hole is recognised (and so skipped)."""
-    try:
-        config = Config.paper().with_overrides({dotted: parse_value(text)})
-    except ConfigError:
-        return  # the patch has landed for this one
-    assert config_patch_pending(config) is not None
