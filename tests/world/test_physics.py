@@ -6,7 +6,6 @@ from __future__ import annotations
 import math
 
 import numpy as np
-import pymunk.batch as pbatch
 import pytest
 
 from patchsort.config import Config
@@ -30,7 +29,14 @@ HELD = GEOM.gripper_centre - 0.4  # robot-frame x of a puck resting at the pocke
 def _lone_robot(heading_deg: float = 0.0, **overrides: object) -> PhysicsWorld:
     cfg = wander_config(**{"robots.count": 1, "layout.pucks": [],
                            "layout.robots": [[-30.0, 0.0, heading_deg]], **overrides})
-    sim = Simulation(cfg, seed=0)
+    world = Simulation(cfg, seed=0).world
+    assert isinstance(world, PhysicsWorld)
+    return world
+
+
+def _physics(sim: Simulation) -> PhysicsWorld:
+    """The simulation's world as the pymunk implementation (for its test-facing readers)."""
+    assert isinstance(sim.world, PhysicsWorld)
     return sim.world
 
 
@@ -52,12 +58,12 @@ def test_full_forward_settles_at_20_cm_per_s(law: str) -> None:
 @pytest.mark.parametrize("law", LAWS)
 def test_full_forward_travels_at_20_cm_per_s(law: str) -> None:
     world = _lone_robot(**{"physics.damping_law": law})
-    x0 = world.robots[0].position.x
+    x0 = world.robot_poses()[0, 0]
     _settle(world, (1.0, 0.0), 30)
     # and it travels at that speed: one more second covers ~20 cm
-    x1 = world.robots[0].position.x
+    x1 = world.robot_poses()[0, 0]
     _settle(world, (1.0, 0.0), 14)
-    assert abs(world.robots[0].position.x - x1 - 20.0) < 0.5
+    assert abs(world.robot_poses()[0, 0] - x1 - 20.0) < 0.5
     assert x1 > x0
 
 
@@ -74,9 +80,9 @@ def test_full_turn_half_turn_takes_about_10_control_steps(law: str) -> None:
     world = _lone_robot(**{"physics.damping_law": law})
     _settle(world, (0.0, 1.0), 30)
     # a half turn takes about 10 control steps of 3/14 s
-    a0 = world.robots[0].angle
+    a0 = world.robot_poses()[0, 2]
     _settle(world, (0.0, 1.0), 30)
-    assert abs((world.robots[0].angle - a0) - math.pi) < 0.15
+    assert abs((world.robot_poses()[0, 2] - a0) - math.pi) < 0.15
 
 
 def coasting_by_hand(v0: float, dt: float, c: float, law: str, substeps: int) -> float:
@@ -114,9 +120,9 @@ def test_coasting_distance_follows_the_damping_law(law: str) -> None:
     world = _lone_robot(**{"physics.damping_law": law})
     ph = world.config.physics
     v0 = _settle(world, (1.0, 0.0), 40)[0]
-    x0 = world.robots[0].position.x
+    x0 = world.robot_poses()[0, 0]
     _settle(world, (0.0, 0.0), 200)
-    coast = world.robots[0].position.x - x0
+    coast = world.robot_poses()[0, 0] - x0
     expected = coasting_by_hand(v0, ph.dt, ph.linear_damping, law, ph.engine_substeps)
     assert coast == pytest.approx(expected, rel=1e-6)
     assert world.robot_velocities()[0] == pytest.approx(0.0, abs=1e-9)
@@ -179,7 +185,7 @@ def _held_every_step(w: PhysicsWorld, command: tuple[float, float], steps: int) 
 
 def test_pushing_forward_keeps_a_puck_in_the_pocket_and_backing_up_leaves_it() -> None:
     sim = _robot_with_puck((HELD, 0.0))
-    w = sim.world
+    w = _physics(sim)
     assert held_pucks(sim.state(), w.geometry) == [[0]]
     assert _held_every_step(w, (1.0, 0.0), 42)
     assert _held_every_step(w, (1.0, 0.6), 21)  # a curve: the arc carries the puck round
@@ -195,7 +201,7 @@ def test_pushing_forward_keeps_a_puck_in_the_pocket_and_backing_up_leaves_it() -
 def test_backing_up_from_rest_leaves_the_puck_where_it_was() -> None:
     """A puck is only pushed, never attached: backing up does not drag it along."""
     sim = _robot_with_puck((HELD, 0.0))
-    w = sim.world
+    w = _physics(sim)
     before = sim.state().puck_xy[0].copy()
     _settle(w, (-1.0, 0.0), 14)
     st = w.snapshot(0)
@@ -207,11 +213,11 @@ def test_backing_up_from_rest_leaves_the_puck_where_it_was() -> None:
 def test_a_held_puck_stays_in_the_pocket_through_a_full_spin() -> None:
     """360 degrees on the spot at full turn (forward 0): the pocket's arc keeps the puck."""
     sim = _robot_with_puck((HELD, 0.0), robot=(0.0, 0.0))
-    w = sim.world
-    a0 = w.robots[0].angle
+    w = _physics(sim)
+    a0 = w.robot_poses()[0, 2]
     w.set_drive(np.array([(0.0, 1.0)]))
     steps = 0
-    while w.robots[0].angle - a0 < 2 * math.pi:
+    while w.robot_poses()[0, 2] - a0 < 2 * math.pi:
         w.step()
         steps += 1
         assert held_pucks(w.snapshot(0), w.geometry) == [[0]], steps
@@ -229,14 +235,14 @@ def test_a_held_puck_stays_in_the_pocket_through_colour_back_up_turns(angle: flo
                     "controller.colour_back_up.turn_max_deg": angle,
                     "controller.colour_back_up.tau_match": 0.2}
         sim = _robot_with_puck((HELD, 0.0), robot=(0.0, 0.0), **cfg_over)
-        w, cfg = sim.world, sim.config
+        w, cfg = _physics(sim), sim.config
         cbu = ColourBackUp(cfg, np.random.default_rng(0))
         assert cbu.ready(Percept(bz=np.array([0.9, 0.0, 0.0]), carrying=None))
         assert cbu.cycle == "turning"
         # the wall on the other side picks the turn's side
         wall = Percept(bz=np.zeros(3), wall_left=5 if side < 0 else 0,
                        wall_right=5 if side > 0 else 0)
-        a0 = w.robots[0].angle
+        a0 = w.robot_poses()[0, 2]
         commands = []
         while cbu.busy:
             cmd = cbu.act(wall)
@@ -245,7 +251,7 @@ def test_a_held_puck_stays_in_the_pocket_through_colour_back_up_turns(angle: flo
         assert commands and all(c == (cfg.controller.colour_back_up.turn_forward,
                                       side * cfg.controller.colour_back_up.turn)
                                 for c in commands)
-        turned = side * (w.robots[0].angle - a0)
+        turned = side * (w.robot_poses()[0, 2] - a0)
         assert turned > math.radians(angle) / 2  # it did spin, the planned way
 
 
@@ -254,7 +260,7 @@ def test_a_puck_driven_into_the_mouth_passes_the_bow_into_the_pocket() -> None:
     it, is driven through the bow's disc into the pocket and stays there."""
     for y in (0.0, 1.0, -1.5):
         sim = _robot_with_puck((GEOM.gripper_centre + GEOM.gripper_radius + 8.0, y))
-        w = sim.world
+        w = _physics(sim)
         assert held_pucks(sim.state(), w.geometry) == [[]]
         _settle(w, (1.0, 0.0), 42)
         st = w.snapshot(0)
@@ -280,7 +286,7 @@ def test_the_bow_stops_a_robot_at_a_wall_before_the_arc_touches() -> None:
     arc's lips (the gripper's foremost edges) stay clear of it by about R (1 - cos 65)."""
     cfg = wander_config(**{"robots.count": 1, "layout.pucks": [],
                            "layout.robots": [[0.0, 20.0, 90.0]]})
-    w = Simulation(cfg, seed=0).world
+    w = _physics(Simulation(cfg, seed=0))
     _settle(w, (1.0, 0.0), 60)
     st = w.snapshot(0)
     assert abs(w.robot_velocities()[0][0]) < 0.05  # stopped
@@ -296,7 +302,7 @@ def test_the_bows_stop_two_robots_head_on_before_their_arcs_touch() -> None:
     about 2 (gripper_centre + R) apart, and the arcs' lips do not meet."""
     cfg = wander_config(**{"robots.count": 2, "layout.pucks": [],
                            "layout.robots": [[-20.0, 0.0, 0.0], [20.0, 0.0, 180.0]]})
-    w = Simulation(cfg, seed=0).world
+    w = _physics(Simulation(cfg, seed=0))
     w.set_drive(np.array([(1.0, 0.0), (1.0, 0.0)]))
     for _ in range(60):
         w.step()
@@ -314,7 +320,7 @@ def test_batch_snapshot_equals_body_by_body_reads() -> None:
     sim = Simulation(wander_config(**{"robots.count": 4}), seed=2)
     for _ in range(5):
         sim.step(40)
-        fast, slow = sim.world.snapshot(1), sim.world.snapshot_slow(1)
+        fast, slow = _physics(sim).snapshot(1), _physics(sim).snapshot_slow(1)
         for name in ("puck_xy", "robot_xy", "robot_heading", "puck_colour"):
             assert np.array_equal(getattr(fast, name), getattr(slow, name)), name
 
@@ -325,7 +331,8 @@ def test_sleeping_is_off_by_default() -> None:
     assert sim.config.physics.sleep_time == 0.0
     for _ in range(10):
         sim.step(25)
-        assert not any(b.is_sleeping for b in sim.world.pucks + sim.world.robots)
+        pucks, robots = _physics(sim).sleeping()
+        assert not pucks.any() and not robots.any()
 
 
 def test_resting_pucks_sleep_and_wake_when_pushed() -> None:
@@ -333,18 +340,18 @@ def test_resting_pucks_sleep_and_wake_when_pushed() -> None:
     robot driving into a sleeping puck wakes it and pushes it as before."""
     cfg = wander_config(**{"robots.count": 1, "layout.pucks": [[0.0, 0.0, "red"]],
                            "layout.robots": [[-40.0, 0.0, 0.0]], "physics.sleep_time": 0.5})
-    world = Simulation(cfg, seed=0).world
+    world = _physics(Simulation(cfg, seed=0))
     for _ in range(30):  # 2 s with the robot at rest: the puck falls asleep
         world.step()
-    assert world.pucks[0].is_sleeping
+    assert world.sleeping()[0][0]
     world.set_drive(np.array([[1.0, 0.0]]))
     for _ in range(60):
         world.step()
     assert world.snapshot(0).puck_xy[0, 0] > 10.0, "the pushed puck must move"
-    awake = Simulation(cfg.with_overrides({"physics.sleep_time": 0.0}), seed=0).world
+    awake = _physics(Simulation(cfg.with_overrides({"physics.sleep_time": 0.0}), seed=0))
     for _ in range(30):
         awake.step()
-    assert not awake.pucks[0].is_sleeping
+    assert not awake.sleeping()[0][0]
 
 
 def test_batch_snapshot_follows_bodies_as_they_sleep_and_wake() -> None:
@@ -355,11 +362,12 @@ def test_batch_snapshot_follows_bodies_as_they_sleep_and_wake() -> None:
     orders = set()
     for _ in range(20):
         sim.step(25)
-        seen_asleep += sum(b.is_sleeping for b in sim.world.pucks)
-        buf = pbatch.Buffer()
-        pbatch.get_space_bodies(sim.world.space, pbatch.BodyFields.BODY_ID, buf)
-        orders.add(bytes(buf.int_buf()))
-        fast, slow = sim.world.snapshot(1), sim.world.snapshot_slow(1)
+        world = _physics(sim)
+        seen_asleep += int(world.sleeping()[0].sum())
+        order = world.engine_order().tolist()
+        assert sorted(order) == list(range(world.body_count()))  # each body once
+        orders.add(tuple(order))
+        fast, slow = world.snapshot(1), world.snapshot_slow(1)
         for name in ("puck_xy", "robot_xy", "robot_heading", "puck_colour"):
             assert np.array_equal(getattr(fast, name), getattr(slow, name)), name
     assert seen_asleep > 0

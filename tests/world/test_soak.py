@@ -20,6 +20,7 @@ from scipy.spatial.distance import pdist
 
 from patchsort.simulation import Simulation
 from patchsort.world.arena import wall_distance
+from patchsort.world.physics import PhysicsWorld
 from tests.conftest import wander_config
 from tests.world.test_invariants import OVERLAP_TOL
 
@@ -74,13 +75,14 @@ def soak(physics_steps: int, seed: int) -> tuple[Simulation, np.ndarray]:
     cfg = wander_config(**{"robots.count": ROBOTS, "pucks.per_colour": PER_COLOUR})
     sim = Simulation(cfg, seed=seed)
     colours = sim.state().puck_colour.copy()
-    bodies = len(sim.world.space.bodies)
+    assert isinstance(sim.world, PhysicsWorld)
+    bodies = sim.world.body_count()
     rows = []
     for _ in range(math.ceil(physics_steps / cfg.physics.substeps)):
         sim.step(1)
         if sim.steps_done >= SETTLE:
             rows.append(check_world(sim, colours))
-    assert len(sim.world.space.bodies) == bodies, "the physics space lost or gained a body"
+    assert sim.world.body_count() == bodies, "the physics space lost or gained a body"
     assert sim.steps_done * cfg.physics.substeps >= physics_steps
     return sim, np.array(rows).reshape(-1, len(KINDS))
 

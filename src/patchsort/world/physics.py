@@ -67,7 +67,13 @@ def damping_factor(c: float, dt: float, law: str = "jbox2d_2_1") -> float:
 
 
 class PhysicsWorld:
-    """Owns the pymunk space; takes drive commands in, hands ``WorldState`` snapshots out."""
+    """Owns the pymunk space; takes drive commands in, hands ``WorldState`` snapshots out.
+
+    The ``World`` protocol (``world/protocol.py``) is what the simulation uses. The bodies
+    stay private: tests and studies read them through ``robot_poses``, ``robot_velocities``,
+    ``sleeping``, ``body_count`` and ``engine_order``, so no module outside world/ needs
+    pymunk.
+    """
 
     def __init__(self, config: Config, layout: Layout) -> None:
         self.config = config
@@ -76,13 +82,13 @@ class PhysicsWorld:
         self.dt = ph.dt
         self.engine_substeps = ph.engine_substeps
         self.engine_dt = ph.dt / ph.engine_substeps
-        self.space = pymunk.Space()
-        self.space.iterations = ph.iterations
-        self.space.collision_bias = ph.collision_bias
-        self.space.collision_slop = ph.collision_slop
+        self._space = pymunk.Space()
+        self._space.iterations = ph.iterations
+        self._space.collision_bias = ph.collision_bias
+        self._space.collision_slop = ph.collision_slop
         if ph.sleep_time > 0.0:  # resting pucks cost nothing until something touches them
-            self.space.sleep_time_threshold = ph.sleep_time
-            self.space.idle_speed_threshold = ph.sleep_speed
+            self._space.sleep_time_threshold = ph.sleep_time
+            self._space.idle_speed_threshold = ph.sleep_speed
         # velocity kept per physics step; all of it (and all the drive's impulse) is applied
         # in the first Chipmunk step of each physics step, the others keep everything: the
         # velocity recurrence is the law's for any number of substeps, and a keep factor
@@ -92,36 +98,37 @@ class PhysicsWorld:
         self._lin_keep, self._ang_keep = lin, ang
         self._damping = lin ** (1.0 / self.engine_dt)  # Chipmunk: keeps damping ** dt
         self._ang_ratio = self._ang_keep / self._lin_keep
-        self.space.damping = self._damping
+        self._space.damping = self._damping
         self._add_walls()
-        self.pucks = [self._add_puck(x, y) for x, y in layout.puck_xy]
+        self._pucks = [self._add_puck(x, y) for x, y in layout.puck_xy]
         self.puck_colour = np.asarray(layout.puck_colour, dtype=np.int64).copy()
-        self.robots = [self._add_robot(x, y, h) for x, y, h in layout.robots]
+        self._robots = [self._add_robot(x, y, h) for x, y, h in layout.robots]
         self.colours = tuple(config.pucks.colours)
         # Chipmunk damps linear and angular velocity alike; a differing angular damping is
         # applied as a correction factor in a velocity callback (slower, so only if needed).
         if ang != lin:
-            for body in self.pucks + self.robots:
+            for body in self._pucks + self._robots:
                 body.velocity_func = self._angular_correction
         self._batch = pbatch.Buffer()
         # body ids, pucks then robots: how snapshot rows are matched to our bodies
-        self._our_ids = np.array([b.id for b in self.pucks + self.robots], dtype=np.uintp)
-        self.max_force = [self._settling_force(b, config.robots.max_speed) for b in self.robots]
+        self._our_ids = np.array([b.id for b in self._pucks + self._robots], dtype=np.uintp)
+        self.max_force = [self._settling_force(b, config.robots.max_speed)
+                          for b in self._robots]
         self.max_torque = [self._settling_torque(b, config.robots.max_turn_rate)
-                           for b in self.robots]
-        self.set_drive(np.zeros((len(self.robots), 2)))
+                           for b in self._robots]
+        self.set_drive(np.zeros((len(self._robots), 2)))
 
     # ---- construction --------------------------------------------------------
     def _add_walls(self) -> None:
         t = self.config.table
         pts = rim_polyline(t, offset=WALL_RADIUS)
-        body = self.space.static_body
+        body = self._space.static_body
         for a, b in zip(pts[:-1], pts[1:], strict=True):
             seg = pymunk.Segment(body, (a[0], a[1]), (b[0], b[1]), WALL_RADIUS)
             seg.friction = t.wall_friction
             seg.elasticity = t.wall_restitution
             seg.filter = pymunk.ShapeFilter(categories=CAT_WALL)
-            self.space.add(seg)
+            self._space.add(seg)
 
     def _add_puck(self, x: float, y: float) -> pymunk.Body:
         p = self.config.pucks
@@ -132,7 +139,7 @@ class PhysicsWorld:
         shape.friction = p.friction
         shape.elasticity = p.restitution
         shape.filter = pymunk.ShapeFilter(categories=CAT_PUCK, mask=PUCK_MASK)
-        self.space.add(body, shape)
+        self._space.add(body, shape)
         return body
 
     def _add_robot(self, x: float, y: float, heading: float) -> pymunk.Body:
@@ -156,7 +163,7 @@ class PhysicsWorld:
             shape.elasticity = 0.0
             shape.filter = pymunk.ShapeFilter(categories=CAT_ROBOT)
         bow.filter = pymunk.ShapeFilter(categories=CAT_BOW, mask=BOW_MASK)
-        self.space.add(body, *solid, *edges, bow)
+        self._space.add(body, *solid, *edges, bow)
         return body
 
     def _settling_force(self, body: pymunk.Body, speed: float) -> float:
@@ -182,7 +189,7 @@ class PhysicsWorld:
         the arithmetic for a few robots)."""
         rows = commands.tolist() if isinstance(commands, np.ndarray) else commands
         self._pushes = [(b, _clip(float(f)) * fm, _clip(float(t)) * tm) for b, (f, t), fm, tm
-                        in zip(self.robots, rows, self.max_force, self.max_torque,
+                        in zip(self._robots, rows, self.max_force, self.max_torque,
                                strict=True)]
 
     def step(self) -> None:
@@ -197,15 +204,15 @@ class PhysicsWorld:
                 body.apply_force_at_local_point((force * n, 0.0), (0.0, 0.0))
             body.torque = torque * n
         if n == 1:
-            self.space.step(self.engine_dt)
+            self._space.step(self.engine_dt)
             return
-        self.space.damping = self._damping
+        self._space.damping = self._damping
         self._ang_ratio = self._ang_keep / self._lin_keep
-        self.space.step(self.engine_dt)
-        self.space.damping = 1.0
+        self._space.step(self.engine_dt)
+        self._space.damping = 1.0
         self._ang_ratio = 1.0
         for _ in range(n - 1):
-            self.space.step(self.engine_dt)
+            self._space.step(self.engine_dt)
 
     # ---- reading -------------------------------------------------------------
     def snapshot(self, step: int) -> WorldState:
@@ -213,12 +220,12 @@ class PhysicsWorld:
         (instead of three attribute reads per body) and gathered in one compiled call."""
         buf = self._batch
         buf.clear()
-        pbatch.get_space_bodies(self.space, _POSE, buf)
+        pbatch.get_space_bodies(self._space, _POSE, buf)
         table = np.frombuffer(buf.float_buf(), dtype=np.float64)
         puck_xy, robot_xy, heading, ok = gather_poses(
             np.frombuffer(buf.int_buf(), dtype=np.uintp),
             table.reshape(-1, _POSE_LAYOUT.float_stride), _POS_COL, _ANGLE_COL,
-            self._our_ids, len(self.pucks))
+            self._our_ids, len(self._pucks))
         if not ok:
             raise RuntimeError("pymunk.batch did not list every body of this world")
         return WorldState(step, puck_xy, self.puck_colour.copy(), robot_xy, heading,
@@ -226,17 +233,42 @@ class PhysicsWorld:
 
     def snapshot_slow(self, step: int) -> WorldState:
         """The same snapshot read body by body: the oracle of ``snapshot``."""
-        pucks = np.array([tuple(b.position) for b in self.pucks], dtype=float).reshape(-1, 2)
-        rob = np.array([(b.position.x, b.position.y, b.angle) for b in self.robots],
+        pucks = np.array([tuple(b.position) for b in self._pucks], dtype=float).reshape(-1, 2)
+        rob = np.array([(b.position.x, b.position.y, b.angle) for b in self._robots],
                        dtype=float).reshape(-1, 3)
         heading = np.mod(rob[:, 2] + math.pi, 2 * math.pi) - math.pi
         return WorldState(step, pucks, self.puck_colour.copy(), rob[:, :2].copy(), heading,
                           self.colours)
 
+    def robot_poses(self) -> np.ndarray:
+        """(N, 3): x, y (cm) and the heading as the engine holds it (radians, not wrapped:
+        turns accumulate, so a full spin reads as 2 pi more)."""
+        return np.array([(b.position.x, b.position.y, b.angle) for b in self._robots],
+                        dtype=float).reshape(-1, 3)
+
+    def sleeping(self) -> tuple[np.ndarray, np.ndarray]:
+        """Which pucks (P,) and robots (N,) the engine has put to sleep (``sleep_time``)."""
+        return (np.array([b.is_sleeping for b in self._pucks], dtype=bool),
+                np.array([b.is_sleeping for b in self._robots], dtype=bool))
+
+    def body_count(self) -> int:
+        """Moving bodies in the engine's space (pucks and robots; the rim is static)."""
+        return len(self._space.bodies)
+
+    def engine_order(self) -> np.ndarray:
+        """Our body indices (pucks, then robots) in the order the engine lists its bodies,
+        which changes as bodies sleep and wake (what ``snapshot``'s gather must follow); the
+        engine's own static body is left out."""
+        buf = pbatch.Buffer()
+        pbatch.get_space_bodies(self._space, pbatch.BodyFields.BODY_ID, buf)
+        ids = np.frombuffer(buf.int_buf(), dtype=np.uintp)
+        index = {int(i): k for k, i in enumerate(self._our_ids)}
+        return np.array([index[int(i)] for i in ids if int(i) in index], dtype=np.int64)
+
     def robot_velocities(self) -> np.ndarray:
         """(N, 3): forward speed along the heading, sideways speed, turn rate."""
-        out = np.zeros((len(self.robots), 3))
-        for i, b in enumerate(self.robots):
+        out = np.zeros((len(self._robots), 3))
+        for i, b in enumerate(self._robots):
             c, s = math.cos(b.angle), math.sin(b.angle)
             vx, vy = b.velocity
             out[i] = (vx * c + vy * s, -vx * s + vy * c, b.angular_velocity)
