@@ -74,7 +74,7 @@ def _frame_cost_ms(args: argparse.Namespace, n: int = 30) -> float:
     times = []
     for _ in range(n):
         sim.step(1)
-        if sim._needs_percepts:
+        if any(c.needs_percept for c in sim.controllers):
             sim.percepts()  # the next step reuses this render: it is the step's, not the frame's
         t0 = time.perf_counter()
         compose_frame(sim, 0, ViewOptions())

@@ -1,26 +1,41 @@
-"""One trial in motion: the tick sense -> decide -> drive -> physics x substeps.
+"""One trial in motion: the tick as three public phases, sense -> decide -> advance.
+
+``sense`` renders the robots' cameras of the state now and measures them into percepts
+(once per state, and only for the robots asked for); ``decide`` hands the percepts to the
+controllers for their commands; ``advance`` sets the drive, runs the physics substeps and
+logs the metrics. ``step`` loops the three with the robots the controllers want, and an
+outside policy calls ``sense`` and ``advance`` around its own decision. The physics is a
+``World`` (``world/protocol.py``); the controllers are built from ``controller_config``,
+the config with the camera-derived thresholds filled in, so control/ needs no camera.
 
 >>> from patchsort import Config, Simulation
 >>> sim = Simulation(Config.paper().with_overrides({"controller.name": "wander"}), seed=7)
 >>> sim.step(10)
 >>> sim.state().step
 10
+>>> sensed = sim.sense([0])
+>>> sim.advance([(1.0, 0.0)] * sim.config.robots.count)
+>>> sim.steps_done
+11
 """
 
 from __future__ import annotations
 
+import contextlib
 import time
-from collections.abc import Callable
-from typing import Any
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass
+from typing import Any, cast
 
 import numpy as np
 
 from patchsort.config import Config
-from patchsort.control.base import Controller, make_controller, wants_percept
+from patchsort.control.base import Command, Controller, make_controller
 from patchsort.metrics import metric_columns, metric_row, sorting_metrics
 from patchsort.percept import Percept
 from patchsort.world.arena import initial_layout
 from patchsort.world.physics import PhysicsWorld, held_pucks
+from patchsort.world.protocol import World
 from patchsort.world.state import WorldState
 
 Observer = Callable[["Simulation"], None]
@@ -29,21 +44,51 @@ Observer = Callable[["Simulation"], None]
 class SectionClock:
     """Accumulates wall time per named section of the tick (for ``patchsort bench``).
 
-    ``lap(name)`` charges the time since the previous lap to ``name``.
+    The phases time their parts in ``with clock.section(name):`` blocks ("snapshot",
+    "render", "vision" in ``sense``, "behaviours" in ``decide``, "physics" and "metrics" in
+    ``advance``); ``totals`` adds "rest", the time between sections (observers, the loop).
+    Sections do not nest.
     """
 
     def __init__(self) -> None:
-        self.totals: dict[str, float] = {}
-        self._last = time.perf_counter()
-
-    def lap(self, name: str) -> None:
-        now = time.perf_counter()
-        self.totals[name] = self.totals.get(name, 0.0) + now - self._last
-        self._last = now
+        self._sums: dict[str, float] = {}
+        self.restart()
 
     def restart(self) -> None:
-        self.totals.clear()
-        self._last = time.perf_counter()
+        """Forget everything measured; time starts now."""
+        self._sums.clear()
+        self._start = self._end = time.perf_counter()
+
+    def section(self, name: str) -> _Section:
+        """A context that charges the time spent inside it to ``name``."""
+        return _Section(self, name)
+
+    @property
+    def totals(self) -> dict[str, float]:
+        """Seconds per section, and "rest": from the restart to the end of the last section,
+        the time no section took."""
+        out = dict(self._sums)
+        out["rest"] = max(0.0, self._end - self._start - sum(self._sums.values()))
+        return out
+
+
+class _Section:
+    __slots__ = ("_clock", "_name", "_t0")
+
+    def __init__(self, clock: SectionClock, name: str) -> None:
+        self._clock, self._name, self._t0 = clock, name, 0.0
+
+    def __enter__(self) -> None:
+        self._t0 = time.perf_counter()
+
+    def __exit__(self, *exc: object) -> None:
+        now = time.perf_counter()
+        sums = self._clock._sums
+        sums[self._name] = sums.get(self._name, 0.0) + now - self._t0
+        self._clock._end = now
+
+
+_UNTIMED = contextlib.nullcontext()
 
 
 def trial_generators(seed: int, n_robots: int) -> tuple[np.random.Generator,
@@ -58,8 +103,50 @@ def trial_generators(seed: int, n_robots: int) -> tuple[np.random.Generator,
             [np.random.default_rng(s) for s in robots])
 
 
+def controller_config(config: Config) -> Config:
+    """The config the controllers are built from: ``config`` with the colour-back-up
+    thresholds the camera derives filled in (``tau_match``, and ``tau_no_match`` unless set).
+
+    Resolved here, once per trial and outside control/, so the behaviours read every
+    constant from their config and never import the camera. A config that sets tau_match
+    is returned as it is (the behaviours apply tau_no_match = 2 * tau_match themselves).
+    """
+    cb = config.controller.colour_back_up
+    if cb.tau_match is not None:
+        return config
+    from patchsort.camera.calibration import thresholds
+
+    tau_match, tau_no_match = thresholds(config)
+    cb = cb.model_copy(update={"tau_match": float(tau_match),
+                               "tau_no_match": float(tau_no_match)})
+    controller = config.controller.model_copy(update={"colour_back_up": cb})
+    return config.model_copy(update={"controller": controller})
+
+
+@dataclass(frozen=True)
+class Sensed:
+    """What ``Simulation.sense`` saw of one state.
+
+    Attributes:
+        step: the step of the state the percepts are of (``decide`` checks it).
+        percepts: per robot, its percept, or None for a robot not sensed.
+        labels: (n_robots, H, W) uint8 label images when asked for (zero for robots not
+            sensed; a copy, kept valid after the next step), else None.
+    """
+
+    step: int
+    percepts: list[Percept | None]
+    labels: np.ndarray | None = None
+
+
 class Simulation:
     """A seeded trial: world, cameras, controllers and the metrics log.
+
+    One control step is three public phases, which ``step`` loops:
+    ``advance(decide(sense(wanted())))``. An outside policy (an RL environment) calls
+    ``sense`` for the robots it drives, computes its own commands and calls ``advance``;
+    rendering more robots than the controllers want changes nothing in the trial (sensing
+    is pure).
 
     Args:
         config: the trial's configuration.
@@ -70,94 +157,118 @@ class Simulation:
         self.config = config
         self.seed = config.experiment.seed if seed is None else int(seed)
         puck_rng, pose_rng, robot_rngs = trial_generators(self.seed, config.robots.count)
-        self.world = PhysicsWorld(config, initial_layout(config, puck_rng, pose_rng))
-        self.controllers: list[Controller] = [make_controller(config, r) for r in robot_rngs]
+        self.world: World = PhysicsWorld(config, initial_layout(config, puck_rng, pose_rng))
+        #: the config the controllers were built from (thresholds resolved)
+        self.controller_config = controller_config(config)
+        self.controllers: list[Controller] = [make_controller(self.controller_config, r)
+                                              for r in robot_rngs]
         self.steps_done = 0
         self.observers: list[Observer] = []
         self.log: list[list[float]] = []
         self._state: WorldState | None = None
         self._sensor: Any = None
-        self._percepts: list[Percept] | None = None
+        self._seen: dict[int, Percept] = {}  # percepts of the current state, by robot
         self._needs_percepts = any(c.needs_percept for c in self.controllers)
         #: set to a ``SectionClock`` to split the time of each step into its parts
         self.clock: SectionClock | None = None
         #: skip the frames of robots whose controller will not read them this step (the
         #: trial is the same bit for bit; False renders every robot every step)
         self.skip_blind_frames = True
-        #: robot frames not rendered because their controller would not read them
+        #: robot frames of past states never rendered (no controller would read them and
+        #: nothing else asked), counted when controllers read percepts at all
         self.frames_skipped = 0
-        #: (step of the state, robots) of the frames the sensor rendered last
+        #: (step of the state, robots) of the frames the sensor holds of the latest state
+        #: it rendered
         self.last_frames: tuple[int, tuple[int, ...]] = (-1, ())
         self._log_now()
 
-    # ---- the tick ------------------------------------------------------------
+    # ---- the tick: sense -> decide -> advance ---------------------------------
     def step(self, n: int = 1) -> None:
-        """Advance ``n`` control steps."""
+        """Advance ``n`` control steps, the controllers deciding."""
         for _ in range(n):
-            self._tick()
+            self.advance(self.decide(self.sense(self.wanted())))
 
-    def _tick(self) -> None:
-        clock = self.clock
-        if clock:
-            clock.lap("rest")
+    def wanted(self) -> list[int]:
+        """The robots whose controller reads a percept this step: all of them when
+        ``skip_blind_frames`` is False, none when no controller reads percepts at all
+        (``wander``), else those not replaying a planned cycle (``wants_percept``)."""
+        if not self._needs_percepts:
+            return []
+        if not self.skip_blind_frames:
+            return list(range(len(self.controllers)))
+        return [i for i, c in enumerate(self.controllers) if c.wants_percept()]
+
+    def sense(self, which: Sequence[int] | None = None, *, labels: bool = False) -> Sensed:
+        """Percepts of robots ``which`` (None: every robot) of the state now.
+
+        Each robot's frame is rendered at most once per state: a later call for the same
+        state reuses it, and renders only the robots it has not seen yet.
+
+        Args:
+            which: robot indices to sense.
+            labels: also return the label images of those robots.
+        """
+        n = len(self.controllers)
+        robots = list(range(n)) if which is None else sorted({int(i) for i in which})
+        if robots and not 0 <= robots[0] <= robots[-1] < n:
+            raise IndexError(f"sense: robot indices must be in 0..{n - 1}, got {robots}")
+        missing = [i for i in robots if i not in self._seen]
+        if missing:
+            self._render_and_perceive(missing)
+        percepts: list[Percept | None] = [None] * n
+        for i in robots:
+            percepts[i] = self._seen[i]
+        images = None
+        if labels:
+            images = np.zeros((n, *self.sensor.calibration.shape), dtype=np.uint8)
+            images[robots] = self.sensor.labels[robots]
+        return Sensed(self.steps_done, percepts, images)
+
+    def decide(self, sensed: Sensed) -> list[Command]:
+        """The controllers' commands for this step from ``sensed`` (a robot's percept may be
+        None only when its controller does not want one). Advances the controllers' state
+        and their random draws: call it once per step, or not at all when an outside policy
+        drives."""
+        if sensed.step != self.steps_done:
+            raise ValueError(f"decide: percepts of step {sensed.step}, but the world is at "
+                             f"step {self.steps_done}")
+        with self._timed("behaviours"):
+            return [c.act(p) for c, p in zip(self.controllers, sensed.percepts, strict=True)]
+
+    def advance(self, commands: Sequence[Command] | np.ndarray) -> None:
+        """Drive with ``commands`` (one (forward, turn) per robot, clipped to [-1, 1]), run
+        the physics substeps, log the metrics when due and call the observers."""
+        with self._timed("physics"):
+            self.world.set_drive(commands)
+            for _ in range(self.config.physics.substeps):
+                self.world.step()
         if self._needs_percepts:
-            percepts: list[Percept | None] = self._sense_wanted(clock)
-        else:
-            percepts = [None] * len(self.controllers)
-        commands = [c.act(p) for c, p in zip(self.controllers, percepts, strict=True)]
-        if clock:
-            clock.lap("behaviours")
-        self.world.set_drive(commands)
-        for _ in range(self.config.physics.substeps):
-            self.world.step()
+            self.frames_skipped += len(self.controllers) - len(self._seen)
         self.steps_done += 1
         self._state = None
-        self._percepts = None
-        if clock:
-            clock.lap("physics")
+        self._seen = {}
         if self.steps_done % self.config.metrics.log_every == 0:
-            self._log_now()
-            if clock:
-                clock.lap("metrics")
+            with self._timed("metrics"):
+                self._log_now()
         for obs in self.observers:
             obs(self)
 
-    def _sense_wanted(self, clock: SectionClock | None) -> list[Percept | None]:
-        """Percepts for the controllers whose next ``act`` reads one; None for the others
-        (a robot replaying a planned cycle), whose frames are not rendered at all."""
-        want = [i for i, c in enumerate(self.controllers) if wants_percept(c)]
-        if (not self.skip_blind_frames or len(want) == len(self.controllers)
-                or self._percepts is not None):  # all wanted, or all rendered already
-            return list(self._sense(clock))
-        self.frames_skipped += len(self.controllers) - len(want)
-        out: list[Percept | None] = [None] * len(self.controllers)
-        if want:
-            for i, p in zip(want, self._render_and_perceive(clock, want), strict=True):
-                out[i] = p
-        return out
+    def _render_and_perceive(self, robots: list[int]) -> None:
+        """Render the frames of ``robots`` of the state now and measure them, timing
+        snapshot, rendering and vision apart when profiling."""
+        with self._timed("snapshot"):
+            state = self.state()
+        n = len(self.controllers)
+        with self._timed("render"):
+            # all robots at once: the renderer's whole-swarm path
+            self.sensor.render(state, None if len(robots) == n else robots)
+        with self._timed("vision"):
+            percepts: list[Percept] = self.sensor.perceive()
+        self._seen.update(zip(robots, percepts, strict=True))
+        self.last_frames = (state.step, tuple(sorted(self._seen)))
 
-    def _sense(self, clock: SectionClock | None) -> list[Percept]:
-        """This step's percepts of every robot (rendered once per state)."""
-        if self._percepts is None:
-            self._percepts = self._render_and_perceive(clock, None)
-        return self._percepts
-
-    def _render_and_perceive(self, clock: SectionClock | None,
-                             which: list[int] | None) -> list[Percept]:
-        """Render the frames of robots ``which`` (None: all) of the state now and measure
-        them, timing snapshot, rendering and vision apart when profiling."""
-        state = self.state()
-        if clock:
-            clock.lap("snapshot")
-        self.sensor.render(state, which)
-        robots = range(len(self.controllers)) if which is None else which
-        self.last_frames = (state.step, tuple(robots))
-        if clock:
-            clock.lap("render")
-        percepts: list[Percept] = self.sensor.perceive()
-        if clock:
-            clock.lap("vision")
-        return percepts
+    def _timed(self, name: str) -> contextlib.AbstractContextManager[None]:
+        return _UNTIMED if self.clock is None else self.clock.section(name)
 
     # ---- reading -------------------------------------------------------------
     def state(self) -> WorldState:
@@ -176,14 +287,12 @@ class Simulation:
         return self._sensor
 
     def percepts(self) -> list[Percept]:
-        """Every robot's percept of the current state (rendered once per state; a step
-        that skipped robots' frames renders the whole set anew when asked)."""
-        return self._sense(None)
+        """Every robot's percept of the current state (``sense()``; rendered once per
+        state, frames a step skipped are rendered when asked)."""
+        return cast(list[Percept], self.sense().percepts)
 
     def carrying(self) -> list[int | None]:
         """Carried colour per robot as its camera reports it (the robot's own belief)."""
-        if not camera_available():
-            return self.carrying_truth()
         return [p.carrying for p in self.percepts()]
 
     def carrying_truth(self) -> list[int | None]:
@@ -218,9 +327,3 @@ class Simulation:
                                                   self.behaviours(), strict=True)],
         }
 
-
-def camera_available() -> bool:
-    """Whether the camera and vision modules are installed in this build."""
-    import importlib.util
-
-    return importlib.util.find_spec("patchsort.vision") is not None

@@ -41,7 +41,7 @@ from patchsort.draw.palette import (
 from patchsort.draw.world import TableView, draw_world
 from patchsort.metrics import sorting_metrics
 from patchsort.outputs import OutputError, prepare_out_dir
-from patchsort.simulation import Simulation, camera_available
+from patchsort.simulation import Simulation
 from patchsort.world.bodies import RobotGeometry
 from patchsort.world.state import WorldState
 
@@ -329,9 +329,9 @@ def camera_panel(sim: Simulation, selected: int, opt: ViewOptions,
             have seen.
     """
     cam = sim.config.camera
-    if not camera_available() or not 0 <= selected < len(sim.controllers):
+    if not 0 <= selected < len(sim.controllers):
         return _placeholder(cam.width * opt.magnify, cam.height * opt.magnify,
-                            "no camera view (patchsort.vision not installed)")
+                            f"no camera view (no robot {selected})")
     labels, percept = _view_of(sim, selected, sensed)
     if not opt.overlays:
         return labels_rgb(labels, sim.state().colours, opt.magnify)

@@ -4,11 +4,11 @@ from __future__ import annotations
 
 from control_helpers import percept
 
-from patchsort.control.arbiter import Subsumption
+from patchsort.control.arbiter import Behaviour, Subsumption
 from patchsort.percept import Percept
 
 
-class Probe:
+class Probe(Behaviour):
     """A behaviour that records how often it was asked and can hold control for a while."""
 
     def __init__(self, name: str, ready: bool, hold: int = 0, command=(0.5, 0.5)) -> None:

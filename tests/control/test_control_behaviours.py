@@ -14,7 +14,7 @@ from patchsort.control.behaviours import (
     Escape,
     SteerAway,
     Straight,
-    resolve_thresholds,
+    match_thresholds,
     turn_per_step,
 )
 from patchsort.control.controllers import build_subsumption
@@ -102,9 +102,26 @@ def test_colour_back_up_classification(bz, carrying, expected) -> None:
 
 
 def test_thresholds_default_to_twice_tau_match() -> None:
-    assert resolve_thresholds(config()) == (T, 2 * T)
+    assert match_thresholds(config()) == (T, 2 * T)
     cfg = config(**{"controller.colour_back_up.tau_no_match": 0.7})
-    assert resolve_thresholds(cfg) == (T, 0.7)
+    assert match_thresholds(cfg) == (T, 0.7)
+
+
+def test_colour_back_up_refuses_thresholds_nobody_resolved() -> None:
+    """The camera derives tau_match; behaviours do not import it, so an unresolved config
+    is refused with the way out, and the simulation's resolved config is accepted."""
+    from patchsort.camera.calibration import thresholds
+    from patchsort.config import Config, ConfigError
+    from patchsort.simulation import controller_config
+
+    paper = Config.paper()
+    assert paper.controller.colour_back_up.tau_match is None
+    with pytest.raises(ConfigError, match="controller_config"):
+        ColourBackUp(paper, rng())
+    cbu = ColourBackUp(controller_config(paper), rng())
+    assert (cbu.tau_match, cbu.tau_no_match) == thresholds(paper)
+    explicit = config()
+    assert controller_config(explicit) is explicit  # thresholds it sets are left alone
 
 
 def test_deposit_cycle_forward_back_up_then_turn_away_from_wall() -> None:

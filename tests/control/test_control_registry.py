@@ -1,21 +1,30 @@
-"""User controllers: an ordered list of behaviour classes registered by name."""
+"""The registry of controllers: built-ins named lazily, user controllers (an ordered list of
+behaviour classes registered by name) and entry-point plugins found on the first lookup."""
 
 from __future__ import annotations
 
+import importlib.metadata
+import sys
+import warnings
+from pathlib import Path
+
 import numpy as np
+import pytest
 from control_helpers import blob, config, percept
 
-from patchsort.control.arbiter import Subsumption
+import patchsort.control.base as base
+from patchsort.config import ConfigError
+from patchsort.control.arbiter import Behaviour, Subsumption
 from patchsort.control.base import controller_names, make_controller
 from patchsort.control.behaviours import ColourBackUp, Escape, SteerAway
 from patchsort.control.controllers import PROXIMAL, SEEKER, register_behaviours
+from patchsort.control.wander import Wander
 
 
-class Spin:
+class Spin(Behaviour):
     """The module docstring's example behaviour."""
 
     name = "spin"
-    busy = False
 
     def __init__(self, config, rng):
         self.rng = rng
@@ -77,18 +86,105 @@ def test_module_docstring_example_runs() -> None:
     assert sim.steps_done == 100 and sim.config.controller.name == "timid-doc"
 
 
-def test_controllers_from_entry_points(monkeypatch) -> None:
+class FakeEntryPoint:
+    """An installed package's entry point: ``load`` imports its value (counted)."""
+
+    def __init__(self, name: str, value: str, target: object = None,
+                 error: Exception | None = None) -> None:
+        self.name, self.value = name, value
+        self.target, self.error = target, error
+        self.loads = 0
+
+    def load(self) -> object:
+        self.loads += 1
+        if self.error is not None:
+            raise self.error
+        return self.target
+
+
+@pytest.fixture
+def plugins(monkeypatch: pytest.MonkeyPatch):
+    """Install fake entry points and start from an empty registry (restored afterwards)."""
+
+    def install(*eps: FakeEntryPoint) -> None:
+        def entry_points(group: str) -> list[FakeEntryPoint]:
+            return list(eps) if group == "patchsort.controllers" else []
+
+        monkeypatch.setattr(importlib.metadata, "entry_points", entry_points)
+        monkeypatch.setattr(base, "_REGISTRY", None)
+
+    return install
+
+
+def test_a_plugin_is_listed_at_once_and_imported_on_its_first_lookup(plugins) -> None:
     """An installed package can add a controller for the CLI without touching patchsort."""
-    import patchsort.control.controllers as module
-
-    class FakeEntryPoint:
-        name = "timid-plugin"
-
-        def load(self):
-            return [Escape, Spin, SteerAway]
-
-    monkeypatch.setattr(module, "entry_points", lambda group: [FakeEntryPoint()])
-    assert module.load_entry_points() == ["timid-plugin"]
+    ep = FakeEntryPoint("timid-plugin", "my_robots:TIMID", [Escape, Spin, SteerAway])
+    plugins(ep)
+    assert "timid-plugin" in controller_names() and ep.loads == 0
     cfg = config(**{"controller.name": "timid-plugin", "controller.escape.k": 0.0})
     ctl = make_controller(cfg, np.random.default_rng(3))
+    assert isinstance(ctl, Subsumption)
     assert [b.name for b in ctl.layers] == ["escape", "spin", "steer_away"]
+    make_controller(cfg, np.random.default_rng(4))
+    assert ep.loads == 1, "a plugin is imported once"
+
+
+def test_a_plugin_may_name_a_controller_class(plugins) -> None:
+    plugins(FakeEntryPoint("drift", "my_robots:Drift", Wander))
+    ctl = make_controller(config(**{"controller.name": "drift"}), np.random.default_rng(0))
+    assert isinstance(ctl, Wander) and not ctl.wants_percept()
+
+
+def test_a_plugin_that_replaces_a_built_in_warns(plugins) -> None:
+    plugins(FakeEntryPoint("seeker", "my_robots:SEEKER", [Spin]))
+    with pytest.warns(UserWarning, match="'seeker' .*replaces the built-in"):
+        names = controller_names()
+    assert names.count("seeker") == 1
+    ctl = make_controller(config(**{"controller.name": "seeker"}), np.random.default_rng(0))
+    assert isinstance(ctl, Subsumption) and [b.name for b in ctl.layers] == ["spin"]
+
+
+@pytest.mark.parametrize("ep, says", [
+    (FakeEntryPoint("broken", "no_such_pkg:X", error=ModuleNotFoundError("no_such_pkg")),
+     "plugin 'no_such_pkg:X' .*failed to load: ModuleNotFoundError"),
+    (FakeEntryPoint("broken", "my_robots:N", target=42), "plugin 'my_robots:N' .*is a int"),
+    (FakeEntryPoint("broken", "my_robots:L", target=[Escape, object]),
+     "plugin .* is a list; expected a Controller subclass"),
+])
+def test_a_broken_plugin_fails_only_its_own_lookup(plugins, ep: FakeEntryPoint,
+                                                   says: str) -> None:
+    plugins(ep, FakeEntryPoint("fine", "my_robots:FINE", [Spin]))
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")  # no built-in is replaced: no warning
+        assert {"broken", "fine", "seeker", "wander"} <= set(controller_names())
+    with pytest.raises(ConfigError, match=f"controller.name: 'broken': {says}"):
+        make_controller(config(**{"controller.name": "broken"}), np.random.default_rng(0))
+    for name in ("fine", "seeker", "wander"):
+        make_controller(config(**{"controller.name": name}), np.random.default_rng(0))
+    with pytest.raises(ConfigError, match="'broken'"):  # and it keeps failing, clearly
+        make_controller(config(**{"controller.name": "broken"}), np.random.default_rng(0))
+
+
+def test_built_ins_are_module_attr_names_imported_on_lookup(plugins, monkeypatch,
+                                                            tmp_path: Path) -> None:
+    """A built-in is one line of BUILTINS; its module is imported only when it is used."""
+    (tmp_path / "lazy_ctl_mod.py").write_text(
+        "from patchsort.control.wander import Wander\n\n\nclass Lazy(Wander):\n    pass\n")
+    monkeypatch.syspath_prepend(str(tmp_path))
+    monkeypatch.setitem(base.BUILTINS, "lazy", "lazy_ctl_mod:Lazy")
+    monkeypatch.delitem(sys.modules, "lazy_ctl_mod", raising=False)
+    plugins()
+    assert "lazy" in controller_names()
+    assert "lazy_ctl_mod" not in sys.modules
+    ctl = make_controller(config(**{"controller.name": "lazy"}), np.random.default_rng(0))
+    assert type(ctl).__name__ == "Lazy" and "lazy_ctl_mod" in sys.modules
+
+
+def test_unknown_names_and_non_behaviours_are_refused(plugins) -> None:
+    plugins()
+    with pytest.raises(ConfigError, match="'nope' is not a registered controller"):
+        make_controller(config(**{"controller.name": "nope"}), np.random.default_rng(0))
+    with pytest.raises(TypeError, match="Behaviour subclasses"):
+        register_behaviours("bad", [Escape, object])  # type: ignore[list-item]
+    with pytest.raises(ValueError, match="already registered"):
+        register_behaviours("seeker", SEEKER)

@@ -3,9 +3,11 @@
 from patchsort.control.base import (
     Command,
     Controller,
+    controller_factory,
     controller_names,
     make_controller,
     register_controller,
 )
 
-__all__ = ["Command", "Controller", "controller_names", "make_controller", "register_controller"]
+__all__ = ["Command", "Controller", "controller_factory", "controller_names", "make_controller",
+           "register_controller"]

@@ -7,66 +7,65 @@ whether they are ready; the first that is takes control, and the ones below it a
 evaluated at all that step, so they make no random draws and keep no state of that frame.
 If none is ready, a default behaviour (``straight``) drives the robot.
 
-A behaviour that keeps control may declare itself ``blind``: its next ``act`` does not read
-the percept (a timed cycle replaying planned commands). The controller then says it does
-not want a percept (``wants_percept``), and the simulation skips that robot's frame, which
-changes nothing the robot does.
+Every behaviour subclasses ``Behaviour``, whose defaults (not ``busy``, not ``blind``, no
+``target``) suit one that decides afresh every step. A behaviour that keeps control may
+declare itself ``blind``: its next ``act`` does not read the percept (a timed cycle
+replaying planned commands). The controller then says it does not want a percept
+(``wants_percept``), and the simulation skips that robot's frame, which changes nothing the
+robot does.
 """
 
 from __future__ import annotations
 
 from collections.abc import Sequence
-from typing import Protocol, cast, runtime_checkable
+from typing import cast
 
-from patchsort.control.base import Command
+from patchsort.control.base import Command, Controller
 from patchsort.percept import Blob, Percept
 
 
-@runtime_checkable
-class Behaviour(Protocol):
-    """One layer of a subsumption controller.
+class Behaviour:
+    """One layer of a subsumption controller: the base every behaviour subclasses.
 
     A behaviour is built per robot as ``cls(config, rng)`` and reads only the percepts it is
-    given and its own generator ``rng`` (the robot's, shared by its behaviours).
+    given and its own generator ``rng`` (the robot's, shared by its behaviours). A subclass
+    sets ``name`` and defines ``ready`` and ``act``; the defaults below suit a behaviour that
+    decides afresh every step.
     """
 
     #: the name shown in outputs (``final_state.json``, snapshots, viewers)
-    name: str
-
-    # Optional: ``blind`` (bool), True when the next ``act`` of this busy behaviour does not
-    # read its percept; the robot's frame is then not rendered and ``act`` gets None. Read
-    # through ``is_blind``; a behaviour without it always gets its percept. A subclass whose
-    # ``act`` reads the percept while busy must set it False.
+    name: str = "behaviour"
+    #: the blob the behaviour steers to, if it has one (colour_seek; views draw it)
+    target: Blob | None = None
 
     @property
     def busy(self) -> bool:
         """Whether the behaviour is mid-cycle and keeps control on the next step."""
-        ...
+        return False
+
+    @property
+    def blind(self) -> bool:
+        """Whether the next ``act`` of this busy behaviour ignores its percept (a timed cycle
+        replaying planned commands): the robot's frame is then not rendered and ``act`` gets
+        None. A subclass whose ``act`` reads the percept while busy leaves it False."""
+        return False
 
     def ready(self, percept: Percept) -> bool:
         """Whether the behaviour takes control now (may draw from the generator)."""
-        ...
+        raise NotImplementedError
 
     def act(self, percept: Percept) -> Command:
         """The command of this step; called only on the behaviour in control."""
-        ...
+        raise NotImplementedError
 
 
-def is_blind(behaviour: Behaviour) -> bool:
-    """Whether a busy behaviour's next ``act`` ignores the percept (its optional ``blind``
-    attribute; a behaviour that does not say so is assumed to read it)."""
-    return bool(getattr(behaviour, "blind", False))
-
-
-class Subsumption:
-    """A controller made of prioritised behaviours (the ``Controller`` protocol).
+class Subsumption(Controller):
+    """A controller made of prioritised behaviours.
 
     Args:
         layers: behaviours, highest priority first.
         default: what drives when no layer is ready (the paper: straight ahead).
     """
-
-    needs_percept = True
 
     def __init__(self, layers: Sequence[Behaviour], default: Behaviour) -> None:
         self.layers: tuple[Behaviour, ...] = tuple(layers)
@@ -81,7 +80,7 @@ class Subsumption:
     @property
     def target(self) -> Blob | None:
         """The blob the robot steers to, if the behaviour in control has one (colour_seek)."""
-        return getattr(self._current, "target", None)
+        return None if self._current is None else self._current.target
 
     def layer(self, name: str) -> Behaviour:
         """The behaviour called ``name`` (``KeyError`` if the controller has none)."""
@@ -93,7 +92,7 @@ class Subsumption:
     def wants_percept(self) -> bool:
         """Whether the next ``act`` reads its percept: not while a blind behaviour is busy."""
         cur = self._current
-        return not (cur is not None and cur.busy and is_blind(cur))
+        return not (cur is not None and cur.busy and cur.blind)
 
     def act(self, percept: Percept | None) -> Command:
         """Arbitrate, then run one step of the behaviour in control (``percept`` may be None

@@ -4,49 +4,103 @@ A controller maps one robot's percept to a drive command ``(forward, turn)``, bo
 [-1, 1] (full command: about 20 cm/s forward, about 1.46 rad/s turning; positive turn is
 counter-clockwise, to the left). Each robot has its own controller instance and its own
 random generator, derived from the trial seed.
+
+The registry is lazy. A built-in controller is one line of ``BUILTINS``: its name and the
+``"module:attr"`` of what builds it, imported only when the name is looked up. What it
+names is a ``Controller`` subclass (built per robot as ``cls(config, rng)``), a factory
+function of the same signature, or a non-empty sequence of ``Behaviour`` classes, highest
+priority first, which becomes a subsumption controller. Installed packages add controllers
+the same way through entry points in the group ``patchsort.controllers``, found on the
+first lookup: a plugin that takes a built-in's name replaces it with a warning, and a
+plugin that does not load fails only its own lookup, with a ``ConfigError`` naming it.
 """
 
 from __future__ import annotations
 
-from collections.abc import Callable
-from typing import Protocol, runtime_checkable
+import importlib
+import importlib.metadata
+import inspect
+import warnings
+from abc import ABC, abstractmethod
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass
+from functools import partial
 
 import numpy as np
 
-from patchsort.config import Config
+from patchsort.config import Config, ConfigError
 from patchsort.percept import Percept
 
 Command = tuple[float, float]
 
+#: the entry point group installed packages declare their controllers in
+ENTRY_POINT_GROUP = "patchsort.controllers"
 
-@runtime_checkable
-class Controller(Protocol):
-    """What the simulation asks of a robot's controller."""
+#: built-in controllers: name -> "module:attr" of a Controller class or a behaviour list
+BUILTINS: dict[str, str] = {
+    "proximal": "patchsort.control.controllers:PROXIMAL",
+    "seeker": "patchsort.control.controllers:SEEKER",
+    "wander": "patchsort.control.wander:Wander",
+}
 
-    #: whether ``act`` reads the percept (if no controller does, no camera is rendered).
-    #: A controller may also define ``wants_percept() -> bool``: False when its next ``act``
-    #: ignores the percept (it is then given None and its frame is not rendered).
-    needs_percept: bool
+
+class Controller(ABC):
+    """What the simulation asks of a robot's controller (subclass it)."""
+
+    #: whether ``act`` ever reads the percept (if no controller does, no camera is rendered)
+    needs_percept: bool = True
 
     @property
+    @abstractmethod
     def behaviour(self) -> str:
         """Name of the behaviour in control after the last ``act`` (for outputs and views)."""
-        ...
 
+    @abstractmethod
     def act(self, percept: Percept | None) -> Command:
-        """The drive command for this control step."""
-        ...
+        """The drive command for this control step (``percept`` is None when
+        ``wants_percept()`` was False)."""
 
-
-def wants_percept(controller: Controller) -> bool:
-    """Whether ``controller``'s next ``act`` reads a percept (its optional
-    ``wants_percept()``, else ``needs_percept``)."""
-    ask = getattr(controller, "wants_percept", None)
-    return bool(controller.needs_percept and (ask is None or ask()))
+    def wants_percept(self) -> bool:
+        """Whether the next ``act`` reads its percept; False lets the simulation skip this
+        robot's frame. The default: whenever the controller reads percepts at all."""
+        return self.needs_percept
 
 
 ControllerFactory = Callable[[Config, np.random.Generator], Controller]
-_REGISTRY: dict[str, ControllerFactory] = {}
+
+
+@dataclass
+class _Pending:
+    """A registered name whose target is not imported yet: a built-in or a plugin."""
+
+    source: str  # "module:attr", as BUILTINS or the entry point gives it
+    plugin: bool
+    load: Callable[[], object]
+
+
+def _import(source: str) -> object:
+    """The object ``"module:attr"`` names."""
+    module, _, attr = source.partition(":")
+    return getattr(importlib.import_module(module), attr)
+
+
+_REGISTRY: dict[str, ControllerFactory | _Pending] | None = None
+
+
+def _registry() -> dict[str, ControllerFactory | _Pending]:
+    """The registry, filled with the built-ins and the plugins' names on first use."""
+    global _REGISTRY
+    if _REGISTRY is None:
+        reg: dict[str, ControllerFactory | _Pending] = {
+            name: _Pending(source, False, partial(_import, source))
+            for name, source in BUILTINS.items()}
+        for ep in importlib.metadata.entry_points(group=ENTRY_POINT_GROUP):
+            if ep.name in BUILTINS:
+                warnings.warn(f"controller plugin {ep.name!r} ({ep.value}) replaces the "
+                              f"built-in controller of that name", stacklevel=3)
+            reg[ep.name] = _Pending(ep.value, True, ep.load)
+        _REGISTRY = reg
+    return _REGISTRY
 
 
 def register_controller(name: str, factory: ControllerFactory, *, replace: bool = False) -> None:
@@ -57,34 +111,66 @@ def register_controller(name: str, factory: ControllerFactory, *, replace: bool 
         factory: called once per robot as ``factory(config, rng)``.
         replace: allow replacing an existing registration.
     """
-    if name in _REGISTRY and not replace:
+    reg = _registry()
+    if name in reg and not replace:
         raise ValueError(f"a controller named {name!r} is already registered")
-    _REGISTRY[name] = factory
+    reg[name] = factory
 
 
 def controller_names() -> list[str]:
-    _load_builtins()
-    return sorted(_REGISTRY)
+    """Every registered name, built-ins and plugins (loaded or not, broken or not)."""
+    return sorted(_registry())
+
+
+def controller_factory(name: str) -> ControllerFactory:
+    """What builds the controller ``name`` (importing it on its first lookup).
+
+    Raises:
+        ConfigError: no controller has that name, or its module does not load or does not
+            hold a controller (the message names the plugin or module).
+    """
+    reg = _registry()
+    if name not in reg:
+        raise ConfigError(f"controller.name: {name!r} is not a registered controller "
+                          f"(choose from {', '.join(sorted(reg))})")
+    entry = reg[name]
+    if isinstance(entry, _Pending):
+        entry = reg[name] = _factory_of(name, entry)
+    return entry
 
 
 def make_controller(config: Config, rng: np.random.Generator) -> Controller:
-    """A new controller of the configured kind for one robot."""
-    _load_builtins()
+    """A new controller of the configured kind for one robot.
+
+    ``config`` must hold the thresholds the camera derives (``tau_match``): the simulation
+    passes ``patchsort.simulation.controller_config(config)``.
+    """
     name = config.controller.name
-    if name not in _REGISTRY:
-        from patchsort.config import ConfigError
+    ctl = controller_factory(name)(config, rng)
+    if not isinstance(ctl, Controller):
+        raise ConfigError(f"controller.name: {name!r} built a {type(ctl).__name__}, not a "
+                          "patchsort.control.base.Controller")
+    return ctl
 
-        raise ConfigError(f"controller.name: {name!r} is not a registered controller "
-                          f"(choose from {', '.join(sorted(_REGISTRY))})")
-    return _REGISTRY[name](config, rng)
 
-
-def _load_builtins() -> None:
-    """Import the modules that register the built-in controllers (once)."""
-    import patchsort.control.wander  # noqa: F401
-
+def _factory_of(name: str, entry: _Pending) -> ControllerFactory:
+    """Import a pending registration and turn what it names into a factory."""
+    what = f"plugin {entry.source!r} (entry point {name!r} in {ENTRY_POINT_GROUP})" \
+        if entry.plugin else f"built-in {entry.source!r}"
     try:
-        import patchsort.control.controllers  # noqa: F401
-    except ModuleNotFoundError as err:  # the paper's controllers are optional until built
-        if err.name != "patchsort.control.controllers":
-            raise
+        target = entry.load()
+    except Exception as err:  # any import-time failure of that module is its own fault
+        raise ConfigError(f"controller.name: {name!r}: {what} failed to load: "
+                          f"{type(err).__name__}: {err}") from err
+    if isinstance(target, type) and issubclass(target, Controller) or inspect.isfunction(target):
+        return target  # type: ignore[return-value]  # a function's result is checked when built
+    from patchsort.control.arbiter import Behaviour
+
+    if (isinstance(target, Sequence) and not isinstance(target, str) and target
+            and all(isinstance(c, type) and issubclass(c, Behaviour) for c in target)):
+        from patchsort.control.controllers import behaviour_factory
+
+        return behaviour_factory(target)
+    raise ConfigError(f"controller.name: {name!r}: {what} is a {type(target).__name__}; "
+                      "expected a Controller subclass, a factory function or a list of "
+                      "Behaviour classes")

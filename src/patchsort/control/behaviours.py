@@ -1,7 +1,9 @@
 """The paper's behaviours (section II, table I; SPEC 3), one class each.
 
-Every behaviour is built per robot as ``cls(config, rng)``: it takes its constants from
-``config.controller`` and draws only from ``rng``, the robot's own generator. It reads
+Every behaviour subclasses ``arbiter.Behaviour`` and is built per robot as
+``cls(config, rng)``: it takes its constants from ``config.controller`` (the camera-derived
+thresholds included, filled in by the simulation before it builds the controllers) and
+draws only from ``rng``, the robot's own generator. It reads
 nothing but the percepts the arbiter hands it, so the same classes could drive a robot whose
 camera pipeline produced the same ``Percept``.
 
@@ -15,7 +17,8 @@ from collections import deque
 
 import numpy as np
 
-from patchsort.config import Config
+from patchsort.config import Config, ConfigError
+from patchsort.control.arbiter import Behaviour
 from patchsort.control.base import Command
 from patchsort.percept import Blob, Percept
 
@@ -39,7 +42,7 @@ def away_from_wall(percept: Percept, rng: np.random.Generator) -> float:
     return 1.0 if rng.random() < 0.5 else -1.0
 
 
-class _Timed:
+class _Timed(Behaviour):
     """Shared plumbing: a queue of planned commands; busy while commands remain."""
 
     name = "timed"
@@ -106,7 +109,9 @@ class ColourBackUp(_Timed):
     turns somewhat less; it is a pure spin (``turn_forward`` 0, as in the code): the pocket
     keeps a carried puck.
     tau_match (one puck wholly in BZ exceeds it) and tau_no_match = 2 * tau_match (two pucks
-    exceed it, one does not) are derived from the camera unless the config sets them.
+    exceed it, one does not) are derived from the camera unless the config sets them; the
+    simulation derives them before it builds the controllers (``controller_config``), so the
+    behaviour reads them from its config like every other constant.
     """
 
     name = "colour_back_up"
@@ -115,7 +120,7 @@ class ColourBackUp(_Timed):
         super().__init__()
         self.params = config.controller.colour_back_up
         self.rng = rng
-        self.tau_match, self.tau_no_match = resolve_thresholds(config)
+        self.tau_match, self.tau_no_match = match_thresholds(config)
         self._turn_rate = turn_per_step(config, self.params.turn)
         self._turn_pending = False
         #: "deposit" or "turning" while a cycle runs, else None
@@ -227,7 +232,7 @@ class SteerAway(_Timed):
         return (self.params.forward, self._side * self.params.turn)
 
 
-class ColourSeek:
+class ColourSeek(Behaviour):
     """*colour-seek*: the distal response of SEEKER (paper II-C-1).
 
     Targets, among the blobs not within ``robot_filter_px`` of another robot, the smallest
@@ -241,7 +246,6 @@ class ColourSeek:
     """
 
     name = "colour_seek"
-    busy = False
 
     def __init__(self, config: Config, rng: np.random.Generator) -> None:
         self.params = config.controller.colour_seek
@@ -285,11 +289,10 @@ class ColourSeek:
         return (self.params.forward, turn)
 
 
-class Straight:
+class Straight(Behaviour):
     """*straight*: drive ahead; the default when no other behaviour is ready."""
 
     name = "straight"
-    busy = False
 
     def __init__(self, config: Config, rng: np.random.Generator) -> None:
         self.forward = config.controller.straight_forward
@@ -301,21 +304,22 @@ class Straight:
         return (self.forward, 0.0)
 
 
-def resolve_thresholds(config: Config) -> tuple[float, float]:
-    """(tau_match, tau_no_match): the config's values, derived from the camera where None.
+def match_thresholds(config: Config) -> tuple[float, float]:
+    """(tau_match, tau_no_match) of ``config``: tau_no_match = 2 * tau_match when only
+    tau_match is set (the paper's rule).
 
-    An explicit tau_match with tau_no_match None gives tau_no_match = 2 * tau_match (the
-    paper's rule). The camera module is imported only when tau_match must be derived, so the
-    behaviours work with explicit thresholds on a build without the camera.
+    Raises:
+        ConfigError: tau_match is not set. The camera derives it, and behaviours do not
+            import the camera: build controllers from
+            ``patchsort.simulation.controller_config(config)`` (``Simulation`` does).
     """
     p = config.controller.colour_back_up
-    if p.tau_match is not None:
-        no_match = 2.0 * p.tau_match if p.tau_no_match is None else p.tau_no_match
-        return p.tau_match, no_match
-    from patchsort.camera.calibration import thresholds
-
-    tau_match, tau_no_match = thresholds(config)
-    return float(tau_match), float(tau_no_match)
+    if p.tau_match is None:
+        raise ConfigError("controller.colour_back_up.tau_match: not resolved; build the "
+                          "controllers from patchsort.simulation.controller_config(config), "
+                          "which derives it from the camera")
+    no_match = 2.0 * p.tau_match if p.tau_no_match is None else p.tau_no_match
+    return p.tau_match, no_match
 
 
 def _fewer_side(left: int, right: int) -> float:

@@ -7,19 +7,21 @@ Both are ordered lists of behaviours in the simplified subsumption architecture 
 - ``seeker``: the same plus colour_seek below steer_away (adds the distal response).
 
 A new controller is an ordered list of behaviour classes registered by name. A behaviour
-class is built per robot as ``cls(config, rng)`` and has a ``name``, a ``busy`` property
-(mid-cycle: keeps control), ``ready(percept)`` and ``act(percept) -> (forward, turn)``::
+subclasses ``Behaviour`` (``arbiter.py``), is built per robot as ``cls(config, rng)`` and
+has a ``name``, ``ready(percept)`` and ``act(percept) -> (forward, turn)``; the base's
+defaults say it is never ``busy`` (mid-cycle: keeps control) nor ``blind`` (ignores the
+percept while busy) and has no ``target``::
 
     from patchsort import Config, Simulation
+    from patchsort.control.arbiter import Behaviour
     from patchsort.control.behaviours import ColourBackUp, Escape, SteerAway
     from patchsort.control.controllers import register_behaviours
 
 
-    class Spin:
+    class Spin(Behaviour):
         \"\"\"Turn on the spot while another robot fills a third of the image.\"\"\"
 
         name = "spin"
-        busy = False
 
         def __init__(self, config, rng):
             self.rng = rng
@@ -39,23 +41,25 @@ class is built per robot as ``cls(config, rng)`` and has a ``name``, a ``busy`` 
 
 For ``patchsort run --controller timid`` the registration must happen when patchsort starts:
 a package of your own declares an entry point in the group ``patchsort.controllers`` whose
-name is the controller's and whose value is the list of behaviour classes, e.g. in its
-``pyproject.toml``::
+name is the controller's and whose value is the list of behaviour classes (or a
+``Controller`` subclass), e.g. in its ``pyproject.toml``::
 
     [project.entry-points."patchsort.controllers"]
     timid = "my_robots:TIMID"      # TIMID = [Escape, Spin, ColourBackUp, SteerAway]
+
+It is imported the first time its name is looked up; a plugin that fails to import, or
+names something else, fails only that lookup (a ``ConfigError`` naming it).
 """
 
 from __future__ import annotations
 
 from collections.abc import Callable, Sequence
-from importlib.metadata import entry_points
 
 import numpy as np
 
 from patchsort.config import Config
 from patchsort.control.arbiter import Behaviour, Subsumption
-from patchsort.control.base import register_controller
+from patchsort.control.base import ControllerFactory, register_controller
 from patchsort.control.behaviours import ColourBackUp, ColourSeek, Escape, SteerAway, Straight
 
 BehaviourClass = Callable[[Config, np.random.Generator], Behaviour]
@@ -73,6 +77,27 @@ def build_subsumption(layers: Sequence[BehaviourClass], config: Config,
     return Subsumption([cls(config, rng) for cls in layers], default(config, rng))
 
 
+def behaviour_factory(layers: Sequence[BehaviourClass],
+                      default: BehaviourClass = Straight) -> ControllerFactory:
+    """A controller factory that builds a subsumption of ``layers`` per robot.
+
+    Raises:
+        TypeError: ``layers`` is empty or holds something that is not a ``Behaviour``
+            subclass.
+    """
+    layers = tuple(layers)
+    bad = [c for c in (*layers, default) if not (isinstance(c, type)
+                                                 and issubclass(c, Behaviour))]
+    if not layers or bad:
+        raise TypeError("a controller needs a non-empty list of Behaviour subclasses "
+                        f"(patchsort.control.arbiter.Behaviour), got {bad or 'none'}")
+
+    def factory(config: Config, rng: np.random.Generator) -> Subsumption:
+        return build_subsumption(layers, config, rng, default)
+
+    return factory
+
+
 def register_behaviours(name: str, layers: Sequence[BehaviourClass], *,
                         default: BehaviourClass = Straight, replace: bool = False) -> None:
     """Register a controller made of ``layers`` (highest priority first) as ``name``.
@@ -80,31 +105,4 @@ def register_behaviours(name: str, layers: Sequence[BehaviourClass], *,
     It is then selectable as ``controller.name = name`` in a config, or ``--controller
     name`` on the command line once the module that registers it is imported.
     """
-    layers = tuple(layers)
-
-    def factory(config: Config, rng: np.random.Generator) -> Subsumption:
-        return build_subsumption(layers, config, rng, default)
-
-    register_controller(name, factory, replace=replace)
-
-
-def load_entry_points(group: str = "patchsort.controllers") -> list[str]:
-    """Register every controller that installed packages declare in ``group``.
-
-    Each entry point's name is the controller's name and its value a sequence of behaviour
-    classes (highest priority first). Returns the names registered.
-    """
-    names = []
-    for ep in entry_points(group=group):
-        layers = ep.load()
-        if not isinstance(layers, Sequence) or not layers:
-            raise TypeError(f"entry point {ep.name!r} in {group}: expected a list of "
-                            f"behaviour classes, got {type(layers).__name__}")
-        register_behaviours(ep.name, layers, replace=True)
-        names.append(ep.name)
-    return names
-
-
-register_behaviours("proximal", PROXIMAL)
-register_behaviours("seeker", SEEKER)
-load_entry_points()
+    register_controller(name, behaviour_factory(layers, default), replace=replace)

@@ -5,11 +5,11 @@ from __future__ import annotations
 import numpy as np
 
 from patchsort.config import Config
-from patchsort.control.base import Command, register_controller
+from patchsort.control.base import Command, Controller
 from patchsort.percept import Percept
 
 
-class Wander:
+class Wander(Controller):
     """Drive straight; with probability ``turn_probability`` per step start a turn of a random
     direction lasting 1..``turn_max_steps`` steps. All draws come from the robot's generator."""
 
@@ -37,5 +37,3 @@ class Wander:
         self._behaviour = "straight"
         return (1.0, 0.0)
 
-
-register_controller("wander", Wander)

@@ -1,0 +1,203 @@
+"""The tick as three public phases: sense -> decide -> advance, and the trials they give.
+
+The golden checksums pin today's trials bit for bit across the split of the tick.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+
+import numpy as np
+import pytest
+
+from patchsort.config import Config
+from patchsort.experiments.store import checksum
+from patchsort.experiments.trial import run_trial
+from patchsort.simulation import SectionClock, Sensed, Simulation
+from patchsort.world.bodies import RobotGeometry
+from patchsort.world.protocol import World
+from patchsort.world.state import WorldState
+
+#: SHA-256 of ``{"rows", "layouts"}`` of ``run_trial`` (300 steps, 3 robots, seed 11, the
+#: paper config), recorded with the code at commit 10b049e, before the tick was split into
+#: phases. The config's TOML is left out of the pin so that new config fields do not move it;
+#: the metrics series and the puck layouts are the trial's whole outcome.
+GOLDEN = {
+    "seeker": "3f631351ae60e3818464448870651f6ab09856a11f0a4fcf7d4ac03b3d0279f5",
+    "proximal": "bd38b1251910cd0dcdd9dfed8c55d45093a7c47a0572af6f55aa02707a98c6fb",
+    "wander": "12e8350bd125d9df4394e5acac3f0dbd646aacf3bb6618806406a1d6878d99b4",
+}
+
+
+def _config(controller: str, robots: int = 3, **overrides: object) -> Config:
+    return Config.paper().with_overrides({"controller.name": controller,
+                                          "robots.count": robots, **overrides})
+
+
+def _same_trial(a: Simulation, b: Simulation) -> None:
+    sa, sb = a.state(), b.state()
+    assert sa.step == sb.step
+    for name in ("puck_xy", "robot_xy", "robot_heading"):
+        assert np.array_equal(getattr(sa, name), getattr(sb, name)), name
+    assert a.log == b.log
+    assert a.behaviours() == b.behaviours()
+
+
+@pytest.mark.parametrize("controller", sorted(GOLDEN))
+def test_trials_are_bit_identical_to_the_code_before_the_phases(controller: str) -> None:
+    r = run_trial(_config(controller, **{"experiment.steps": 300}), 11).to_dict()
+    assert checksum({"rows": r["rows"], "layouts": r["layouts"]}) == GOLDEN[controller]
+
+
+@pytest.mark.parametrize("controller", ["seeker", "wander"])
+def test_step_is_the_loop_of_its_three_phases(controller: str) -> None:
+    stepped, looped = Simulation(_config(controller), 5), Simulation(_config(controller), 5)
+    stepped.step(120)
+    for _ in range(120):
+        looped.advance(looped.decide(looped.sense(looped.wanted())))
+    _same_trial(stepped, looped)
+    assert stepped.frames_skipped == looped.frames_skipped
+
+
+def test_sensing_every_robot_every_step_changes_nothing() -> None:
+    """Rendering is pure: percepts (and label images) of robots whose controllers do not
+    read them, asked every step, leave the trial as the skip-blind default runs it."""
+    default, full = Simulation(_config("seeker", 3), 8), Simulation(_config("seeker", 3), 8)
+    default.step(200)
+    assert default.frames_skipped > 0, "the run should hold blind cycles"
+    blind_given = 0
+    for _ in range(200):
+        wanted = set(full.wanted())
+        sensed = full.sense(labels=True)
+        assert all(p is not None for p in sensed.percepts)
+        blind = [i for i in range(3) if i not in wanted]
+        blind_given += len(blind)
+        # a blind controller ignores the percept it is handed
+        full.advance(full.decide(sensed))
+    assert blind_given == default.frames_skipped
+    assert full.frames_skipped == 0
+    _same_trial(default, full)
+
+
+def test_sense_renders_each_frame_once_per_state() -> None:
+    sim = Simulation(_config("seeker", 3), 2)
+    sim.step(3)
+    calls: list[list[int] | None] = []
+    render = sim.sensor.render
+
+    def counting(state: WorldState, which: list[int] | None = None) -> np.ndarray:
+        calls.append(which)
+        return render(state, which)
+
+    sim.sensor.render = counting
+    first = sim.sense([2, 0])
+    assert calls == [[0, 2]] and first.step == 3
+    assert first.percepts[1] is None and first.percepts[0] is not None
+    again = sim.sense([0])
+    assert calls == [[0, 2]] and again.percepts[0] is first.percepts[0]
+    every = sim.sense()
+    assert calls == [[0, 2], [1]], "only the robot not seen yet is rendered"
+    assert sim.last_frames == (3, (0, 1, 2))
+    assert every.percepts[2] is first.percepts[2]
+    sim.advance([(0.0, 0.0)] * 3)
+    sim.sense([1])
+    assert calls[-1] == [1] and sim.last_frames == (4, (1,))
+
+
+def test_sensed_labels_are_the_rendered_frames_and_zero_for_the_others() -> None:
+    sim = Simulation(_config("seeker", 3), 2)
+    sim.step(2)
+    sensed = sim.sense([1], labels=True)
+    assert isinstance(sensed, Sensed) and sensed.labels is not None
+    assert sensed.labels.shape == (3, *sim.sensor.calibration.shape)
+    assert sensed.labels.dtype == np.uint8
+    expected = sim.sensor.render(sim.state())  # every robot, rendered afresh
+    assert np.array_equal(sensed.labels[1], expected[1])
+    assert not sensed.labels[0].any() and not sensed.labels[2].any()
+    assert sim.sense([0]).labels is None
+
+
+def test_an_outside_policy_drives_without_the_controllers() -> None:
+    """sense, own commands, advance: the world moves as commanded and the controllers'
+    state and random streams stay untouched (``decide`` is never called)."""
+    cfg = _config("seeker", 2, **{"layout.robots": [[-30.0, 0.0, 0.0], [30.0, 0.0, 180.0]],
+                                   "layout.pucks": []})
+    sim, twin = Simulation(cfg, 1), Simulation(cfg, 1)
+    draws = [c.layer("escape").rng.bit_generator.state for c in sim.controllers]  # type: ignore[attr-defined]
+    for _ in range(10):
+        sensed = sim.sense()
+        assert all(p is not None for p in sensed.percepts)
+        sim.advance(np.array([[1.0, 0.0], [0.5, 0.0]]))
+    twin.world.set_drive([(1.0, 0.0), (0.5, 0.0)])
+    for _ in range(10 * cfg.physics.substeps):
+        twin.world.step()
+    assert np.array_equal(sim.state().robot_xy, twin.world.snapshot(10).robot_xy)
+    assert sim.steps_done == 10 and sim.behaviours() == ["none", "none"]
+    assert [c.layer("escape").rng.bit_generator.state  # type: ignore[attr-defined]
+            for c in sim.controllers] == draws
+
+
+def test_decide_refuses_percepts_of_another_step() -> None:
+    sim = Simulation(_config("wander"), 1)
+    old = sim.sense()
+    sim.advance(sim.decide(old))
+    with pytest.raises(ValueError, match="step 0"):
+        sim.decide(old)
+    with pytest.raises(IndexError, match="0..2"):
+        sim.sense([3])
+
+
+class RecordingWorld:
+    """A stand-in engine with the ``World`` protocol's members only (delegating to the real
+    one), so a trial through it shows the simulation needs nothing else of its physics."""
+
+    def __init__(self, inner: World) -> None:
+        self._inner = inner
+        self.calls: dict[str, int] = {}
+
+    def _count(self, name: str) -> None:
+        self.calls[name] = self.calls.get(name, 0) + 1
+
+    @property
+    def geometry(self) -> RobotGeometry:
+        self._count("geometry")
+        return self._inner.geometry
+
+    def set_drive(self, commands: np.ndarray | Sequence[tuple[float, float]]) -> None:
+        self._count("set_drive")
+        self._inner.set_drive(commands)
+
+    def step(self) -> None:
+        self._count("step")
+        self._inner.step()
+
+    def snapshot(self, step: int) -> WorldState:
+        self._count("snapshot")
+        return self._inner.snapshot(step)
+
+
+def test_the_simulation_needs_only_the_world_protocol() -> None:
+    plain, wrapped = Simulation(_config("seeker"), 3), Simulation(_config("seeker"), 3)
+    assert isinstance(plain.world, World)
+    recorder = RecordingWorld(wrapped.world)
+    assert isinstance(recorder, World)
+    wrapped.world = recorder
+    plain.step(100)
+    wrapped.step(100)
+    _same_trial(plain, wrapped)
+    assert plain.carrying_truth() == wrapped.carrying_truth()
+    assert recorder.calls["step"] == 100 * wrapped.config.physics.substeps
+    assert recorder.calls["set_drive"] == 100
+
+
+def test_the_section_clock_times_the_phases() -> None:
+    sim = Simulation(_config("seeker", **{"metrics.log_every": 10}), 1)
+    sim.step(2)
+    sim.clock = clock = SectionClock()
+    sim.step(20)
+    totals = clock.totals
+    assert {"snapshot", "render", "vision", "behaviours", "physics", "metrics",
+            "rest"} <= set(totals)
+    assert all(v >= 0.0 for v in totals.values())
+    clock.restart()
+    assert clock.totals == {"rest": 0.0}
