@@ -201,3 +201,20 @@ def test_the_section_clock_times_the_phases() -> None:
     assert all(v >= 0.0 for v in totals.values())
     clock.restart()
     assert clock.totals == {"rest": 0.0}
+
+
+def test_thresholds_are_resolved_once_before_the_controllers_are_built() -> None:
+    from patchsort.camera.calibration import thresholds
+    from patchsort.simulation import controller_config
+
+    seeker = _config("seeker")
+    resolved = controller_config(seeker)
+    cb = resolved.controller.colour_back_up
+    assert (cb.tau_match, cb.tau_no_match) == thresholds(seeker)
+    assert resolved.with_overrides({}).controller.colour_back_up == cb  # still a valid config
+    sim = Simulation(seeker, 1)
+    assert sim.config is seeker and sim.controller_config == resolved
+    cbu = sim.controllers[0].layer("colour_back_up")  # type: ignore[attr-defined]
+    assert (cbu.tau_match, cbu.tau_no_match) == thresholds(seeker)
+    wander = _config("wander")
+    assert controller_config(wander) is wander, "a camera-free controller needs no camera"

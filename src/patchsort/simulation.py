@@ -30,7 +30,7 @@ from typing import Any, cast
 import numpy as np
 
 from patchsort.config import Config
-from patchsort.control.base import Command, Controller, make_controller
+from patchsort.control.base import Command, Controller, controller_factory, make_controller
 from patchsort.metrics import metric_columns, metric_row, sorting_metrics
 from patchsort.percept import Percept
 from patchsort.world.arena import initial_layout
@@ -109,10 +109,15 @@ def controller_config(config: Config) -> Config:
 
     Resolved here, once per trial and outside control/, so the behaviours read every
     constant from their config and never import the camera. A config that sets tau_match
-    is returned as it is (the behaviours apply tau_no_match = 2 * tau_match themselves).
+    is returned as it is (the behaviours apply tau_no_match = 2 * tau_match themselves), and
+    so is one whose controller class never reads percepts (``wander``): deriving the
+    thresholds builds the camera's calibration, seconds that such a trial would not spend.
     """
     cb = config.controller.colour_back_up
     if cb.tau_match is not None:
+        return config
+    factory = controller_factory(config.controller.name)
+    if isinstance(factory, type) and issubclass(factory, Controller) and not factory.needs_percept:
         return config
     from patchsort.camera.calibration import thresholds
 
