@@ -28,6 +28,7 @@ import numpy as np
 from patchsort.camera import measure as ms
 from patchsort.camera.calibration import Calibration, calibration_for
 from patchsort.camera.render import render_labels
+from patchsort.camera.render_tables import RenderTables, render_tables_for
 from patchsort.config import Config
 from patchsort.percept import Blob, Percept
 from patchsort.world.state import WorldState
@@ -39,13 +40,15 @@ class Sensor:
     """All robots' cameras and vision for one config (the calibration is shared and cached).
 
     Attributes:
-        calibration: the per-pixel tables of the camera.
+        calibration: the camera's per-pixel geometry.
+        tables: the renderer's static tables of that camera.
         labels: the last rendered label images, (N, H, W) uint8.
     """
 
     def __init__(self, config: Config) -> None:
         self.config = config
         self.calibration: Calibration = calibration_for(config)
+        self.tables: RenderTables = render_tables_for(config)
         self.n_colours = len(config.pucks.colours)
         self.labels = np.zeros((0, *self.calibration.shape), dtype=np.uint8)
         self._blobs = np.zeros((0, ms.N_BLOB))
@@ -83,7 +86,7 @@ class Sensor:
             obs_self = np.asarray(which, dtype=np.int64)
             obs = pose[obs_self]
         m = len(obs)
-        render_labels(cal, obs, obs_self, state.puck_xy, state.puck_colour, pose,
+        render_labels(self.tables, obs, obs_self, state.puck_xy, state.puck_colour, pose,
                       out=self._last, counts=self._counts[:m], spans=self._spans[:m],
                       depth=self._depth[:m])
         if self._last is not self.labels:

@@ -12,6 +12,7 @@ import pytest
 from patchsort.camera.calibration import calibration_for, thresholds
 from patchsort.camera.labels import MASKED, PUCK0, ROBOT, WALL
 from patchsort.camera.render import render_labels
+from patchsort.camera.render_tables import render_tables_for
 from patchsort.camera.thresholds import derive_thresholds
 from patchsort.config import Config
 from patchsort.vision import Sensor
@@ -110,13 +111,13 @@ def random_scene(rng: np.random.Generator, near: bool) -> tuple[np.ndarray, np.n
 
 @pytest.mark.parametrize("width", [80, 160, 320])
 def test_culling_agrees_with_brute_force(width: int) -> None:
-    cal = calibration_for(config(width=width, height=width * 3 // 4))
+    tables = render_tables_for(config(width=width, height=width * 3 // 4))
     rng = np.random.default_rng(width)
     for trial in range(40):
         rob, pucks, colour = random_scene(rng, near=trial % 2 == 0)
         own = np.arange(len(rob))
-        fast = render_labels(cal, rob, own, pucks, colour, rob)
-        slow = render_labels(cal, rob, own, pucks, colour, rob, brute=True)
+        fast = render_labels(tables, rob, own, pucks, colour, rob)
+        slow = render_labels(tables, rob, own, pucks, colour, rob, brute=True)
         assert np.array_equal(fast, slow), trial
 
 
@@ -125,9 +126,8 @@ def test_same_state_renders_the_same_bytes() -> None:
     rob, pucks, colour = random_scene(rng, near=True)
     a = Sensor(Config.paper())
     b = Sensor(Config.paper())
-    cal = a.calibration
-    first = render_labels(cal, rob, np.arange(len(rob)), pucks, colour, rob)
-    again = render_labels(b.calibration, rob, np.arange(len(rob)), pucks, colour, rob)
+    first = render_labels(a.tables, rob, np.arange(len(rob)), pucks, colour, rob)
+    again = render_labels(b.tables, rob, np.arange(len(rob)), pucks, colour, rob)
     assert first.tobytes() == again.tobytes()
 
 
@@ -222,13 +222,13 @@ def test_camera_below_the_rim_top_sees_the_rim_above_its_horizon() -> None:
 
 
 def test_culling_agrees_with_brute_force_for_a_low_tilted_camera() -> None:
-    cal = calibration_for(config(mount_height=3.0, pitch_deg=-10.0))
+    tables = render_tables_for(config(mount_height=3.0, pitch_deg=-10.0))
     rng = np.random.default_rng(9)
     for trial in range(20):
         rob, pucks, colour = random_scene(rng, near=trial % 2 == 0)
         own = np.arange(len(rob))
-        assert np.array_equal(render_labels(cal, rob, own, pucks, colour, rob),
-                              render_labels(cal, rob, own, pucks, colour, rob, brute=True))
+        assert np.array_equal(render_labels(tables, rob, own, pucks, colour, rob),
+                              render_labels(tables, rob, own, pucks, colour, rob, brute=True))
 
 
 def rim_poses(rng: np.random.Generator, n: int) -> np.ndarray:
@@ -253,13 +253,13 @@ def rim_poses(rng: np.random.Generator, n: int) -> np.ndarray:
 def test_rim_tiles_agree_with_the_pixel_test(overrides: dict[str, object]) -> None:
     """The tiled rim test labels the floor exactly as testing every floor pixel does, on
     many poses, near the rim and off the table too (no objects: background only)."""
-    cal = calibration_for(config(**overrides))
+    tables = render_tables_for(config(**overrides))
     rng = np.random.default_rng(17)
     poses = rim_poses(rng, 600)
     none = np.zeros((0, 2))
-    tiled = render_labels(cal, poses, np.full(len(poses), -1), none, np.zeros(0, int),
+    tiled = render_labels(tables, poses, np.full(len(poses), -1), none, np.zeros(0, int),
                           poses[:0])
-    pixels = render_labels(cal, poses, np.full(len(poses), -1), none, np.zeros(0, int),
+    pixels = render_labels(tables, poses, np.full(len(poses), -1), none, np.zeros(0, int),
                            poses[:0], brute=True)
     assert (tiled == WALL).any() and tiled.tobytes() == pixels.tobytes()
 
@@ -270,13 +270,14 @@ def test_renderer_counts_agree_with_a_full_scan() -> None:
     from patchsort.camera import measure as ms
 
     cal = calibration_for(Config.paper())
+    tables = render_tables_for(Config.paper())
     rng = np.random.default_rng(23)
     for trial in range(30):
         rob, pucks, colour = random_scene(rng, near=trial % 2 == 0)
         rob[1:] = rim_poses(rng, len(rob) - 1) if trial % 3 == 0 else rob[1:]
         n = len(rob)
         counts = np.empty((n, ms.N_FIXED + 2 * len(cal.colours)), dtype=np.int64)
-        labels = render_labels(cal, rob, np.arange(n), pucks, colour, rob, counts=counts)
+        labels = render_labels(tables, rob, np.arange(n), pucks, colour, rob, counts=counts)
         scanned = np.empty_like(counts)
         ms.scan_frames(labels.reshape(n, -1), cal.height, cal.width, cal.zones, scanned,
                        np.empty((n, cal.height, 4), dtype=np.int32))
@@ -290,6 +291,7 @@ def test_puck_boxes_hold_every_hit_all_round_the_camera(overrides: dict[str, obj
     """Pucks at every bearing (behind and beside the camera, at the rim of the field of
     view) and distance, one robot to each side: culled frames equal brute-force ones."""
     cal = calibration_for(config(**overrides))
+    tables = render_tables_for(config(**overrides))
     rng = np.random.default_rng(31)
     for trial in range(12):
         n = 60
@@ -299,6 +301,7 @@ def test_puck_boxes_hold_every_hit_all_round_the_camera(overrides: dict[str, obj
         rob = np.array([[0.0, 0.0, 0.0], [rng.uniform(-5, 30), rng.uniform(12, 30), 1.0],
                         [rng.uniform(-5, 30), -rng.uniform(12, 30), -2.0]])
         colour = rng.integers(0, 3, n)
-        fast = render_labels(cal, rob[:1], np.zeros(1, int), pucks, colour, rob)
-        slow = render_labels(cal, rob[:1], np.zeros(1, int), pucks, colour, rob, brute=True)
+        fast = render_labels(tables, rob[:1], np.zeros(1, int), pucks, colour, rob)
+        slow = render_labels(tables, rob[:1], np.zeros(1, int), pucks, colour, rob,
+                             brute=True)
         assert np.array_equal(fast, slow), trial

@@ -29,8 +29,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from patchsort.camera import measure, render
-from patchsort.camera.labels import FLOOR, MASKED
+from patchsort.camera import measure
 from patchsort.camera.lens import Lens, lens_for
 from patchsort.config import Config, ConfigError
 from patchsort.world.bodies import RobotGeometry
@@ -40,15 +39,18 @@ GROUND_RANGE = 1000.0  # cm: corner rays beyond the horizon are cut here for pix
 
 @dataclass(frozen=True, eq=False)
 class Calibration:
-    """Every per-pixel table of one camera config. Arrays are (H, W) unless noted.
+    """The geometry of one camera config, per pixel. Arrays are (H, W) unless noted.
+
+    The renderer's own tables (its parameter vector, pixel classes, rim tiles) are built
+    from this by ``render.render_tables_for``.
 
     Attributes:
         ray: (H, W, 3) unit ray of each pixel centre in the robot frame.
         valid: inside the image circle (theta <= fov/2).
+        visible: valid and not hidden by the own hull or gripper.
         has_ground: the ray hits the floor in front of the camera.
         ground: (H, W, 2) ground point (x, y) in the robot frame, NaN without one.
         ground_area: cm^2 of floor imaged by the pixel, 0 without a ground point.
-        kind: (H*W,) the renderer's static pixel class (``render.KIND_*``).
         bz: the backup zone BZ; ``bz_index`` its flat pixel indices.
         wall_left, wall_right, robot_left, robot_right: flat indices of the avoidance
             zones' pixels, split at the meridian (left = image left = the robot's left).
@@ -58,8 +60,9 @@ class Calibration:
         robot_filter_px: blob-to-ROBOT distance below which blobs are dropped, px.
         hysteresis_px: colour-seek's target shift limit, px (scaled with resolution).
         colours: the puck colour names (label ``PUCK0 + k`` is ``colours[k]``).
-        params, coef, boxes, flat_*: the renderer's flat inputs.
-        tiles: the floor-ray pixels in tiles of nearby ground points (``_floor_tiles``).
+        flat_ground, flat_area, flat_has_ground: ``ground`` (0 without one),
+            ``ground_area`` and ``has_ground`` as contiguous (H*W, ...) arrays, the form
+            the compiled kernels read.
         zones: (H*W,) uint8 bits ``measure.Z_*``: the zones of ``camera.measure`` a pixel
             is in, so the renderer keeps the zone counts as it draws.
     """
@@ -72,10 +75,10 @@ class Calibration:
     pitch: float
     ray: np.ndarray
     valid: np.ndarray
+    visible: np.ndarray
     has_ground: np.ndarray
     ground: np.ndarray
     ground_area: np.ndarray
-    kind: np.ndarray
     bz: np.ndarray
     bz_index: np.ndarray
     wall_zone: np.ndarray
@@ -90,19 +93,9 @@ class Calibration:
     robot_filter_px: float
     hysteresis_px: float
     colours: tuple[str, ...]
-    params: np.ndarray
-    coef: np.ndarray
-    boxes: np.ndarray
-    flat_ray: np.ndarray
     flat_ground: np.ndarray
-    flat_grho: np.ndarray
     flat_area: np.ndarray
     flat_has_ground: np.ndarray
-    spheres: np.ndarray
-    base: np.ndarray
-    far_order: np.ndarray
-    up_index: np.ndarray
-    tiles: render.Tiles
     zones: np.ndarray
 
     @property
@@ -220,11 +213,6 @@ def build_calibration(config: Config) -> Calibration:
     corners, _ = _ground_points(robot_frame_rays(lens, cr, cc, pitch), cam_x, cam_h,
                                 GROUND_RANGE)
     area = np.where(has_ground, _quad_area(corners), 0.0)
-
-    kind = np.full((h, w), render.KIND_MASKED, dtype=np.uint8)
-    kind[has_ground] = render.KIND_FLOOR_RAY
-    up = valid & ~into_hull & ~down
-    kind[up] = render.KIND_UP_RAY if cam_h <= config.table.wall_height else render.KIND_SKY
     meridian = lens.projection.col0
 
     bz = _backup_zone(config, h, w, meridian) & valid
@@ -238,36 +226,25 @@ def build_calibration(config: Config) -> Calibration:
     def flat(mask: np.ndarray) -> np.ndarray:
         return np.flatnonzero(mask).astype(np.int64)
 
-    gripper_centre = _gripper_sample(config, geom, ray, valid & ~into_hull)
+    visible = valid & ~into_hull
+    gripper_centre = _gripper_sample(config, geom, ray, visible)
     gripper_rows = np.zeros(h, dtype=bool)
     if (pocket & valid).any():
         gripper_rows[int(np.flatnonzero((pocket & valid).any(axis=1))[0]):] = True
-    grho = np.where(has_ground, np.hypot(ground[..., 0] - cam_x, ground[..., 1]), np.inf)
-    prm = _render_params(config, geom, lens, pitch)
     return Calibration(
         width=w, height=h, lens=lens, camera_x=cam_x, camera_height=cam_h, pitch=pitch,
-        ray=ray, valid=valid, has_ground=has_ground, ground=ground, ground_area=area,
-        kind=kind.ravel(), bz=bz, bz_index=flat(bz), wall_zone=wall_zone,
+        ray=ray, valid=valid, visible=visible, has_ground=has_ground, ground=ground,
+        ground_area=area, bz=bz, bz_index=flat(bz), wall_zone=wall_zone,
         robot_zone=robot_zone, wall_left=flat(wall_zone & left),
         wall_right=flat(wall_zone & right), robot_left=flat(robot_zone & left),
         robot_right=flat(robot_zone & right), gripper_centre=gripper_centre,
         gripper_rows=gripper_rows, meridian=float(meridian),
         robot_filter_px=config.controller.colour_seek.robot_filter_px * s,
         hysteresis_px=config.controller.colour_seek.hysteresis_px * s,
-        colours=tuple(config.pucks.colours), params=prm,
-        coef=np.ascontiguousarray(lens.projection.coef, dtype=float),
-        boxes=robot_boxes(geom),
-        flat_ray=np.ascontiguousarray(ray.reshape(-1, 3)),
+        colours=tuple(config.pucks.colours),
         flat_ground=np.ascontiguousarray(np.nan_to_num(ground).reshape(-1, 2)),
-        flat_grho=np.ascontiguousarray(grho.ravel()),
         flat_area=np.ascontiguousarray(area.ravel()),
         flat_has_ground=np.ascontiguousarray(has_ground.ravel()),
-        spheres=box_spheres(robot_boxes(geom)),
-        base=np.where(kind.ravel() == render.KIND_FLOOR_RAY, FLOOR, MASKED).astype(np.uint8),
-        far_order=_far_first(grho.ravel()),
-        up_index=np.flatnonzero(kind.ravel() == render.KIND_UP_RAY).astype(np.int64),
-        tiles=_floor_tiles(ground, grho, wall_zone & left, wall_zone & right,
-                           2.0 * (config.table.end_centre + config.table.end_radius)),
         zones=_zone_bits(wall_zone & left, wall_zone & right, robot_zone & left,
                          robot_zone & right, bz, gripper_centre))
 
@@ -282,19 +259,6 @@ def _backup_zone(config: Config, h: int, w: int, meridian: float) -> np.ndarray:
     return in_rows[:, None] & in_cols[None, :]
 
 
-def robot_boxes(geom: RobotGeometry) -> np.ndarray:
-    """Solid parts of a robot as seen by others: hull and the gripper's sides (B, 6)."""
-    hull = (*geom.hull, 0.0, geom.height)
-    sides = [(*side, 0.0, geom.gripper_height) for side in geom.gripper_boxes]
-    return np.array([hull, *sides], dtype=float)
-
-
-def box_spheres(boxes: np.ndarray) -> np.ndarray:
-    """Bounding sphere (centre x, y, z and radius) of each box (B, 6)."""
-    lo, hi = boxes[:, [0, 1, 4]], boxes[:, [2, 3, 5]]
-    return np.column_stack([(lo + hi) / 2, np.linalg.norm(hi - lo, axis=1) / 2])
-
-
 def _zone_bits(wall_l: np.ndarray, wall_r: np.ndarray, robot_l: np.ndarray,
                robot_r: np.ndarray, bz: np.ndarray, gripper: np.ndarray) -> np.ndarray:
     """(H*W,) uint8: each pixel's ``measure.Z_*`` bits (masks (H, W); gripper: indices)."""
@@ -305,89 +269,6 @@ def _zone_bits(wall_l: np.ndarray, wall_r: np.ndarray, robot_l: np.ndarray,
         bits[mask.ravel()] |= bit
     bits[gripper] |= measure.Z_GRIP
     return bits
-
-
-TILE_SIZE = 16  # px: the largest tile; tiles are halved while their ground spread is wide
-TILE_SPREAD = 0.3  # a tile's ground radius may be this fraction of its nearest distance
-
-
-def _floor_tiles(ground: np.ndarray, grho: np.ndarray, wall_l: np.ndarray,
-                 wall_r: np.ndarray, diameter: float) -> render.Tiles:
-    """Floor-ray pixels in tiles for the renderer's rim test (``render._floor_walls``).
-
-    Pixels whose ground point lies farther from the camera than the table's ``diameter``
-    (plus a hair) are left out, as ``beyond``: from inside the table they always show
-    WALL. The others are grouped in square image tiles, halved until their ground points
-    lie within ``TILE_SPREAD`` of their nearest distance from a centre. Tiles are ordered
-    by their farthest ground point, farthest first (ties: in image order).
-    """
-    h, w = grho.shape
-    limit = diameter * (1.0 + 1e-9) + 1e-6
-    flat = grho.ravel()
-    beyond = np.flatnonzero(np.isfinite(flat) & (flat > limit)).astype(np.int64)
-    grho = np.where(grho > limit, np.inf, grho)
-    found: list[tuple[np.ndarray, float, float, float, float, int, int]] = []
-
-    def visit(r0: int, c0: int, size: int) -> None:
-        rr, cc = np.nonzero(np.isfinite(grho[r0:r0 + size, c0:c0 + size]))
-        if rr.size == 0:
-            return
-        rr, cc = rr + r0, cc + c0
-        pts = ground[rr, cc]
-        centre = 0.5 * (pts.min(axis=0) + pts.max(axis=0))
-        radius = float(np.sqrt(((pts - centre) ** 2).sum(axis=1)).max())
-        near = float(grho[rr, cc].min())
-        if size > 1 and radius > TILE_SPREAD * near:
-            half = size // 2
-            for dr in (0, half):
-                for dc in (0, half):
-                    visit(r0 + dr, c0 + dc, half)
-            return
-        pix = (rr * w + cc).astype(np.int64)
-        found.append((pix, float(centre[0]), float(centre[1]), radius,
-                      float(grho[rr, cc].max()), int(wall_l[rr, cc].sum()),
-                      int(wall_r[rr, cc].sum())))
-
-    for r0 in range(0, h, TILE_SIZE):
-        for c0 in range(0, w, TILE_SIZE):
-            visit(r0, c0, TILE_SIZE)
-    order = sorted(range(len(found)), key=lambda k: -found[k][4])
-    tiles = [found[k] for k in order]
-    start = np.zeros(len(tiles) + 1, dtype=np.int64)
-    start[1:] = np.cumsum([len(t[0]) for t in tiles])
-    pix = (np.concatenate([t[0] for t in tiles]) if tiles
-           else np.zeros(0, dtype=np.int64))
-    centre = np.array([(t[1], t[2]) for t in tiles], dtype=float).reshape(-1, 2)
-    radius = np.array([t[3] for t in tiles], dtype=float)
-    # inflate the radius by a relative hair so it bounds the points despite its rounding
-    radius = radius * (1.0 + 1e-12) + 1e-12
-    reach = np.array([t[4] for t in tiles], dtype=float)
-    wall_n = np.array([(t[5], t[6]) for t in tiles], dtype=np.int64).reshape(-1, 2)
-    return start, pix, centre, radius, reach, wall_n, beyond
-
-
-def _far_first(grho: np.ndarray) -> np.ndarray:
-    """Floor-ray pixels ordered from the farthest ground point (stable, so deterministic)."""
-    idx = np.flatnonzero(np.isfinite(grho))
-    return idx[np.argsort(-grho[idx], kind="stable")].astype(np.int64)
-
-
-def _render_params(config: Config, geom: RobotGeometry, lens: Lens, pitch: float) -> np.ndarray:
-    prm = np.zeros(render.N_PARAMS)
-    p = lens.projection
-    values = {
-        render.P_CAM_X: geom.camera_x, render.P_CAM_H: config.camera.mount_height,
-        render.P_SIN: math.sin(pitch), render.P_COS: math.cos(pitch),
-        render.P_THETA0: p.theta0, render.P_ROW0: p.row0, render.P_COL0: p.col0,
-        render.P_C: p.c, render.P_D: p.d, render.P_E: p.e, render.P_THETA_MAX: lens.fov / 2,
-        render.P_H: config.camera.height, render.P_W: config.camera.width,
-        render.P_PUCK_R: config.pucks.radius, render.P_PUCK_H: config.pucks.height,
-        render.P_END_CENTRE: config.table.end_centre,
-        render.P_END_RADIUS: config.table.end_radius, render.P_WALL_H: config.table.wall_height,
-    }
-    for i, v in values.items():
-        prm[i] = v
-    return prm
 
 
 def _plane_points(ray: np.ndarray, cam_x: float, cam_h: float, z: float) -> np.ndarray:

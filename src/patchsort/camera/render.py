@@ -31,35 +31,36 @@ How it is fast (SPEC asks for a frame to cost little more than touching its pixe
 from __future__ import annotations
 
 import math
-from typing import TYPE_CHECKING
 
 import numba as nb
 import numpy as np
 
 from patchsort.camera import measure as ms
 from patchsort.camera.labels import MASKED, PUCK0, ROBOT, WALL
+from patchsort.camera.render_tables import (
+    KIND_MASKED,
+    P_C,
+    P_CAM_H,
+    P_CAM_X,
+    P_COL0,
+    P_COS,
+    P_D,
+    P_E,
+    P_END_CENTRE,
+    P_END_RADIUS,
+    P_H,
+    P_PUCK_H,
+    P_PUCK_R,
+    P_ROW0,
+    P_SIN,
+    P_THETA0,
+    P_THETA_MAX,
+    P_W,
+    P_WALL_H,
+    RenderTables,
+    Tiles,
+)
 
-if TYPE_CHECKING:
-    from patchsort.camera.calibration import Calibration
-
-# pixel kinds of the static table
-KIND_FLOOR_RAY = 0  # ray hits the floor in front of the camera
-KIND_MASKED = 1  # outside the image circle or into the own hull: never drawn on
-KIND_UP_RAY = 2  # at or above the horizon, may still hit the rim (camera below its top)
-KIND_SKY = 3  # at or above the horizon, over the rim: MASKED unless a robot is in the way
-
-# indices into the float parameter vector
-P_CAM_X, P_CAM_H, P_SIN, P_COS, P_THETA0, P_ROW0, P_COL0 = 0, 1, 2, 3, 4, 5, 6
-P_C, P_D, P_E, P_THETA_MAX, P_H, P_W, P_PUCK_R, P_PUCK_H = 7, 8, 9, 10, 11, 12, 13, 14
-P_END_CENTRE, P_END_RADIUS, P_WALL_H = 15, 16, 17
-N_PARAMS = 18
-
-# tiles of floor-ray pixels (see ``_floor_walls``): start offsets (T+1) into the pixel list,
-# pixel list, ground centre (T, 2), radius (T,), farthest ground distance (T,), the number
-# of the tile's pixels in the left and right wall zones (T, 2), and the floor-ray pixels
-# not in a tile: those farther from the camera than the table's diameter
-Tiles = tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray,
-              np.ndarray]
 TILE_EPS = 1e-9  # relative slack of the tile tests, far above the rounding of the test
 
 
@@ -387,13 +388,14 @@ def render_frames(out: np.ndarray, obs_pose: np.ndarray, obs_self: np.ndarray,
     ``obs_self[m]`` is the index in ``robot_pose`` of observer m's own body (not drawn), or
     -1. ``boxes`` (B, 6) are a robot's solid parts in its frame: x0, y0, x1, y1, z0, z1;
     ``spheres`` (B, 4) their bounding spheres (centre x, y, z and radius). ``kind``,
-    ``base``, ``far_order``, ``tiles``, ``up_index`` and ``zones`` are the calibration's
-    static pixel tables. Also fills ``counts`` (M, N_FIXED + 2 n_colours): the count
-    columns of ``camera.measure`` (zone, BZ, gripper, ROBOT and unmasked pixel counts; the
-    blob columns are left to it), and ``spans`` (M, H, 4): per row the column range
-    [lo, hi) holding every puck pixel, then every ROBOT pixel, so the measurements need not
-    scan the whole frame. ``depth`` (M, H*W) is scratch space, never cleared: a pixel's
-    depth is read only where this frame has drawn an object (``_nearer``).
+    ``base``, ``far_order``, ``tiles``, ``up_index`` and ``zones`` are the static pixel
+    tables of ``render_tables.RenderTables``. Also fills ``counts`` (M, N_FIXED + 2
+    n_colours): the count columns of ``camera.measure`` (zone, BZ, gripper, ROBOT and
+    unmasked pixel counts; the blob columns are left to it), and ``spans`` (M, H, 4): per
+    row the column range [lo, hi) holding every puck pixel, then every ROBOT pixel, so the
+    measurements need not scan the whole frame. ``depth`` (M, H*W) is scratch space, never
+    cleared: a pixel's depth is read only where this frame has drawn an object
+    (``_nearer``).
     """
     h, w = int(prm[P_H]), int(prm[P_W])
     camx, camh = prm[P_CAM_X], prm[P_CAM_H]
@@ -500,7 +502,7 @@ def cover_counts(ray: np.ndarray, centres: np.ndarray, r: float, z0: float,
     return out
 
 
-def render_labels(calib: Calibration, obs_pose: np.ndarray, obs_self: np.ndarray,
+def render_labels(tables: RenderTables, obs_pose: np.ndarray, obs_self: np.ndarray,
                   puck_xy: np.ndarray, puck_colour: np.ndarray, robot_pose: np.ndarray,
                   *, brute: bool = False, out: np.ndarray | None = None,
                   counts: np.ndarray | None = None, spans: np.ndarray | None = None,
@@ -508,7 +510,7 @@ def render_labels(calib: Calibration, obs_pose: np.ndarray, obs_self: np.ndarray
     """Label images (M, H, W) uint8 of M observers (x, y, heading) in one scene.
 
     Args:
-        calib: the camera's calibration.
+        tables: the camera's render tables (``render_tables.render_tables_for``).
         obs_pose: (M, 3) observer poses; ``obs_self`` (M,) their index in ``robot_pose``
             (their own body is not drawn), or -1.
         puck_xy, puck_colour: (P, 2) centres and (P,) colour codes.
@@ -521,14 +523,15 @@ def render_labels(calib: Calibration, obs_pose: np.ndarray, obs_self: np.ndarray
             ``camera.measure``).
         depth: optional (M, H*W) float scratch array (kept by callers that render often).
     """
+    t = tables
     m = len(obs_pose)
-    npx = calib.height * calib.width
+    npx = t.height * t.width
     if out is None:
-        out = np.empty((m, calib.height, calib.width), dtype=np.uint8)
+        out = np.empty((m, t.height, t.width), dtype=np.uint8)
     if counts is None:
-        counts = np.empty((m, ms.N_FIXED + 2 * len(calib.colours)), dtype=np.int64)
+        counts = np.empty((m, ms.N_FIXED + 2 * t.n_colours), dtype=np.int64)
     if spans is None:
-        spans = np.empty((m, calib.height, 4), dtype=np.int32)
+        spans = np.empty((m, t.height, 4), dtype=np.int32)
     if depth is None or depth.shape != (m, npx):
         depth = np.empty((m, npx))
     render_frames(out.reshape(m, npx),
@@ -537,8 +540,7 @@ def render_labels(calib: Calibration, obs_pose: np.ndarray, obs_self: np.ndarray
                   np.ascontiguousarray(puck_xy, dtype=float).reshape(-1, 2),
                   (np.asarray(puck_colour) + PUCK0).astype(np.uint8),
                   np.ascontiguousarray(robot_pose, dtype=float).reshape(-1, 3),
-                  calib.boxes, calib.spheres, calib.kind, calib.base, calib.far_order,
-                  calib.tiles, calib.up_index, calib.flat_ray, calib.flat_ground,
-                  calib.flat_grho, calib.zones, calib.params, calib.coef, brute, counts, spans,
+                  t.boxes, t.spheres, t.kind, t.base, t.far_order, t.tiles, t.up_index,
+                  t.ray, t.ground, t.grho, t.zones, t.params, t.coef, brute, counts, spans,
                   depth)
     return out

@@ -34,7 +34,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from patchsort.camera.calibration import Calibration, calibration_for, calibration_key
-from patchsort.camera.render import KIND_MASKED, cover_counts
+from patchsort.camera.render import cover_counts
 from patchsort.config import Config, ConfigError
 
 STEP = 0.1  # cm, placement grid
@@ -125,8 +125,8 @@ def _coverage(calib: Calibration, centres: np.ndarray, radius: float, height: fl
               ) -> np.ndarray:
     """Proportion of BZ's pixels that pucks at ``centres`` (M, n, 2) cover; pixels the own
     gripper hides count in BZ but never show a puck (as the code's hidden pixels)."""
-    seen = calib.kind[calib.bz_index] != KIND_MASKED
-    rays = np.ascontiguousarray(calib.flat_ray[calib.bz_index[seen]])
+    seen = calib.visible.ravel()[calib.bz_index]
+    rays = np.ascontiguousarray(calib.ray.reshape(-1, 3)[calib.bz_index[seen]])
     rel = np.ascontiguousarray(centres - (calib.camera_x, 0.0))
     h = calib.camera_height
     return cover_counts(rays, rel, radius, -h, height - h) / len(calib.bz_index)
