@@ -17,7 +17,7 @@ from typing import NoReturn
 from patchsort.config import ConfigError
 from patchsort.outputs import OutputError, RunError
 
-#: subcommand name -> module in patchsort.commands; modules not present are skipped
+#: subcommand name -> module in patchsort.commands
 COMMANDS = {
     "run": "run",
     "snapshot": "snapshot",
@@ -47,12 +47,7 @@ def build_parser(only: str | None = None) -> argparse.ArgumentParser:
     for name, module_name in COMMANDS.items():
         if only is not None and name != only:
             continue
-        try:
-            module = importlib.import_module(f"patchsort.commands.{module_name}")
-        except ModuleNotFoundError as err:
-            if err.name == f"patchsort.commands.{module_name}":
-                continue
-            raise
+        module = importlib.import_module(f"patchsort.commands.{module_name}")
         p = sub.add_parser(name, help=module.HELP, description=module.HELP)
         module.add_arguments(p)
         p.set_defaults(handler=module.run)

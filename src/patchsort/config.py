@@ -478,8 +478,3 @@ def describe_error(err: ValidationError) -> str:
         if not isinstance(inp, dict):
             extra = f" (got {inp!r})"
     return f"{loc}: {msg}{extra}"
-
-
-def deg(x: float) -> float:
-    """Degrees to radians."""
-    return math.radians(x)

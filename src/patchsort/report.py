@@ -187,32 +187,16 @@ def plot_completion(cell_list: list[Cell], names: Sequence[str], path: Path
     return data
 
 
-def _layout_image(trial: StoredTrial, which: int, config: Config) -> np.ndarray | None:
-    """The table with the stored pucks and no robots (``draw_world`` if it is available)."""
-    try:
-        from patchsort.draw.world import draw_world
-    except ImportError:
-        return None
+def _layout_image(trial: StoredTrial, which: int, config: Config) -> np.ndarray:
+    """The table with the stored pucks and no robots."""
+    from patchsort.draw.world import draw_world
+
     lay = trial.result.layouts[which]
     state = WorldState(step=lay.step, puck_xy=np.array(lay.puck_xy, dtype=float).reshape(-1, 2),
                        puck_colour=np.array(lay.puck_colour, dtype=np.int64),
                        robot_xy=np.zeros((0, 2)), robot_heading=np.zeros(0),
                        colours=tuple(trial.result.colours))
     return draw_world(state, config, scale=2.0, label_robots=False)
-
-
-def _scatter_layout(ax: Any, trial: StoredTrial, which: int, config: Config) -> None:
-    from patchsort.world.arena import rim_polyline
-
-    rim = rim_polyline(config.table)
-    ax.plot(rim[:, 0], rim[:, 1], color="black", linewidth=0.8)
-    lay = trial.result.layouts[which]
-    xy = np.array(lay.puck_xy).reshape(-1, 2)
-    names = trial.result.colours
-    cols = [names[k] if names[k] in ("red", "green", "pink") else f"C{k}"
-            for k in lay.puck_colour]
-    ax.scatter(xy[:, 0], xy[:, 1], c=cols, s=6)
-    ax.set_aspect("equal")
 
 
 def plot_fig6(trials: list[StoredTrial], names: Sequence[str], path: Path,
@@ -252,11 +236,7 @@ def plot_fig6(trials: list[StoredTrial], names: Sequence[str], path: Path,
                     row.append(None)
                     continue
                 config = Config.from_toml(found.result.config_toml)
-                img = _layout_image(found, w, config)
-                if img is not None:
-                    ax.imshow(img, interpolation="nearest")
-                else:
-                    _scatter_layout(ax, found, w, config)
+                ax.imshow(_layout_image(found, w, config), interpolation="nearest")
                 row.append(f"{found.key}@{found.result.layouts[w].step}")
         axes[i][0].set_ylabel(f"seed {seed}", fontsize=7)
         panels.append(row)

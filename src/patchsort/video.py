@@ -30,6 +30,7 @@ import numpy as np
 from PIL import Image, ImageDraw, ImageFont
 
 from patchsort.camera import labels as lab
+from patchsort.draw.camera import draw_camera
 from patchsort.draw.palette import (
     BACKGROUND_RGB,
     FLOOR_RGB,
@@ -41,7 +42,7 @@ from patchsort.draw.palette import (
 from patchsort.draw.world import TableView, draw_world
 from patchsort.metrics import sorting_metrics
 from patchsort.outputs import OutputError, prepare_out_dir
-from patchsort.simulation import Simulation, camera_available
+from patchsort.simulation import Simulation
 from patchsort.world.bodies import RobotGeometry
 from patchsort.world.state import WorldState
 
@@ -329,17 +330,11 @@ def camera_panel(sim: Simulation, selected: int, opt: ViewOptions,
             have seen.
     """
     cam = sim.config.camera
-    if not camera_available() or not 0 <= selected < len(sim.controllers):
+    if not 0 <= selected < len(sim.controllers):
         return _placeholder(cam.width * opt.magnify, cam.height * opt.magnify,
-                            "no camera view (patchsort.vision not installed)")
+                            "no camera view (no robot selected)")
     labels, percept = _view_of(sim, selected, sensed)
     if not opt.overlays:
-        return labels_rgb(labels, sim.state().colours, opt.magnify)
-    try:
-        from patchsort.draw.camera import draw_camera
-    except ModuleNotFoundError as err:
-        if err.name != "patchsort.draw.camera":
-            raise
         return labels_rgb(labels, sim.state().colours, opt.magnify)
     target = getattr(sim.controllers[selected], "target", None)
     return np.asarray(draw_camera(labels, sim.sensor.calibration, percept,

@@ -161,13 +161,6 @@ class Sensor:
                 "carrying": carrying, "blobs": found[first:first + n]}))
         return out
 
-    def components(self, labels: np.ndarray) -> np.ndarray:
-        """Blob number (1-based, the order of ``Percept.blobs``) of every pixel of label
-        images (N, H, W); 0 off the pucks. For drawings and tests."""
-        ids = np.zeros(labels.shape, dtype=np.int32)
-        self.measure(labels, ids)
-        return ids
-
 
 _new = object.__new__
 _set = object.__setattr__

@@ -15,13 +15,10 @@ import math
 from typing import Any
 
 import numpy as np
-import pytest
 
-pytest.importorskip("patchsort.vision", reason="the camera (issue 3) is not built yet")
-
-from patchsort.config import Config  # noqa: E402
-from patchsort.simulation import Simulation  # noqa: E402
-from patchsort.world.bodies import RobotGeometry  # noqa: E402
+from patchsort.config import Config
+from patchsort.simulation import Simulation
+from patchsort.world.bodies import RobotGeometry
 
 GEOM = RobotGeometry.from_config(Config.paper())
 CAM = GEOM.camera_x

@@ -9,10 +9,8 @@ from pathlib import Path
 
 import pytest
 
-pytest.importorskip("patchsort.vision", reason="the camera (issue 3) is not built yet")
-
-from patchsort.config import Config  # noqa: E402
-from patchsort.simulation import Simulation  # noqa: E402
+from patchsort.config import Config
+from patchsort.simulation import Simulation
 
 HELD = 6.25 + 3.2  # a puck centred this far ahead of the robot centre sits in its scoop
 

@@ -8,10 +8,8 @@ import pytest
 from patchsort import Config, Simulation
 from patchsort.camera import labels as lab
 from patchsort.draw.palette import FLOOR_RGB, MASKED_RGB, ROBOT_RGB, WALL_RGB, puck_rgb
-from patchsort.simulation import camera_available
 from patchsort.video import LastSight, ViewOptions, render_frame
 
-pytestmark = pytest.mark.skipif(not camera_available(), reason="the camera is not built yet")
 SEEKER = Config.paper().with_overrides({"controller.name": "seeker", "robots.count": 3})
 
 

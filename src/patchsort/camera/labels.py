@@ -12,17 +12,7 @@ ROBOT = 2
 MASKED = 3
 PUCK0 = 4  #: label of puck colour k is PUCK0 + k
 
-NAMES = {FLOOR: "FLOOR", WALL: "WALL", ROBOT: "ROBOT", MASKED: "MASKED"}
-
 
 def puck_label(colour: int) -> int:
     """Label code of puck colour ``colour`` (index into the config's colours)."""
     return PUCK0 + int(colour)
-
-
-def label_name(label: int, colours: tuple[str, ...] | list[str] = ()) -> str:
-    """Readable name of a label code, e.g. ``"PUCK_red"``."""
-    if label in NAMES:
-        return NAMES[label]
-    k = label - PUCK0
-    return f"PUCK_{colours[k]}" if 0 <= k < len(colours) else f"PUCK_{k}"

@@ -104,8 +104,3 @@ def draw_world(state: WorldState, config: Config, *, scale: float = 4.0,
         if label_robots:
             d.text((cx - 3, cy - 6), str(i), fill=(255, 255, 255))
     return np.asarray(img, dtype=np.uint8)
-
-
-def save_png(rgb: np.ndarray, path: str) -> None:
-    """Write an RGB array as a PNG."""
-    Image.fromarray(rgb).save(path)
