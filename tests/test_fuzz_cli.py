@@ -16,8 +16,7 @@ import pytest
 from hypothesis import HealthCheck, event, example, given, settings
 from hypothesis import strategies as st
 
-from patchsort.commands.common import parse_value
-from patchsort.config import Config, ConfigError
+from patchsort.config import Config, ConfigError, parse_value
 from patchsort.simulation import Simulation
 from tests.fuzz_helpers import (
     check_clean_or_refused,

@@ -452,6 +452,15 @@ class Config(_Section):
         return Config.from_dict(data, source="flags")
 
 
+def parse_value(text: str) -> Any:
+    """A field value given as text (``--set``, ``--grid``): a TOML value if the text
+    parses as one (numbers, booleans, lists, quoted strings), else the text itself."""
+    try:
+        return tomllib.loads(f"v = {text}")["v"]
+    except tomllib.TOMLDecodeError:
+        return text
+
+
 def set_dotted(data: dict[str, Any], dotted: str, value: Any) -> None:
     """Set ``data[a][b][c] = value`` for ``dotted = "a.b.c"``; unknown names are errors."""
     parts = dotted.split(".")

@@ -23,13 +23,22 @@ class RunError(RuntimeError):
     dying): one line, exit status 1; the trials that finished are saved."""
 
 
-def atomic_write(path: Path, text: str) -> None:
-    """Write ``text`` to ``path`` so that it appears whole or not at all."""
+def atomic_write(path: Path, data: str | bytes) -> None:
+    """Write ``data`` to ``path`` so that it appears whole or not at all.
+
+    Text is written with ``\n`` line ends on every platform, bytes as they are. The
+    temporary file is ``.<name>.*.tmp`` in the same folder (the store's clean-up and
+    ``verify`` look for that pattern).
+    """
     path.parent.mkdir(parents=True, exist_ok=True)
     fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
     try:
-        with os.fdopen(fd, "w", newline="\n") as fh:
-            fh.write(text)
+        if isinstance(data, str):
+            with os.fdopen(fd, "w", newline="\n") as fh:
+                fh.write(data)
+        else:
+            with os.fdopen(fd, "wb") as fh:
+                fh.write(data)
         os.chmod(tmp, 0o666 & ~_UMASK)  # mkstemp makes 0600; give the usual permissions
         os.replace(tmp, path)
     except BaseException:

@@ -17,9 +17,8 @@ backend switch.
 
 from __future__ import annotations
 
+import io
 import math
-import os
-import tempfile
 from collections.abc import Sequence
 from pathlib import Path
 from typing import Any
@@ -50,16 +49,11 @@ FIGURES = ("fig5.png", "fig6.png", "fig7a.png", "fig7b.png", "completion.png")
 
 
 def _save(fig: Figure, path: Path) -> None:
-    """Write a PNG atomically (temporary name in the same folder, then rename)."""
+    """Write a figure as a PNG, atomically."""
     FigureCanvasAgg(fig)
-    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
-    try:
-        with os.fdopen(fd, "wb") as fh:
-            fig.savefig(fh, format="png", dpi=110, metadata={"Software": None})
-        os.replace(tmp, path)
-    except BaseException:
-        Path(tmp).unlink(missing_ok=True)
-        raise
+    buf = io.BytesIO()
+    fig.savefig(buf, format="png", dpi=110, metadata={"Software": None})
+    atomic_write(path, buf.getvalue())
 
 
 def _series(cell_list: list[Cell], names: Sequence[str]

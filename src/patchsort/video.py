@@ -29,16 +29,8 @@ from typing import Any, Protocol
 import numpy as np
 from PIL import Image, ImageDraw, ImageFont
 
-from patchsort.camera import labels as lab
 from patchsort.draw.camera import draw_camera
-from patchsort.draw.palette import (
-    BACKGROUND_RGB,
-    FLOOR_RGB,
-    MASKED_RGB,
-    ROBOT_RGB,
-    WALL_RGB,
-    puck_rgb,
-)
+from patchsort.draw.palette import BACKGROUND_RGB, MASKED_RGB, label_palette
 from patchsort.draw.world import TableView, draw_world
 from patchsort.metrics import sorting_metrics
 from patchsort.outputs import OutputError, prepare_out_dir
@@ -298,16 +290,6 @@ def blob_ground_point(bearing: float, distance: float, camera_x: float) -> tuple
 
 
 # ---- the camera panel ---------------------------------------------------------
-def label_palette(colours: Sequence[str]) -> np.ndarray:
-    """(256, 3) uint8 RGB per label code: the SPEC's colour view of a label image."""
-    pal = np.zeros((256, 3), dtype=np.uint8)
-    pal[:] = MASKED_RGB
-    pal[lab.FLOOR], pal[lab.WALL], pal[lab.ROBOT] = FLOOR_RGB, WALL_RGB, ROBOT_RGB
-    for k, name in enumerate(colours):
-        pal[lab.puck_label(k)] = puck_rgb(name, k)
-    return pal
-
-
 def labels_rgb(labels: np.ndarray, colours: Sequence[str], magnify: int = 1) -> np.ndarray:
     """The colour view of a label image, each pixel a ``magnify`` x ``magnify`` square."""
     rgb = label_palette(colours)[labels]

@@ -3,10 +3,9 @@
 from __future__ import annotations
 
 import argparse
-import tomllib
 from typing import Any
 
-from patchsort.config import Config, ConfigError
+from patchsort.config import Config, ConfigError, parse_value
 from patchsort.layouts import layout_overrides, shipped_layouts
 
 
@@ -22,14 +21,6 @@ def add_config_flags(p: argparse.ArgumentParser, *, steps: bool = True) -> None:
         p.add_argument("--steps", type=int, help="control steps (experiment.steps)")
     p.add_argument("--set", action="append", default=[], metavar="FIELD=VALUE",
                    help="override any config field, e.g. --set camera.width=320 (repeatable)")
-
-
-def parse_value(text: str) -> Any:
-    """A TOML value if it parses as one (numbers, booleans, lists, quoted strings), else text."""
-    try:
-        return tomllib.loads(f"v = {text}")["v"]
-    except tomllib.TOMLDecodeError:
-        return text
 
 
 def parse_sets(items: list[str]) -> dict[str, Any]:

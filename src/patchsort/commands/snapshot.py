@@ -9,8 +9,6 @@ from __future__ import annotations
 
 import argparse
 import io
-import os
-import tempfile
 from pathlib import Path
 
 import numpy as np
@@ -33,18 +31,6 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--force", action="store_true", help="write into a non-empty folder")
     p.add_argument("--magnify", type=int, default=4, metavar="K",
                    help="pixel size of camera_<i>.png (default 4)")
-
-
-def atomic_bytes(path: Path, data: bytes) -> None:
-    """Write bytes so the file appears whole or not at all."""
-    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
-    try:
-        with os.fdopen(fd, "wb") as fh:
-            fh.write(data)
-        os.replace(tmp, path)
-    except BaseException:
-        Path(tmp).unlink(missing_ok=True)
-        raise
 
 
 def _png(rgb: np.ndarray) -> bytes:
@@ -80,15 +66,15 @@ def run(args: argparse.Namespace) -> int:
     labels = sensor.labels
     ids = blob_ids(labels, sensor.calibration)
     behaviours = sim.behaviours()
-    atomic_bytes(out / "world.png", _png(draw_world(state, config, behaviours=behaviours)))
+    atomic_write(out / "world.png", _png(draw_world(state, config, behaviours=behaviours)))
     colours = state.colours
     legend = {"FLOOR": FLOOR, "WALL": WALL, "ROBOT": ROBOT, "MASKED": MASKED,
               **{f"PUCK_{c}": PUCK0 + k for k, c in enumerate(colours)}}
     for i, p in enumerate(percepts):
-        atomic_bytes(out / f"camera_{i}.png",
+        atomic_write(out / f"camera_{i}.png",
                      _png(draw_camera(labels[i], sensor.calibration, p, magnify=args.magnify,
                                       ids=ids[i])))
-        atomic_bytes(out / f"camera_{i}.npy", _npy(labels[i]))
+        atomic_write(out / f"camera_{i}.npy", _npy(labels[i]))
         data = {"robot": i, "step": state.step, "behaviour": behaviours[i],
                 "pose": {"x": float(state.robot_xy[i, 0]), "y": float(state.robot_xy[i, 1]),
                          "heading": float(state.robot_heading[i])},

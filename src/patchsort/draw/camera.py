@@ -16,8 +16,8 @@ import numpy as np
 from PIL import Image, ImageDraw, ImageFont
 
 from patchsort.camera.calibration import Calibration
-from patchsort.camera.labels import FLOOR, MASKED, PUCK0, ROBOT, WALL
-from patchsort.draw.palette import FLOOR_RGB, MASKED_RGB, ROBOT_RGB, WALL_RGB, puck_rgb
+from patchsort.camera.labels import FLOOR, WALL
+from patchsort.draw.palette import label_palette
 from patchsort.percept import Blob, Percept
 
 ZONE_TINT = {  # (robot zone, wall zone) per half: left warm, right cool
@@ -25,15 +25,6 @@ ZONE_TINT = {  # (robot zone, wall zone) per half: left warm, right cool
     "right": ((90, 200, 255), (0, 120, 200)),
 }
 BZ_RGB = (90, 90, 90)
-
-
-def label_palette(colours: tuple[str, ...] | list[str]) -> np.ndarray:
-    """(256, 3) uint8: the RGB of every label code."""
-    pal = np.zeros((256, 3), dtype=np.uint8)
-    pal[FLOOR], pal[WALL], pal[ROBOT], pal[MASKED] = FLOOR_RGB, WALL_RGB, ROBOT_RGB, MASKED_RGB
-    for k, name in enumerate(colours):
-        pal[PUCK0 + k] = puck_rgb(name, k)
-    return pal
 
 
 def _zones(rgb: np.ndarray, labels: np.ndarray, calib: Calibration) -> None:

@@ -2,7 +2,12 @@
 
 from __future__ import annotations
 
+from collections.abc import Sequence
+
+import numpy as np
 from matplotlib import colors as mcolors
+
+from patchsort.camera.labels import FLOOR, PUCK0, ROBOT, WALL
 
 RGB = tuple[int, int, int]
 
@@ -35,3 +40,14 @@ def puck_rgb(name: str, index: int) -> RGB:
         r, g, b = mcolors.to_rgb(name)
         return (int(r * 255), int(g * 255), int(b * 255))
     return FALLBACK[index % len(FALLBACK)]
+
+
+def label_palette(colours: Sequence[str]) -> np.ndarray:
+    """(256, 3) uint8 RGB per label code: the SPEC's colour view of a label image (codes
+    that name no label get the masked colour)."""
+    pal = np.zeros((256, 3), dtype=np.uint8)
+    pal[:] = MASKED_RGB
+    pal[FLOOR], pal[WALL], pal[ROBOT] = FLOOR_RGB, WALL_RGB, ROBOT_RGB
+    for k, name in enumerate(colours):
+        pal[PUCK0 + k] = puck_rgb(name, k)
+    return pal

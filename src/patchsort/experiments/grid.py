@@ -11,11 +11,10 @@ from __future__ import annotations
 
 import itertools
 import re
-import tomllib
 from dataclasses import dataclass
 from typing import Any
 
-from patchsort.config import Config, ConfigError
+from patchsort.config import Config, ConfigError, parse_value
 from patchsort.control.base import controller_names
 from patchsort.outputs import fmt
 
@@ -25,14 +24,6 @@ SHORT = {v: k for k, v in ALIASES.items()}
 MANIFEST_FORMAT = "patchsort-experiment/1"
 #: longest grid value, as text: values name the trial files (a file name has 255 bytes)
 MAX_VALUE_TEXT = 40
-
-
-def parse_value(text: str) -> Any:
-    """A TOML value if the text parses as one (numbers, booleans, quoted strings), else text."""
-    try:
-        return tomllib.loads(f"v = {text}")["v"]
-    except tomllib.TOMLDecodeError:
-        return text
 
 
 def value_text(value: Any) -> str:
