@@ -68,7 +68,7 @@ class ViewOptions:
 
 
 @dataclass(frozen=True)
-class Layout:
+class FrameLayout:
     """Where the parts of a frame are, in frame pixels (column, row).
 
     Attributes:
@@ -104,7 +104,7 @@ class Frame:
     """A composed picture and its layout."""
 
     rgb: np.ndarray
-    layout: Layout
+    layout: FrameLayout
 
 
 def render_frame(sim: Simulation, selected: int = 0, options: ViewOptions | None = None,
@@ -149,7 +149,7 @@ def compose_frame(sim: Simulation, selected: int = 0, options: ViewOptions | Non
 
 
 def frame_layout(view: TableView, panel_shape: tuple[int, ...] | None,
-                 opt: ViewOptions) -> Layout:
+                 opt: ViewOptions) -> FrameLayout:
     """Place the table at the left, the camera panel right of it, the status line below."""
     g = opt.gap
     tw, th = view.size
@@ -161,7 +161,8 @@ def frame_layout(view: TableView, panel_shape: tuple[int, ...] | None,
     height += height % 2
     cam = (g + tw + g, g) if panel_shape is not None else None
     status = (g, g + top_h) if opt.status else None
-    return Layout((width, height), view, (g, g + (top_h - th) // 2), cam, (pw, ph), status)
+    return FrameLayout((width, height), view, (g, g + (top_h - th) // 2), cam, (pw, ph),
+                       status)
 
 
 def _canvas(size: tuple[int, int], colour: tuple[int, int, int]) -> np.ndarray:

@@ -17,7 +17,7 @@ from patchsort.experiments.paper import Preset, paper_spec
 from patchsort.experiments.runner import run_experiment
 from patchsort.experiments.store import Store
 from patchsort.experiments.summary import read_summary_csv
-from patchsort.experiments.trial import Layout, TrialResult
+from patchsort.experiments.trial import PuckSnapshot, TrialResult
 from patchsort.report import FIGURES, build_report
 
 PNG = b"\x89PNG\r\n\x1a\n"
@@ -36,7 +36,8 @@ def synthetic(task: Task, final: float, t40: int, peak: float | None = None) -> 
     rng = np.random.default_rng(task.seed)
     xy = tuple((float(x), float(y)) for x, y in rng.uniform(-50, 50, (30, 2)))
     colour = tuple(i // 10 for i in range(30))
-    lays = tuple(Layout(s, xy, colour, (float(comp[s // 100]),)) for s in (0, STEPS // 2, STEPS))
+    lays = tuple(PuckSnapshot(s, xy, colour, (float(comp[s // 100]),))
+                 for s in (0, STEPS // 2, STEPS))
     rows = tuple((float(s), float(c)) for s, c in zip(steps, comp, strict=True))
     return TrialResult(task.seed, task.config_toml, ("red", "green", "pink"),
                        ("step", "completion"), rows, lays)

@@ -24,7 +24,7 @@ PROGRESS_EVERY = 500
 
 
 @dataclass(frozen=True)
-class Layout:
+class PuckSnapshot:
     """The pucks at one step: positions (cm), colour indices, and that layout's metrics row
     (the columns of ``TrialResult.columns`` after ``step``)."""
 
@@ -38,7 +38,7 @@ class Layout:
                 "puck_colour": list(self.puck_colour), "metrics": list(self.metrics)}
 
     @classmethod
-    def from_dict(cls, data: dict[str, Any]) -> Layout:
+    def from_dict(cls, data: dict[str, Any]) -> PuckSnapshot:
         return cls(step=int(data["step"]),
                    puck_xy=tuple((float(x), float(y)) for x, y in data["puck_xy"]),
                    puck_colour=tuple(int(c) for c in data["puck_colour"]),
@@ -63,7 +63,7 @@ class TrialResult:
     colours: tuple[str, ...]
     columns: tuple[str, ...]
     rows: tuple[tuple[float, ...], ...]
-    layouts: tuple[Layout, ...]
+    layouts: tuple[PuckSnapshot, ...]
 
     @property
     def steps(self) -> int:
@@ -80,16 +80,16 @@ class TrialResult:
         return cls(seed=int(data["seed"]), config_toml=str(data["config_toml"]),
                    colours=tuple(data["colours"]), columns=tuple(data["columns"]),
                    rows=tuple(tuple(float(v) for v in r) for r in data["rows"]),
-                   layouts=tuple(Layout.from_dict(d) for d in data["layouts"]))
+                   layouts=tuple(PuckSnapshot.from_dict(d) for d in data["layouts"]))
 
 
-def _layout(sim: Simulation) -> Layout:
+def _layout(sim: Simulation) -> PuckSnapshot:
     st = sim.state()
     m = sorting_metrics(st.puck_xy, st.puck_colour, sim.config)
-    return Layout(step=st.step,
-                  puck_xy=tuple((float(x), float(y)) for x, y in st.puck_xy),
-                  puck_colour=tuple(int(c) for c in st.puck_colour),
-                  metrics=tuple(float(v) for v in metric_row(m)))
+    return PuckSnapshot(step=st.step,
+                        puck_xy=tuple((float(x), float(y)) for x, y in st.puck_xy),
+                        puck_colour=tuple(int(c) for c in st.puck_colour),
+                        metrics=tuple(float(v) for v in metric_row(m)))
 
 
 def stops(steps: int, every: int = PROGRESS_EVERY) -> list[int]:

@@ -34,12 +34,17 @@ def rim_polyline(table: TableConfig, offset: float = 0.0) -> np.ndarray:
 
 
 @dataclass(frozen=True)
-class Layout:
+class StartPositions:
     """Initial positions: pucks (P, 2) with colour codes (P,), robots (N, 3) as x, y, heading."""
 
     puck_xy: np.ndarray
     puck_colour: np.ndarray
     robots: np.ndarray
+
+
+#: the former name, still imported by world/physics.py (whose edits belong to another
+#: branch): remove once physics.py imports ``StartPositions``
+Layout = StartPositions
 
 
 def _uniform_point(rng: np.random.Generator, table: TableConfig,
@@ -93,7 +98,7 @@ def place_robots(config: Config, rng: np.random.Generator) -> np.ndarray:
 
 
 def initial_layout(config: Config, puck_rng: np.random.Generator,
-                   robot_rng: np.random.Generator) -> Layout:
+                   robot_rng: np.random.Generator) -> StartPositions:
     """The trial's starting layout: the config's explicit ``[layout]`` where given, else random.
 
     Pucks and robots draw from generators of their own, so an explicit puck layout does not
@@ -110,4 +115,4 @@ def initial_layout(config: Config, puck_rng: np.random.Generator,
                           dtype=float).reshape(-1, 3)
     else:
         robots = place_robots(config, robot_rng)
-    return Layout(xy, col, robots)
+    return StartPositions(xy, col, robots)
