@@ -26,8 +26,8 @@ os.environ.setdefault("SDL_VIDEODRIVER", "dummy")
 
 from patchsort.cli import main  # noqa: E402
 from patchsort.config import Config  # noqa: E402
+from patchsort.draw.frame import ViewOptions, compose_frame  # noqa: E402
 from patchsort.simulation import Simulation  # noqa: E402
-from patchsort.video import ViewOptions, compose_frame  # noqa: E402
 
 
 def time_run(controller: str, robots: int, steps: int, video: Path | None, every: int,

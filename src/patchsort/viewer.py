@@ -1,6 +1,6 @@
 """The live window: watch a trial, pause it, step it, pick a robot and see its camera.
 
-The picture is ``patchsort.video.render_frame``, the same one ``patchsort run --video``
+The picture is ``patchsort.draw.frame.render_frame``, the same one ``patchsort run --video``
 records; this module adds only the window, the keys and the timing. pygame is imported
 when a viewer is opened, never by the simulation core.
 
@@ -24,8 +24,8 @@ from typing import Any
 import numpy as np
 
 from patchsort.config import Config
+from patchsort.draw.frame import Frame, LastSight, ViewOptions, render_frame
 from patchsort.simulation import Simulation
-from patchsort.video import Frame, LastSight, ViewOptions, render_frame
 
 #: steps per frame that ``+`` and ``-`` move between
 SPEEDS = (1, 2, 5, 10, 20, 50, 100, 200, 500, 1000)

@@ -7,8 +7,8 @@ import pytest
 
 from patchsort import Config, Simulation
 from patchsort.camera import labels as lab
+from patchsort.draw.frame import LastSight, ViewOptions, render_frame
 from patchsort.draw.palette import FLOOR_RGB, MASKED_RGB, ROBOT_RGB, WALL_RGB, puck_rgb
-from patchsort.video import LastSight, ViewOptions, render_frame
 
 SEEKER = Config.paper().with_overrides({"controller.name": "seeker", "robots.count": 3})
 

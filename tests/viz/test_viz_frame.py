@@ -8,9 +8,9 @@ import numpy as np
 import pytest
 
 from patchsort import Config, Simulation
+from patchsort.draw.frame import LastSight, ViewOptions, render_frame, seek_targets, status_text
 from patchsort.draw.palette import BEHAVIOUR_RGB, ROBOT_RGB, puck_rgb
 from patchsort.percept import Blob
-from patchsort.video import LastSight, ViewOptions, render_frame, seek_targets, status_text
 from patchsort.world.bodies import RobotGeometry
 
 WANDER = Config.paper().with_overrides({"controller.name": "wander", "robots.count": 3})

@@ -96,7 +96,8 @@ def make_recorder(args: argparse.Namespace, sim: Simulation) -> Recorder | None:
     anything is written; ``start`` it to record."""
     if not (getattr(args, "video", None) or getattr(args, "frames", None)):
         return None
-    from patchsort.video import PngFrames, Recorder, Threaded, ViewOptions, open_video
+    from patchsort.draw.frame import ViewOptions
+    from patchsort.video import PngFrames, Recorder, Threaded, open_video
 
     if args.every < 1:
         raise OutputError(f"--every: must be >= 1, got {args.every}")

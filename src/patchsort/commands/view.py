@@ -33,7 +33,7 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
-    from patchsort.video import ViewOptions
+    from patchsort.draw.frame import ViewOptions
     from patchsort.viewer import Viewer, ViewerError
 
     config = config_from_args(args)
