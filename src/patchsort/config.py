@@ -298,6 +298,64 @@ class WanderConfig(_Section):
     turn_max_steps: int = Field(10, ge=1, description="a turn lasts 1..this steps")
 
 
+class VFHConfig(_Section):
+    """VFH+ obstacle avoidance over the camera's local map, as the authors' later code steers
+    its BHD, ProbSeek and Cache Consensus controllers (PuckSwarm src/localmap/VFHPlus.java,
+    LocalMap.java; Ulrich and Borenstein 1998). Frame: the camera's, x forward, y left."""
+
+    cell_size: float = Field(1.0, gt=0, description="local map cell, cm (code: LocalMap."
+                             "CELL_SIZE)")
+    map_forward: float = Field(35.6, gt=0, description="the map reaches this far ahead of the "
+                               "camera, cm (code: the extent of its grid calibration, "
+                               "data/srv1/grid_calib/192.168.0.114/phase2_160x120.csv, Xr <= "
+                               "35.57; LocalMap sizes its grid by it)")
+    map_side: float = Field(30.5, gt=0, description="and this far to either side, cm (code: "
+                            "that file's |Yr| <= 30.48)")
+    sectors: int = Field(73, ge=3, le=721, description="polar histogram sectors over -90..90 "
+                         "degrees, odd so one is straight ahead (code: VFHPlus.N = 72 + 1)")
+    magnitude_range: float = Field(57.735, gt=0, description="cells' magnitude falls from 1 "
+                                   "to 0 at this distance, cm (code: VFHPlus.A = 1, B = 1 / "
+                                   "MAX_SENSED_DISTANCE_SQD, MAX_SENSED_DISTANCE_SQD = 100^2 "
+                                   "/ 3)")
+    safety_gamma: float = Field(2.0, ge=0, description="obstacle enlargement radius, cm (code: "
+                                "VFHPlus.SAFETY_DISTANCE_GAMMA)")
+    safety_mask: float = Field(5.0, ge=0, description="clearance of the turning circles, cm "
+                               "(code: VFHPlus.SAFETY_DISTANCE_MASK)")
+    tau_lo: float = Field(0.7, ge=0, description="binary histogram: free below (code: "
+                          "VFHPlus.TAU_LO)")
+    tau_hi: float = Field(0.85, ge=0, description="binary histogram: blocked above; between "
+                          "the two a sector keeps its last value (code: VFHPlus.TAU_HI)")
+    s_max: int = Field(8, ge=1, description="openings of this many sectors or more are wide "
+                       "(code: VFHPlus.S_MAX)")
+    mu_target: float = Field(5.0, ge=0, description="cost weight: away from the target (code: "
+                             "VFHPlus.MU_1, goal-directed)")
+    mu_ahead: float = Field(2.0, ge=0, description="cost weight: away from straight ahead "
+                            "(code: VFHPlus.MU_2)")
+    mu_last: float = Field(3.0, ge=0, description="cost weight: away from the last choice "
+                           "(code: VFHPlus.MU_3)")
+    goal_directed: bool = Field(True, description="candidate and cost use the target (code: "
+                                "every controller builds VFHPlus(localMap, true); false sets "
+                                "MU_1 = 0 as the code does)")
+    turn_radius: float = Field(12.5, gt=0, description="turning circles' radius, cm (code: "
+                               "VFHPlus.computeMasked, 'approximate turning radius')")
+    turn_centre_back: float = Field(6.5, ge=0, description="turning circles' centres this far "
+                                    "behind the camera, cm (code: computeMasked, 'camera "
+                                    "lies 6.5 cm ahead of the robot's center'; ours: 3.73)")
+
+    @field_validator("sectors")
+    @classmethod
+    def _odd(cls, value: int) -> int:
+        if value % 2 == 0:
+            raise ValueError("must be odd (one sector straight ahead)")
+        return value
+
+    @model_validator(mode="after")
+    def _taus(self) -> VFHConfig:
+        if self.tau_lo > self.tau_hi:
+            raise ValueError("controller.vfh.tau_lo must be <= tau_hi")
+        return self
+
+
 class ControllerConfig(_Section):
     """Which controller the robots run and the constants of every behaviour (SPEC 3)."""
 
@@ -310,6 +368,7 @@ class ControllerConfig(_Section):
     steer_away: SteerAwayConfig = Field(default_factory=SteerAwayConfig)
     colour_seek: ColourSeekConfig = Field(default_factory=ColourSeekConfig)
     wander: WanderConfig = Field(default_factory=WanderConfig)
+    vfh: VFHConfig = Field(default_factory=VFHConfig)
 
 
 class MetricsConfig(_Section):

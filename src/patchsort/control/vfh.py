@@ -1,0 +1,320 @@
+"""VFH+ obstacle avoidance over a robot's local map, and the code's steering commands.
+
+The authors' later code (PuckSwarm) steers its BHD, ProbSeek and Cache Consensus
+controllers with VFH+ (Ulrich and Borenstein 1998) as src/localmap/VFHPlus.java implements
+it, over the occupancy grid of one camera frame (``patchsort.localmap``). The stages, with
+the paper's equations the code names:
+
+1. primary histogram (eqs. 1, 2, 4, 6): each obstacle cell at distance d marks the sectors
+   of its bearing enlarged by asin(safety_gamma / d), with magnitude max(0, 1 - d^2 / R^2);
+   a sector keeps the *largest* magnitude (the code's bounded variant of the paper's sum);
+2. binary histogram with hysteresis (eq. 7): blocked above ``tau_hi``, free below
+   ``tau_lo``, otherwise the last step's value;
+3. masked histogram (eqs. 8-11): the turning circles (radius ``turn_radius``, centres
+   ``turn_centre_back`` behind the camera) widened by ``safety_mask`` limit the reachable
+   bearings left and right of the nearest obstacle cells inside them;
+4. candidate directions (eqs. 12-16): a narrow opening (< ``s_max`` sectors) gives its
+   centre, a wide one its two borders moved ``s_max / 2`` inwards and the target if inside;
+   the cheapest by ``mu_target |c - target| + mu_ahead |c| + mu_last |c - last|`` wins.
+
+Sectors run from +90 degrees (index 0, left) to -90 degrees (right), the middle one
+straight ahead. The code truncates ``(90 deg - angle) / alpha`` to an index; we add 1e-9
+first so that a sector's own angle maps back to it (in floats the code's round trip drops
+some sectors by one), and take asin(1) = 90 degrees for a cell nearer than the safety
+distance (the code's NaN there marks sectors 0 and 1 only; no such cell is in our map).
+
+``movement_command`` and ``steer_to`` are MovementCommand.java and MovementUtils.applyVFH:
+the drive command ``(forward, turn)`` in [-1, 1] (fractions of the code's MAX_FORWARDS and
+MAX_TORQUE) for a desired turn angle. This module reads only ``LocalMap`` data (no camera).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from patchsort.config import Config
+from patchsort.localmap import LocalMap
+
+Command = tuple[float, float]
+START_ANGLE = math.pi / 2  # VFHPlus.START_ANGLE; STOP_ANGLE = -START_ANGLE
+_EPS = 1e-9
+
+
+@dataclass(frozen=True)
+class VFHParams:
+    """VFH+ constants (defaults: the code's, see ``controller.vfh`` in the config reference).
+
+    Attributes:
+        sectors: N, odd (``VFHPlus.N = 72 + 1``).
+        magnitude_range: distance where a cell's magnitude reaches 0, cm (1 / sqrt(B)).
+        safety_gamma: enlargement radius, cm (``SAFETY_DISTANCE_GAMMA``).
+        safety_mask: turning-circle clearance, cm (``SAFETY_DISTANCE_MASK``).
+        tau_lo, tau_hi: binary thresholds (``TAU_LO``, ``TAU_HI``).
+        s_max: wide-opening width, sectors (``S_MAX``).
+        mu_target, mu_ahead, mu_last: cost weights (``MU_1``, ``MU_2``, ``MU_3``).
+        goal_directed: the target joins candidates and cost (``goalDirected``).
+        turn_radius, turn_centre_back: turning circles, cm (``computeMasked``).
+    """
+
+    sectors: int = 73
+    magnitude_range: float = math.sqrt(100.0**2 / 3.0)
+    safety_gamma: float = 2.0
+    safety_mask: float = 5.0
+    tau_lo: float = 0.7
+    tau_hi: float = 0.85
+    s_max: int = 8
+    mu_target: float = 5.0
+    mu_ahead: float = 2.0
+    mu_last: float = 3.0
+    goal_directed: bool = True
+    turn_radius: float = 12.5
+    turn_centre_back: float = 6.5
+
+    @classmethod
+    def from_config(cls, config: Config) -> VFHParams:
+        """The parameters of ``config.controller.vfh``."""
+        v = config.controller.vfh
+        return cls(sectors=v.sectors, magnitude_range=v.magnitude_range,
+                   safety_gamma=v.safety_gamma, safety_mask=v.safety_mask, tau_lo=v.tau_lo,
+                   tau_hi=v.tau_hi, s_max=v.s_max, mu_target=v.mu_target,
+                   mu_ahead=v.mu_ahead, mu_last=v.mu_last, goal_directed=v.goal_directed,
+                   turn_radius=v.turn_radius, turn_centre_back=v.turn_centre_back)
+
+    @property
+    def alpha(self) -> float:
+        """Sector width, rad (``ALPHA``)."""
+        return 2.0 * START_ANGLE / (self.sectors - 1)
+
+    def angle(self, k: int) -> float:
+        """Bearing of sector ``k``, rad (``indexToAngle``)."""
+        return START_ANGLE - k * self.alpha
+
+    def index(self, angle: float) -> int:
+        """Sector of a bearing, truncated toward zero as the code's ``(int)`` cast
+        (``angleToIndex``; may lie outside 0..N-1)."""
+        return int(math.trunc((START_ANGLE - angle) / self.alpha + _EPS))
+
+    def indices(self, angles: np.ndarray) -> np.ndarray:
+        """``index`` of an array of bearings."""
+        return np.trunc((START_ANGLE - angles) / self.alpha + _EPS).astype(np.int64)
+
+
+@dataclass
+class VFHMemory:
+    """What VFH+ keeps between steps: the binary histogram (hysteresis) and the last
+    chosen sector (the ``mu_last`` cost). ``reset`` is ``VFHPlus.reset``."""
+
+    binary: np.ndarray | None = None
+    last_turn: float = 0.0
+    last_sector: int | None = None
+
+    def reset(self) -> None:
+        self.binary = None
+        self.last_turn = 0.0
+        self.last_sector = None
+
+
+def primary_histogram(local_map: LocalMap, params: VFHParams,
+                      ignore_pucks: bool = False) -> np.ndarray:
+    """(N,) the largest magnitude of the enlarged obstacle cells over each sector."""
+    x, y = local_map.obstacles(ignore_pucks)
+    n = params.sectors
+    hist = np.zeros(n)
+    if x.size == 0:
+        return hist
+    d2 = x * x + y * y
+    base = np.maximum(0.0, 1.0 - d2 / params.magnitude_range**2)  # eq. 2, A = 1
+    beta = np.arctan2(y, x)  # eq. 1
+    with np.errstate(divide="ignore"):
+        gamma = np.arcsin(np.minimum(1.0, params.safety_gamma / np.sqrt(d2)))  # eq. 4
+    start = params.indices(beta + gamma)
+    stop = params.indices(beta - gamma) + 1
+    k = np.arange(n)
+    cover = (start[:, None] <= k) & (k <= stop[:, None])
+    return np.max(np.where(cover, base[:, None], 0.0), axis=0)
+
+
+def binary_histogram(primary: np.ndarray, params: VFHParams,
+                     previous: np.ndarray | None = None) -> np.ndarray:
+    """(N,) 1 blocked, 0 free; between the thresholds the previous value (eq. 7)."""
+    last = np.zeros_like(primary) if previous is None else previous
+    return np.where(primary > params.tau_hi, 1.0, np.where(primary < params.tau_lo, 0.0, last))
+
+
+def turn_limits(local_map: LocalMap, params: VFHParams,
+                ignore_pucks: bool = False) -> tuple[float, float]:
+    """(left, right) limit bearings: the nearest-to-ahead obstacle bearing on each side
+    among cells inside the widened turning circle of that side (eqs. 10a, 10b)."""
+    x, y = local_map.obstacles(ignore_pucks)
+    cx, cy = -params.turn_centre_back, params.turn_radius
+    r2 = (params.turn_radius + params.safety_mask) ** 2
+    beta = np.arctan2(y, x)
+    right = (beta < 0) & (beta > -START_ANGLE) & ((x - cx) ** 2 + (y + cy) ** 2 < r2)
+    left = (beta > 0) & (beta < START_ANGLE) & ((x - cx) ** 2 + (y - cy) ** 2 < r2)
+    return (float(beta[left].min()) if left.any() else START_ANGLE,
+            float(beta[right].max()) if right.any() else -START_ANGLE)
+
+
+def masked_histogram(binary: np.ndarray, limits: tuple[float, float],
+                     params: VFHParams) -> np.ndarray:
+    """(N,) blocked sectors: blocked in ``binary`` or beyond a turn limit (eq. 11)."""
+    left, right = limits
+    angles = START_ANGLE - np.arange(params.sectors) * params.alpha
+    return np.where((binary == 1) | (angles > left) | (angles < right), 1.0, 0.0)
+
+
+def openings(masked: np.ndarray) -> list[tuple[int, int]]:
+    """(left, right) sector indices of every run of free sectors, left to right."""
+    out = []
+    start = None
+    for k, v in enumerate(masked.tolist()):
+        if v == 0 and start is None:
+            start = k
+        elif v != 0 and start is not None:
+            out.append((start, k - 1))
+            start = None
+    if start is not None:
+        out.append((start, len(masked) - 1))
+    return out
+
+
+def candidates(gaps: list[tuple[int, int]], target: int, last: int,
+               params: VFHParams) -> list[int]:
+    """Candidate sectors of the openings, in the code's order (``addCandidateDirs``)."""
+    zero = params.index(0.0)
+    out = []
+    for left, right in gaps:
+        if right - left + 1 < params.s_max:
+            out.append((left + right) // 2)
+            continue
+        out += [left + params.s_max // 2, right - params.s_max // 2]
+        if params.goal_directed:
+            if left <= target <= right:
+                out.append(target)
+        else:
+            if left <= zero <= right:
+                out.append(zero)
+            if last != zero and left <= last <= right:
+                out.append(last)
+    return out
+
+
+def angular_difference(a: float, b: float) -> float:
+    """|a - b| wrapped to [0, pi] (``AngleUtils.getAngularDifference``)."""
+    d = abs(math.remainder(a - b, 2.0 * math.pi))
+    return d
+
+
+def vfh_plus(local_map: LocalMap, target_bearing: float, params: VFHParams,
+             memory: VFHMemory | None = None, ignore_pucks: bool = False) -> float | None:
+    """The steering bearing VFH+ chooses toward ``target_bearing`` (rad, + left), or None
+    when no direction is free (``VFHPlus.computeTurnAngle``).
+
+    Args:
+        local_map: this frame's map.
+        target_bearing: desired direction relative to the heading, rad.
+        params: the constants.
+        memory: kept between calls of one robot (hysteresis, last choice); updated in
+            place. None: a fresh memory (no history).
+        ignore_pucks: pucks are no obstacles.
+    """
+    best = _choose(local_map, target_bearing, params, memory, ignore_pucks, False)
+    return None if best is None else best[1]
+
+
+def check_target(local_map: LocalMap, target_bearing: float, params: VFHParams,
+                 memory: VFHMemory | None = None,
+                 ignore_pucks: bool = False) -> tuple[bool, float] | None:
+    """(target free, bearing): the target's own sector if it is a candidate, else the
+    cheapest (``VFHPlus.checkTargetAngle``); None when no direction is free."""
+    best = _choose(local_map, target_bearing, params, memory, ignore_pucks, True)
+    return None if best is None else (best[0], best[1])
+
+
+def _choose(local_map: LocalMap, target: float, params: VFHParams,
+            memory: VFHMemory | None, ignore_pucks: bool,
+            prefer_target: bool) -> tuple[bool, float] | None:
+    mem = VFHMemory() if memory is None else memory
+    primary = primary_histogram(local_map, params, ignore_pucks)
+    mem.binary = binary_histogram(primary, params, mem.binary)
+    masked = masked_histogram(mem.binary, turn_limits(local_map, params, ignore_pucks),
+                              params)
+    t = params.index(target)
+    last = params.index(0.0) if mem.last_sector is None else mem.last_sector
+    dirs = candidates(openings(masked), t, last, params)
+    if not dirs:
+        return None
+    hit = prefer_target and t in dirs
+    if hit:
+        best = t
+    else:
+        mu1 = params.mu_target if params.goal_directed else 0.0
+        costs = [mu1 * angular_difference(params.angle(k), target)
+                 + params.mu_ahead * abs(params.angle(k))
+                 + params.mu_last * angular_difference(params.angle(k), mem.last_turn)
+                 for k in dirs]
+        best = dirs[costs.index(min(costs))]  # the first cheapest, as the code's strict <
+    mem.last_sector = best
+    mem.last_turn = params.angle(best)
+    return hit, mem.last_turn
+
+
+@dataclass
+class VFHPlus:
+    """One robot's VFH+ (parameters and memory), as a controller holds ``VFHPlus``."""
+
+    params: VFHParams = field(default_factory=VFHParams)
+    memory: VFHMemory = field(default_factory=VFHMemory)
+
+    def compute_turn_angle(self, local_map: LocalMap, target_bearing: float,
+                           ignore_pucks: bool = False) -> float | None:
+        """See ``vfh_plus``."""
+        return vfh_plus(local_map, target_bearing, self.params, self.memory, ignore_pucks)
+
+    def check_target_angle(self, local_map: LocalMap, target_bearing: float,
+                           ignore_pucks: bool = False) -> tuple[bool, float] | None:
+        """See ``check_target``."""
+        return check_target(local_map, target_bearing, self.params, self.memory,
+                            ignore_pucks)
+
+    def steer(self, local_map: LocalMap, target_bearing: float,
+              ignore_pucks: bool = False) -> Command:
+        """The drive command toward ``target_bearing`` around obstacles
+        (``MovementUtils.applyVFH``)."""
+        bearing = self.compute_turn_angle(local_map, target_bearing, ignore_pucks)
+        return steer_to(bearing, local_map.freer_side())
+
+    def reset(self) -> None:
+        self.memory.reset()
+
+
+def _sat(x: float, lo: float, hi: float) -> float:
+    return lo if x <= lo else hi if x >= hi else x
+
+
+def speed_scale(turn_angle: float) -> float:
+    """Forward scale of a desired turn, in [0.25, 1] (``MovementUtils.getSpeedScale``:
+    Durham and Bullo's eq. 15, never zero so that VFH+ does not oscillate)."""
+    return _sat((math.pi / 4 - abs(turn_angle)) / (math.pi / 4), 0.25, 1.0)
+
+
+def torque_scale(turn_angle: float) -> float:
+    """Turn command of a desired turn, in [-1, 1] (``getTorqueScale``, K = 2)."""
+    return _sat(2.0 * turn_angle / (0.5 * math.pi), -1.0, 1.0)
+
+
+def movement_command(forward_speed: float, turn_angle: float) -> Command:
+    """``MovementCommand(forwardSpeed, turnAngle)`` as our (forward, turn) command."""
+    return (forward_speed * speed_scale(turn_angle), torque_scale(turn_angle))
+
+
+def steer_to(bearing: float | None, freer_side: int = 1) -> Command:
+    """The command ``applyVFH`` gives for VFH+'s answer: ``MovementCommand(1, pi/2 *
+    bearing)`` (the code scales the bearing by pi/2), or when blocked a slow turn toward
+    the freer side, ``MovementCommand(0.5, pi/2 * freer_side)``."""
+    if bearing is None:
+        return movement_command(0.5, 0.5 * math.pi * freer_side)
+    return movement_command(1.0, 0.5 * math.pi * bearing)
