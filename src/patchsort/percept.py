@@ -10,6 +10,8 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from patchsort.localmap import LocalMap
+
 
 @dataclass(frozen=True)
 class Blob:
@@ -50,6 +52,8 @@ class Percept:
         robot_fraction: p_r, the fraction of active (unmasked) pixels labelled ROBOT.
         carrying: colour code seen at the gripper centre, or None.
         blobs: the puck blobs of the frame.
+        local_map: the frame's obstacle grid (``patchsort.localmap``), built only when a
+            controller asks for it (``needs_local_map``); None otherwise.
     """
 
     bz: np.ndarray
@@ -60,3 +64,4 @@ class Percept:
     robot_fraction: float = 0.0
     carrying: int | None = None
     blobs: tuple[Blob, ...] = field(default_factory=tuple)
+    local_map: LocalMap | None = None

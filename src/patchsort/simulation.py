@@ -16,7 +16,7 @@ from typing import Any
 import numpy as np
 
 from patchsort.config import Config
-from patchsort.control.base import Controller, make_controller, wants_percept
+from patchsort.control.base import Controller, make_controller, wants_local_map, wants_percept
 from patchsort.metrics import metric_columns, metric_row, sorting_metrics
 from patchsort.percept import Percept
 from patchsort.world.arena import initial_layout
@@ -79,6 +79,7 @@ class Simulation:
         self._sensor: Any = None
         self._percepts: list[Percept] | None = None
         self._needs_percepts = any(c.needs_percept for c in self.controllers)
+        self._needs_local_maps = any(wants_local_map(c) for c in self.controllers)
         #: set to a ``SectionClock`` to split the time of each step into its parts
         self.clock: SectionClock | None = None
         #: skip the frames of robots whose controller will not read them this step (the
@@ -172,7 +173,7 @@ class Simulation:
         if self._sensor is None:
             from patchsort.vision import Sensor
 
-            self._sensor = Sensor(self.config)
+            self._sensor = Sensor(self.config, local_map=self._needs_local_maps)
         return self._sensor
 
     def percepts(self) -> list[Percept]:

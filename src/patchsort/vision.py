@@ -10,7 +10,9 @@ see. What each field means is the paper's (section II):
 - ``robot_fraction``: p_r, ROBOT pixels over active (unmasked) pixels (escape);
 - ``carrying``: the colour shown by more than half of the gripper-centre pixels;
 - ``blobs``: 8-connected components per colour with their ground areas (colour-seek);
-  a laden robot's above its gripper rows only (the code's crop).
+  a laden robot's above its gripper rows only (the code's crop);
+- ``local_map``: the obstacle grid VFH+ steers by (``patchsort.localmap``), only for a
+  ``Sensor(config, local_map=True)``, which the simulation makes when a controller asks.
 
 >>> from patchsort import Config, Simulation
 >>> sim = Simulation(Config.paper(), seed=7)
@@ -27,8 +29,10 @@ import numpy as np
 
 from patchsort.camera import measure as ms
 from patchsort.camera.calibration import Calibration, calibration_for
+from patchsort.camera.localmap import LocalMapTables, build_local_maps, local_map_tables
 from patchsort.camera.render import render_labels
 from patchsort.config import Config
+from patchsort.localmap import LocalMap
 from patchsort.percept import Blob, Percept
 from patchsort.world.state import WorldState
 
@@ -38,14 +42,22 @@ T = TypeVar("T")
 class Sensor:
     """All robots' cameras and vision for one config (the calibration is shared and cached).
 
+    Args:
+        config: the trial's configuration.
+        local_map: also give each percept its ``local_map`` (for controllers that steer
+            with VFH+; off for the paper's, which never read one).
+
     Attributes:
         calibration: the per-pixel tables of the camera.
         labels: the last rendered label images, (N, H, W) uint8.
+        map_tables: the local-map kernel's tables, or None when maps are not built.
     """
 
-    def __init__(self, config: Config) -> None:
+    def __init__(self, config: Config, local_map: bool = False) -> None:
         self.config = config
         self.calibration: Calibration = calibration_for(config)
+        self.map_tables: LocalMapTables | None = (
+            local_map_tables(self.calibration, config) if local_map else None)
         self.n_colours = len(config.pucks.colours)
         self.labels = np.zeros((0, *self.calibration.shape), dtype=np.uint8)
         self._blobs = np.zeros((0, ms.N_BLOB))
@@ -100,11 +112,16 @@ class Sensor:
         """Percepts of the frames the last ``render`` made (reusing its counts and spans)."""
         m = len(self._last)
         return self._percepts(*self.measure(self._last,
-                                            spans=(self._counts[:m], self._spans[:m])))
+                                            spans=(self._counts[:m], self._spans[:m])),
+                              self._maps(self._last))
 
     def percepts(self, labels: np.ndarray) -> list[Percept]:
         """Percepts of any label images (N, H, W) of this camera."""
-        return self._percepts(*self.measure(labels))
+        return self._percepts(*self.measure(labels), self._maps(labels))
+
+    def _maps(self, labels: np.ndarray) -> list[LocalMap] | None:
+        """The frames' local maps when this sensor builds them, else None."""
+        return None if self.map_tables is None else build_local_maps(labels, self.map_tables)
 
     def measure(self, labels: np.ndarray, ids: np.ndarray | None = None,
                 spans: tuple[np.ndarray, np.ndarray] | None = None
@@ -134,9 +151,11 @@ class Sensor:
                           ids is not None)
         return counts, self._blobs
 
-    def _percepts(self, counts: np.ndarray, blobs: np.ndarray) -> list[Percept]:
+    def _percepts(self, counts: np.ndarray, blobs: np.ndarray,
+                  maps: list[LocalMap] | None = None) -> list[Percept]:
         """One ``Percept`` per row of the count table; the blob table's rows are the
-        frames' blobs one after the other (converted to Python objects all at once)."""
+        frames' blobs one after the other (converted to Python objects all at once);
+        ``maps``: the frames' local maps, if built."""
         nc = self.n_colours
         cal = self.calibration
         n_grip = len(cal.gripper_centre)
@@ -151,11 +170,14 @@ class Sensor:
                 if grip[k] * 2 > n_grip:  # the rule measure_frames crops laden frames by
                     carrying = k
             first, n, active = row[ms.C_FIRST_BLOB], row[ms.C_BLOBS], row[ms.C_ACTIVE]
-            out.append(_frozen(Percept, {
+            fields = {
                 "bz": bz[m], "wall_left": row[ms.C_WALL_L], "wall_right": row[ms.C_WALL_R],
                 "robot_left": row[ms.C_ROBOT_L], "robot_right": row[ms.C_ROBOT_R],
                 "robot_fraction": counts[m, ms.C_ROBOT] / active if active else 0.0,
-                "carrying": carrying, "blobs": found[first:first + n]}))
+                "carrying": carrying, "blobs": found[first:first + n]}
+            if maps is not None:
+                fields["local_map"] = maps[m]
+            out.append(_frozen(Percept, fields))
         return out
 
     def components(self, labels: np.ndarray) -> np.ndarray:

@@ -25,7 +25,8 @@ class Controller(Protocol):
 
     #: whether ``act`` reads the percept (if no controller does, no camera is rendered).
     #: A controller may also define ``wants_percept() -> bool``: False when its next ``act``
-    #: ignores the percept (it is then given None and its frame is not rendered).
+    #: ignores the percept (it is then given None and its frame is not rendered). And
+    #: ``needs_local_map = True`` to be given ``Percept.local_map`` (see ``wants_local_map``).
     needs_percept: bool
 
     @property
@@ -43,6 +44,14 @@ def wants_percept(controller: Controller) -> bool:
     ``wants_percept()``, else ``needs_percept``)."""
     ask = getattr(controller, "wants_percept", None)
     return bool(controller.needs_percept and (ask is None or ask()))
+
+
+def wants_local_map(controller: Controller) -> bool:
+    """Whether ``controller`` reads ``Percept.local_map``: its optional ``needs_local_map``,
+    or that of one of its ``layers`` (a subsumption controller). Vision builds local maps
+    only when some controller does, so the paper's runs are unchanged and no slower."""
+    layers = getattr(controller, "layers", ())
+    return any(bool(getattr(x, "needs_local_map", False)) for x in (controller, *layers))
 
 
 ControllerFactory = Callable[[Config, np.random.Generator], Controller]
