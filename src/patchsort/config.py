@@ -313,10 +313,10 @@ class VFHConfig(_Section):
                             "that file's |Yr| <= 30.48)")
     sectors: int = Field(73, ge=3, le=721, description="polar histogram sectors over -90..90 "
                          "degrees, odd so one is straight ahead (code: VFHPlus.N = 72 + 1)")
-    magnitude_range: float = Field(57.735, gt=0, description="cells' magnitude falls from 1 "
-                                   "to 0 at this distance, cm (code: VFHPlus.A = 1, B = 1 / "
-                                   "MAX_SENSED_DISTANCE_SQD, MAX_SENSED_DISTANCE_SQD = 100^2 "
-                                   "/ 3)")
+    magnitude_range: float = Field(
+        math.sqrt(100.0**2 / 3.0), gt=0, description="cells' magnitude falls from 1 to 0 at "
+        "this distance, cm (code: VFHPlus.A = 1, B = 1 / MAX_SENSED_DISTANCE_SQD, "
+        "MAX_SENSED_DISTANCE_SQD = 100^2 / 3)")
     safety_gamma: float = Field(2.0, ge=0, description="obstacle enlargement radius, cm (code: "
                                 "VFHPlus.SAFETY_DISTANCE_GAMMA)")
     safety_mask: float = Field(5.0, ge=0, description="clearance of the turning circles, cm "

@@ -1,0 +1,191 @@
+"""VFH+ on hand-made local maps (no camera): free space, walls, gaps, hysteresis, turning
+circles, and the code's MovementCommand mapping (PuckSwarm VFHPlus.java, MovementUtils.java)."""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Iterable
+
+import numpy as np
+import pytest
+
+from patchsort.config import Config
+from patchsort.control.vfh import (
+    VFHMemory,
+    VFHParams,
+    VFHPlus,
+    binary_histogram,
+    check_target,
+    movement_command,
+    primary_histogram,
+    speed_scale,
+    steer_to,
+    torque_scale,
+    turn_limits,
+    vfh_plus,
+)
+from patchsort.localmap import NOTHING, ROBOT, WALL, LocalMap, MapGrid, puck_code
+
+GRID = MapGrid.build(1.0, 35.6, 30.5)
+P = VFHParams()
+
+
+def local_map(points: Iterable[tuple[float, float]] = (), code: int = WALL,
+              base: LocalMap | None = None) -> LocalMap:
+    """A map with cells of ``code`` at camera-frame points (x, y), cm."""
+    occ = np.zeros(GRID.shape, dtype=np.uint8) if base is None else base.occupancy.copy()
+    pts = np.array(list(points), dtype=float).reshape(-1, 2)
+    i, j = GRID.cell_of(pts[:, 0], pts[:, 1])
+    occ[i, j] = code
+    return LocalMap(occ, GRID)
+
+
+def wall(x: float, y0: float, y1: float) -> list[tuple[float, float]]:
+    """Cells of a wall across the heading at ``x``, from ``y0`` to ``y1``."""
+    return [(x, y) for y in np.arange(y0, y1 + 0.5, 1.0)]  # cells lie on half cm in y
+
+
+def arc(r: float, gap_deg: float) -> list[tuple[float, float]]:
+    """Obstacle cells on a half circle of radius ``r`` ahead, but for a gap straight ahead
+    ``gap_deg`` wide."""
+    out = []
+    for t in np.radians(np.arange(-90.0, 90.01, 0.5)):
+        if abs(math.degrees(t)) > gap_deg / 2:
+            out.append((r * math.cos(t), r * math.sin(t)))
+    return out
+
+
+def test_defaults_are_the_config_section() -> None:
+    assert VFHParams.from_config(Config.paper()) == P
+    assert P.sectors == 73 and P.index(0.0) == 36
+    assert [P.index(P.angle(k)) for k in range(P.sectors)] == list(range(P.sectors))
+
+
+def test_free_space_keeps_the_target_bearing() -> None:
+    for target in (0.0, 0.3, -0.6, 1.2):
+        chosen = vfh_plus(local_map(), target, P)
+        assert chosen is not None
+        assert chosen == pytest.approx(target, abs=P.alpha)
+
+
+def test_wall_ahead_turns_to_the_open_side() -> None:
+    blocked_right = local_map(wall(14.0, -30.5, 5.5))  # open on the left only
+    chosen = vfh_plus(blocked_right, 0.0, P)
+    assert chosen is not None and chosen > math.radians(20)
+    blocked_left = local_map(wall(14.0, -5.5, 30.5))
+    chosen = vfh_plus(blocked_left, 0.0, P)
+    assert chosen is not None and chosen < -math.radians(20)
+    # the chosen sector is free of the enlarged wall
+    hist = primary_histogram(blocked_left, P)
+    assert hist[P.index(chosen)] < P.tau_lo
+
+
+def test_far_obstacles_do_not_block() -> None:
+    """Cells beyond sqrt(1 - tau_hi) of the magnitude range (22.4 cm) never block."""
+    assert vfh_plus(local_map(arc(25.0, gap_deg=0.0)), 0.0, P) == 0.0
+    assert vfh_plus(local_map(arc(20.0, gap_deg=0.0)), 0.0, P) is None
+    # a wall of the map's width leaves its ends' bearings open
+    assert vfh_plus(local_map(wall(20.0, -30.5, 30.5)), 0.0, P) is not None
+
+
+def test_gap_too_narrow_is_blocked_a_wide_one_is_taken() -> None:
+    assert vfh_plus(local_map(arc(15.0, gap_deg=8.0)), 0.0, P) is None
+    through = vfh_plus(local_map(arc(15.0, gap_deg=60.0)), 0.4, P)
+    assert through is not None and abs(through) < math.radians(30)
+
+
+def test_robot_sized_gap_needs_a_robot_sized_enlargement() -> None:
+    """The code enlarges obstacles by 2 cm only (not the VFH+ paper's robot radius plus
+    safety), so a 7 cm gap at 15 cm, narrower than our 10.8 cm robot, counts as open; with
+    the robot's half width added it does not."""
+    gap = local_map(arc(15.0, gap_deg=2 * math.degrees(math.atan(3.5 / 15.0))))
+    assert vfh_plus(gap, 0.0, P) == pytest.approx(0.0, abs=P.alpha)
+    wide_robot = VFHParams(safety_gamma=2.0 + 10.8 / 2)
+    assert vfh_plus(gap, 0.0, wide_robot) is None
+
+
+def test_binary_histogram_has_hysteresis() -> None:
+    near = local_map(wall(15.0, -3.0, 3.0))  # magnitude 0.93: blocked
+    middle = local_map(wall(27.0, -3.0, 3.0))  # magnitude 0.78: between tau_lo and tau_hi
+    ahead = P.index(0.0)
+    assert 0.7 < primary_histogram(middle, P)[ahead] < 0.85
+    memory = VFHMemory()
+    vfh_plus(near, 0.0, P, memory)
+    assert memory.binary is not None and memory.binary[ahead] == 1
+    vfh_plus(middle, 0.0, P, memory)
+    assert memory.binary[ahead] == 1  # kept from the step before
+    assert binary_histogram(primary_histogram(middle, P), P)[ahead] == 0  # fresh: free
+    assert vfh_plus(middle, 0.0, P) == 0.0
+    memory.reset()
+    assert memory.binary is None and memory.last_turn == 0.0
+
+
+def test_last_choice_is_preferred_between_equal_openings() -> None:
+    """A post straight ahead leaves two equal openings; the mu_last cost keeps the side
+    chosen before."""
+    post = local_map(wall(12.0, -2.5, 2.5))
+    vfh = VFHPlus(P)
+    vfh.memory.last_turn = 0.5
+    left = vfh.compute_turn_angle(post, 0.0)
+    vfh.memory.last_turn = -0.5
+    right = vfh.compute_turn_angle(post, 0.0)
+    assert left is not None and right is not None
+    assert left > 0 > right and left == pytest.approx(-right)
+
+
+def test_obstacle_inside_the_left_turning_circle_masks_sharp_left_turns() -> None:
+    beside = local_map([(2.0, 9.5)])  # inside the left circle widened by safety_mask
+    left, right = turn_limits(beside, P)
+    assert left == pytest.approx(math.atan2(9.5, 2.0)) and right == -math.pi / 2
+    chosen = vfh_plus(beside, 1.5, P)
+    assert chosen is not None and chosen <= left
+    assert turn_limits(local_map([(20.0, 20.5)]), P) == (math.pi / 2, -math.pi / 2)  # outside
+
+
+def test_pucks_block_unless_ignored() -> None:
+    pucks = local_map(arc(12.0, gap_deg=0.0), code=puck_code(1))
+    assert vfh_plus(pucks, 0.0, P) is None
+    assert vfh_plus(pucks, 0.0, P, ignore_pucks=True) == 0.0
+    assert vfh_plus(pucks.without(puck_code(1)), 0.0, P) == 0.0
+
+
+def test_check_target_reports_whether_the_target_is_free() -> None:
+    assert check_target(local_map(), 0.2, P) == (True, pytest.approx(0.2, abs=P.alpha))
+    blocked = local_map(wall(14.0, -30.5, 5.5))
+    free, bearing = check_target(blocked, 0.0, P) or (None, None)
+    assert free is False and bearing is not None and bearing > 0
+
+
+def test_freer_side_counts_walls_and_robots_not_pucks() -> None:
+    left_wall = local_map(wall(10.0, 4.5, 30.5))
+    assert left_wall.freer_side() == -1
+    assert local_map(wall(10.0, -30.5, -4.5)).freer_side() == 1
+    assert local_map(wall(10.0, 4.5, 30.5), code=puck_code(0)).freer_side() == 1
+    assert local_map().freer_side() == 1  # a tie goes left
+
+
+def test_closest_robot_and_cells() -> None:
+    m = local_map([(20.0, 3.0)], code=ROBOT, base=local_map([(8.0, 0.0)]))
+    assert m.closest_robot() == (20.0, pytest.approx(2.5))
+    assert local_map().closest_robot() is None
+    assert m.occupancy[GRID.cell_of(np.array([8.0]), np.array([0.0]))][0] == WALL
+    assert (m.without(WALL).occupancy == WALL).sum() == 0
+    assert (m.occupancy != NOTHING).sum() == 2
+
+
+def test_movement_command_is_the_codes() -> None:
+    assert speed_scale(0.0) == 1.0 and speed_scale(math.pi / 8) == pytest.approx(0.5)
+    assert speed_scale(math.pi / 2) == 0.25  # never stops
+    assert torque_scale(math.pi / 8) == pytest.approx(0.5) and torque_scale(-2.0) == -1.0
+    assert movement_command(-1.0, 0.0) == (-1.0, 0.0)
+    assert movement_command(0.0, math.pi / 2) == (0.0, 1.0)  # BHD's turn on the spot
+    assert steer_to(None, -1) == (0.125, -1.0)  # blocked: slow, toward the freer side
+    assert steer_to(0.1) == movement_command(1.0, 0.05 * math.pi)
+
+
+def test_steer_turns_away_from_a_wall_and_when_blocked_toward_the_freer_side() -> None:
+    vfh = VFHPlus(P)
+    forward, turn = vfh.steer(local_map(wall(14.0, -30.5, 5.5)), 0.0)
+    assert 0.25 <= forward <= 1.0 and turn > 0
+    boxed = local_map(arc(10.0, gap_deg=0.0) + wall(5.0, -30.5, -19.5))
+    assert vfh.steer(boxed, 0.0) == steer_to(None, 1)
