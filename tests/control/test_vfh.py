@@ -11,12 +11,18 @@ import pytest
 
 from patchsort.config import Config
 from patchsort.control.vfh import (
+    START_ANGLE,
     VFHMemory,
     VFHParams,
     VFHPlus,
+    angular_difference,
     binary_histogram,
+    candidates,
     check_target,
+    histogram_and_limits,
+    masked_histogram,
     movement_command,
+    openings,
     primary_histogram,
     speed_scale,
     steer_to,
@@ -53,6 +59,92 @@ def arc(r: float, gap_deg: float) -> list[tuple[float, float]]:
         if abs(math.degrees(t)) > gap_deg / 2:
             out.append((r * math.cos(t), r * math.sin(t)))
     return out
+
+
+def oracle(local_map: LocalMap, params: VFHParams,
+           ignore_pucks: bool) -> tuple[np.ndarray, tuple[float, float]]:
+    """Primary histogram and turn limits in plain numpy, per obstacle cell from its
+    coordinates (VFHPlus.computePrimary and computeMasked)."""
+    x, y = local_map.obstacles(ignore_pucks)
+    d2 = x * x + y * y
+    base = np.maximum(0.0, 1.0 - d2 / params.magnitude_range**2)
+    beta = np.arctan2(y, x)
+    with np.errstate(divide="ignore"):
+        gamma = np.arcsin(np.minimum(1.0, params.safety_gamma / np.sqrt(d2)))
+    start, stop = params.indices(beta + gamma), params.indices(beta - gamma) + 1
+    k = np.arange(params.sectors)
+    cover = (start[:, None] <= k) & (k <= stop[:, None])
+    hist = np.max(np.where(cover, base[:, None], 0.0), axis=0, initial=0.0)
+    cx, cy = -params.turn_centre_back, params.turn_radius
+    r2 = (params.turn_radius + params.safety_mask) ** 2
+    right = (beta < 0) & (beta > -START_ANGLE) & ((x - cx) ** 2 + (y + cy) ** 2 < r2)
+    left = (beta > 0) & (beta < START_ANGLE) & ((x - cx) ** 2 + (y - cy) ** 2 < r2)
+    return hist, (float(beta[left].min()) if left.any() else START_ANGLE,
+                  float(beta[right].max()) if right.any() else -START_ANGLE)
+
+
+@pytest.mark.parametrize("seed", range(6))
+def test_histogram_kernel_agrees_with_the_numpy_oracle(seed: int) -> None:
+    rng = np.random.default_rng(seed)
+    occ = rng.choice([NOTHING, WALL, ROBOT, puck_code(0), puck_code(2)], size=GRID.shape,
+                     p=[0.9, 0.04, 0.02, 0.02, 0.02]).astype(np.uint8)
+    m = LocalMap(occ, GRID)
+    params = VFHParams(safety_gamma=float(rng.uniform(0.5, 8.0)),
+                       sectors=int(rng.choice([37, 73, 145])))
+    for ignore in (False, True):
+        hist, limits = histogram_and_limits(m, params, ignore)
+        want_hist, want_limits = oracle(m, params, ignore)
+        np.testing.assert_array_equal(hist, want_hist)
+        assert limits == want_limits
+
+
+def staged(local_map: LocalMap, target: float, params: VFHParams, memory: VFHMemory,
+           prefer_target: bool) -> tuple[bool, float] | None:
+    """VFH+ from the plain stage functions, one after the other (the compiled decision's
+    oracle), updating ``memory`` as the code does."""
+    primary, limits = oracle(local_map, params, False)
+    memory.binary = binary_histogram(primary, params, memory.binary)
+    masked = masked_histogram(memory.binary, limits, params)
+    t = params.index(target)
+    last = params.index(0.0) if memory.last_sector is None else memory.last_sector
+    dirs = candidates(openings(masked), t, last, params)
+    if not dirs:
+        return None
+    if prefer_target and t in dirs:
+        best, hit = t, True
+    else:
+        mu1 = params.mu_target if params.goal_directed else 0.0
+        costs = [mu1 * angular_difference(params.angle(k), target)
+                 + params.mu_ahead * abs(params.angle(k))
+                 + params.mu_last * angular_difference(params.angle(k), memory.last_turn)
+                 for k in dirs]
+        best, hit = dirs[costs.index(min(costs))], False
+    memory.last_sector, memory.last_turn = best, params.angle(best)
+    return hit, memory.last_turn
+
+
+@pytest.mark.parametrize("goal_directed", [True, False])
+def test_compiled_decision_agrees_with_the_stages(goal_directed: bool) -> None:
+    """Over a sequence of random maps (so hysteresis and the last choice carry over)."""
+    rng = np.random.default_rng(5)
+    params = VFHParams(goal_directed=goal_directed)
+    mine, theirs = VFHMemory(), VFHMemory()
+    outcomes = set()
+    for step in range(90):
+        centre = rng.uniform(-1.5, 1.5)
+        pts = arc(float(rng.uniform(8.0, 30.0)), gap_deg=float(rng.uniform(0.0, 120.0)))
+        pts = [(x, y) for x, y in pts if abs(math.atan2(y, x) - centre) > 0.3]
+        m = local_map(pts + [tuple(p) for p in rng.uniform((0, -30), (35, 30), (5, 2))])
+        target = float(rng.uniform(-1.6, 1.6)) if step % 2 else 0.0
+        prefer = step % 3 == 0
+        got = check_target(m, target, params, mine) if prefer else vfh_plus(
+            m, target, params, mine)
+        want = staged(m, target, params, theirs, prefer)
+        assert got == (want if prefer or want is None else want[1])
+        np.testing.assert_array_equal(mine.binary, theirs.binary)  # type: ignore[arg-type]
+        assert (mine.last_sector, mine.last_turn) == (theirs.last_sector, theirs.last_turn)
+        outcomes.add(None if want is None else want[0])
+    assert outcomes == {None, True, False}
 
 
 def test_defaults_are_the_config_section() -> None:

@@ -30,13 +30,15 @@ MAX_TORQUE) for a desired turn angle. This module reads only ``LocalMap`` data (
 
 from __future__ import annotations
 
+import functools
 import math
 from dataclasses import dataclass, field
 
+import numba as nb
 import numpy as np
 
 from patchsort.config import Config
-from patchsort.localmap import LocalMap
+from patchsort.localmap import NOTHING, PUCK0, LocalMap, MapGrid
 
 Command = tuple[float, float]
 START_ANGLE = math.pi / 2  # VFHPlus.START_ANGLE; STOP_ANGLE = -START_ANGLE
@@ -117,24 +119,64 @@ class VFHMemory:
         self.last_sector = None
 
 
+@functools.lru_cache(maxsize=32)
+def cell_tables(grid: MapGrid, params: VFHParams) -> tuple[np.ndarray, ...]:
+    """Per cell of ``grid`` (flat), what VFH+ precomputes (``initDataStructures``): first
+    and last sector of the enlarged cell (eqs. 4, 6; unclipped), magnitude (eq. 2, A = 1),
+    bearing (eq. 1), and whether the cell lies in the left / right widened turning circle
+    on that side (the conditions of eqs. 10a, 10b)."""
+    x, y = grid.x.ravel(), grid.y.ravel()
+    d2 = x * x + y * y
+    base = np.maximum(0.0, 1.0 - d2 / params.magnitude_range**2)
+    beta = np.arctan2(y, x)
+    with np.errstate(divide="ignore"):
+        gamma = np.arcsin(np.minimum(1.0, params.safety_gamma / np.sqrt(d2)))
+    start = params.indices(beta + gamma)
+    stop = params.indices(beta - gamma) + 1
+    cx, cy = -params.turn_centre_back, params.turn_radius
+    r2 = (params.turn_radius + params.safety_mask) ** 2
+    left = (beta > 0) & (beta < START_ANGLE) & ((x - cx) ** 2 + (y - cy) ** 2 < r2)
+    right = (beta < 0) & (beta > -START_ANGLE) & ((x - cx) ** 2 + (y + cy) ** 2 < r2)
+    return start, stop, base, beta, left, right
+
+
+@nb.njit(cache=True, nogil=True)
+def _scan(occ: np.ndarray, ignore_pucks: bool, start: np.ndarray, stop: np.ndarray,
+          base: np.ndarray, beta: np.ndarray, in_left: np.ndarray, in_right: np.ndarray,
+          hist: np.ndarray) -> tuple[float, float]:
+    """One pass over the obstacle cells: the primary histogram into ``hist`` (zeroed by
+    the caller) and the (left, right) turn limits."""
+    n = hist.shape[0]
+    left, right = START_ANGLE, -START_ANGLE
+    for c in range(occ.shape[0]):
+        v = occ[c]
+        if v == NOTHING or (ignore_pucks and v >= PUCK0):
+            continue
+        b = base[c]
+        for k in range(max(start[c], 0), min(stop[c], n - 1) + 1):
+            if b > hist[k]:
+                hist[k] = b
+        if in_left[c] and beta[c] < left:
+            left = beta[c]
+        if in_right[c] and beta[c] > right:
+            right = beta[c]
+    return left, right
+
+
+def histogram_and_limits(local_map: LocalMap, params: VFHParams,
+                         ignore_pucks: bool = False) -> tuple[np.ndarray, tuple[float, float]]:
+    """The primary histogram (N,) and the (left, right) turn limits of a map."""
+    hist = np.zeros(params.sectors)
+    occ = np.ascontiguousarray(local_map.occupancy).reshape(-1)
+    start, stop, base, beta, in_left, in_right = cell_tables(local_map.grid, params)
+    limits = _scan(occ, ignore_pucks, start, stop, base, beta, in_left, in_right, hist)
+    return hist, (float(limits[0]), float(limits[1]))
+
+
 def primary_histogram(local_map: LocalMap, params: VFHParams,
                       ignore_pucks: bool = False) -> np.ndarray:
     """(N,) the largest magnitude of the enlarged obstacle cells over each sector."""
-    x, y = local_map.obstacles(ignore_pucks)
-    n = params.sectors
-    hist = np.zeros(n)
-    if x.size == 0:
-        return hist
-    d2 = x * x + y * y
-    base = np.maximum(0.0, 1.0 - d2 / params.magnitude_range**2)  # eq. 2, A = 1
-    beta = np.arctan2(y, x)  # eq. 1
-    with np.errstate(divide="ignore"):
-        gamma = np.arcsin(np.minimum(1.0, params.safety_gamma / np.sqrt(d2)))  # eq. 4
-    start = params.indices(beta + gamma)
-    stop = params.indices(beta - gamma) + 1
-    k = np.arange(n)
-    cover = (start[:, None] <= k) & (k <= stop[:, None])
-    return np.max(np.where(cover, base[:, None], 0.0), axis=0)
+    return histogram_and_limits(local_map, params, ignore_pucks)[0]
 
 
 def binary_histogram(primary: np.ndarray, params: VFHParams,
@@ -148,14 +190,7 @@ def turn_limits(local_map: LocalMap, params: VFHParams,
                 ignore_pucks: bool = False) -> tuple[float, float]:
     """(left, right) limit bearings: the nearest-to-ahead obstacle bearing on each side
     among cells inside the widened turning circle of that side (eqs. 10a, 10b)."""
-    x, y = local_map.obstacles(ignore_pucks)
-    cx, cy = -params.turn_centre_back, params.turn_radius
-    r2 = (params.turn_radius + params.safety_mask) ** 2
-    beta = np.arctan2(y, x)
-    right = (beta < 0) & (beta > -START_ANGLE) & ((x - cx) ** 2 + (y + cy) ** 2 < r2)
-    left = (beta > 0) & (beta < START_ANGLE) & ((x - cx) ** 2 + (y - cy) ** 2 < r2)
-    return (float(beta[left].min()) if left.any() else START_ANGLE,
-            float(beta[right].max()) if right.any() else -START_ANGLE)
+    return histogram_and_limits(local_map, params, ignore_pucks)[1]
 
 
 def masked_histogram(binary: np.ndarray, limits: tuple[float, float],
@@ -202,10 +237,11 @@ def candidates(gaps: list[tuple[int, int]], target: int, last: int,
     return out
 
 
+@nb.njit(cache=True, nogil=True)
 def angular_difference(a: float, b: float) -> float:
     """|a - b| wrapped to [0, pi] (``AngleUtils.getAngularDifference``)."""
-    d = abs(math.remainder(a - b, 2.0 * math.pi))
-    return d
+    d = abs(a - b) % (2.0 * math.pi)
+    return 2.0 * math.pi - d if d > math.pi else d
 
 
 def vfh_plus(local_map: LocalMap, target_bearing: float, params: VFHParams,
@@ -237,29 +273,84 @@ def check_target(local_map: LocalMap, target_bearing: float, params: VFHParams,
 def _choose(local_map: LocalMap, target: float, params: VFHParams,
             memory: VFHMemory | None, ignore_pucks: bool,
             prefer_target: bool) -> tuple[bool, float] | None:
+    """Stages 1-4 for one frame; the memory is updated as the code's fields are."""
     mem = VFHMemory() if memory is None else memory
-    primary = primary_histogram(local_map, params, ignore_pucks)
-    mem.binary = binary_histogram(primary, params, mem.binary)
-    masked = masked_histogram(mem.binary, turn_limits(local_map, params, ignore_pucks),
-                              params)
-    t = params.index(target)
-    last = params.index(0.0) if mem.last_sector is None else mem.last_sector
-    dirs = candidates(openings(masked), t, last, params)
-    if not dirs:
+    primary, (left, right) = histogram_and_limits(local_map, params, ignore_pucks)
+    if mem.binary is None:
+        mem.binary = np.zeros(params.sectors)
+    zero = params.index(0.0)
+    last = zero if mem.last_sector is None else mem.last_sector
+    mu1 = params.mu_target if params.goal_directed else 0.0
+    best, hit = _decide(primary, mem.binary, left, right, params.alpha, params.tau_lo,
+                        params.tau_hi, params.s_max, mu1, params.mu_ahead, params.mu_last,
+                        params.goal_directed, target, params.index(target), last,
+                        mem.last_turn, prefer_target, zero)
+    if best < 0:
         return None
-    hit = prefer_target and t in dirs
-    if hit:
-        best = t
-    else:
-        mu1 = params.mu_target if params.goal_directed else 0.0
-        costs = [mu1 * angular_difference(params.angle(k), target)
-                 + params.mu_ahead * abs(params.angle(k))
-                 + params.mu_last * angular_difference(params.angle(k), mem.last_turn)
-                 for k in dirs]
-        best = dirs[costs.index(min(costs))]  # the first cheapest, as the code's strict <
-    mem.last_sector = best
-    mem.last_turn = params.angle(best)
-    return hit, mem.last_turn
+    mem.last_sector = int(best)
+    mem.last_turn = params.angle(mem.last_sector)
+    return bool(hit), mem.last_turn
+
+
+@nb.njit(cache=True, nogil=True)
+def _decide(hist: np.ndarray, binary: np.ndarray, left: float, right: float, alpha: float,
+            tau_lo: float, tau_hi: float, s_max: int, mu1: float, mu2: float, mu3: float,
+            goal: bool, target: float, t: int, last: int, last_turn: float,
+            prefer_target: bool, zero: int) -> tuple[int, bool]:
+    """Stages 2-4 compiled (``binary_histogram`` in place, ``masked_histogram``,
+    ``openings``, ``candidates`` and the cost, as the plain functions above do them):
+    the chosen sector (-1: none free) and whether it is the target's own."""
+    n = hist.shape[0]
+    masked = np.empty(n, dtype=np.bool_)
+    for k in range(n):
+        if hist[k] > tau_hi:
+            binary[k] = 1.0
+        elif hist[k] < tau_lo:
+            binary[k] = 0.0
+        a = START_ANGLE - k * alpha
+        masked[k] = binary[k] == 1.0 or a > left or a < right
+    dirs = np.empty(3 * n, dtype=np.int64)
+    nd = 0
+    k = 0
+    while k < n:
+        if masked[k]:
+            k += 1
+            continue
+        lo = k
+        while k < n and not masked[k]:
+            k += 1
+        hi = k - 1
+        if hi - lo + 1 < s_max:
+            dirs[nd] = (lo + hi) // 2
+            nd += 1
+            continue
+        dirs[nd], dirs[nd + 1] = lo + s_max // 2, hi - s_max // 2
+        nd += 2
+        if goal:
+            if lo <= t <= hi:
+                dirs[nd] = t
+                nd += 1
+        else:
+            if lo <= zero <= hi:
+                dirs[nd] = zero
+                nd += 1
+            if last != zero and lo <= last <= hi:
+                dirs[nd] = last
+                nd += 1
+    if nd == 0:
+        return -1, False
+    if prefer_target:
+        for i in range(nd):
+            if dirs[i] == t:
+                return t, True
+    best, best_cost = dirs[0], math.inf
+    for i in range(nd):
+        a = START_ANGLE - dirs[i] * alpha
+        cost = (mu1 * angular_difference(a, target) + mu2 * abs(a)
+                + mu3 * angular_difference(a, last_turn))
+        if cost < best_cost:  # the first cheapest, as the code's strict <
+            best, best_cost = dirs[i], cost
+    return best, False
 
 
 @dataclass
