@@ -90,6 +90,17 @@ def test_kernel_agrees_with_the_codes_loop_on_rendered_frames(mapper: Sensor) ->
     assert {NOTHING, MAP_WALL, MAP_ROBOT} <= seen and max(seen) >= MAP_PUCK0
 
 
+def test_kernel_agrees_with_the_codes_loop_where_labels_are_masked(mapper: Sensor) -> None:
+    """Any label image (a real camera's segmentation may mask pixels the renderer never
+    does): a MASKED pixel writes nothing, so its cell keeps an earlier pixel's label."""
+    rng = np.random.default_rng(3)
+    labels = rng.choice([FLOOR, WALL, ROBOT, MASKED, PUCK0, PUCK0 + 2], p=[0.3, 0.1, 0.1,
+                        0.4, 0.05, 0.05], size=(2, *mapper.calibration.shape)).astype(np.uint8)
+    assert mapper.map_tables is not None
+    for frame, m in zip(labels, build_local_maps(labels, mapper.map_tables), strict=True):
+        np.testing.assert_array_equal(m.occupancy, oracle(frame, mapper.calibration, CONFIG))
+
+
 def wall_view(mapper: Sensor, x: float, heading: float) -> LocalMap:
     mapper.sense(scene(robots=[(x, 0.0, heading)]))
     assert mapper.map_tables is not None

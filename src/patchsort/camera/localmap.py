@@ -3,10 +3,12 @@
 
 Each calibrated pixel's ground point falls in one cell of the map; ``LocalMapTables`` lists
 the pixels whose ground point lies inside the map's window, in the code's scan order
-(image column by column, each column top to bottom), with their cells. The kernel clears
-each frame's grid and writes every listed pixel's cell code into its cell, so a cell keeps
-the last pixel's label, as the code's loop does. Which pixels take part is the code's rule
-in our terms:
+(image column by column, each column top to bottom), with their cells. The code's loop
+writes every pixel's label into its cell, so a cell keeps the label of its *last* pixel
+that writes at all; the kernel finds the same cell by cell instead: it reads each cell's
+pixels from the last back to the first one that writes (nearly always the last), so a
+frame costs one read per mapped cell rather than one write per mapped pixel. Which pixels
+take part is the code's rule in our terms:
 
 - pixels without a ground point are uncalibrated (masked, own hull, above the horizon);
 - the own gripper's pocket (the *hole* the carried colour is read through) is skipped
@@ -45,12 +47,17 @@ class LocalMapTables:
         pixel: (P,) flat pixel indices (row * W + col) in the code's scan order.
         cell: (P,) flat cell index (i * n_forward + j) of each listed pixel.
         code: (256,) int16 cell code of each label, -1 for labels that write nothing.
+        cell_start: (cells + 1,) cell c's pixels are ``cell_pixels[cell_start[c]:
+            cell_start[c + 1]]``, in scan order.
+        cell_pixels: (P,) the listed pixels grouped by cell.
     """
 
     grid: MapGrid
     pixel: np.ndarray
     cell: np.ndarray
     code: np.ndarray
+    cell_start: np.ndarray
+    cell_pixels: np.ndarray
 
 
 def local_map_tables(calibration: Calibration, config: Config) -> LocalMapTables:
@@ -65,9 +72,14 @@ def local_map_tables(calibration: Calibration, config: Config) -> LocalMapTables
                   & (np.abs(y) <= v.map_side))
     cols, rows = np.nonzero(inside.T)  # column by column, each top to bottom
     i, j = grid.cell_of(x[rows, cols], y[rows, cols])
-    return LocalMapTables(grid=grid, pixel=(rows * cal.width + cols).astype(np.int64),
-                          cell=(i * grid.n_forward + j).astype(np.int64),
-                          code=label_codes(len(cal.colours)))
+    pixel = (rows * cal.width + cols).astype(np.int64)
+    cell = (i * grid.n_forward + j).astype(np.int64)
+    by_cell = np.argsort(cell, kind="stable")  # grouped by cell, scan order within
+    start = np.searchsorted(cell[by_cell], np.arange(grid.n_side * grid.n_forward + 1))
+    return LocalMapTables(grid=grid, pixel=pixel, cell=cell,
+                          code=label_codes(len(cal.colours)),
+                          cell_start=start.astype(np.int64),
+                          cell_pixels=np.ascontiguousarray(pixel[by_cell]))
 
 
 def label_codes(n_colours: int) -> np.ndarray:
@@ -80,18 +92,21 @@ def label_codes(n_colours: int) -> np.ndarray:
 
 
 @nb.njit(cache=True, nogil=True)
-def fill_occupancy(labels: np.ndarray, pixel: np.ndarray, cell: np.ndarray,
+def fill_occupancy(labels: np.ndarray, cell_start: np.ndarray, cell_pixels: np.ndarray,
                    code: np.ndarray, out: np.ndarray) -> None:
     """Write the occupancy grids ``out`` (M, cells) of flat label images ``labels``
-    (M, H*W): clear, then each listed pixel's code into its cell, in the list's order."""
+    (M, H*W): each cell takes the code of its last pixel that writes, else NOTHING."""
     for m in range(labels.shape[0]):
         grid = out[m]
-        grid[:] = NOTHING
         frame = labels[m]
-        for p in range(pixel.shape[0]):
-            c = code[frame[pixel[p]]]
-            if c >= 0:
-                grid[cell[p]] = c
+        for c in range(grid.shape[0]):
+            v = NOTHING
+            for q in range(cell_start[c + 1] - 1, cell_start[c] - 1, -1):
+                k = code[frame[cell_pixels[q]]]
+                if k >= 0:
+                    v = k
+                    break
+            grid[c] = v
 
 
 def build_local_maps(labels: np.ndarray, tables: LocalMapTables) -> list[LocalMap]:
@@ -100,7 +115,7 @@ def build_local_maps(labels: np.ndarray, tables: LocalMapTables) -> list[LocalMa
     flat = np.ascontiguousarray(labels, dtype=np.uint8).reshape(m, -1)
     g = tables.grid
     out = np.empty((m, g.n_side * g.n_forward), dtype=np.uint8)
-    fill_occupancy(flat, tables.pixel, tables.cell, tables.code, out)
+    fill_occupancy(flat, tables.cell_start, tables.cell_pixels, tables.code, out)
     grids = out.reshape(m, g.n_side, g.n_forward)
     grids.flags.writeable = False  # maps are read-only data, like a Percept
     return [LocalMap(grids[k], g) for k in range(m)]
