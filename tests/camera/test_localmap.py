@@ -188,3 +188,32 @@ def test_simulation_builds_maps_for_a_controller_that_asks() -> None:
     paper = Simulation(CONFIG, seed=2)
     assert paper.sensor.map_tables is None
     assert all(p.local_map is None for p in paper.percepts())
+
+
+def rim_clearance(x: float, y: float) -> float:
+    """Distance of a point inside the stadium from its rim, cm."""
+    t = CONFIG.table
+    if abs(x) > t.end_centre:
+        return t.end_radius - math.hypot(abs(x) - t.end_centre, y)
+    return t.width / 2 - abs(y)
+
+
+def test_a_robot_steered_by_vfh_turns_away_before_the_rim() -> None:
+    """Closed loop, camera to physics: heading for the end rim from 36 cm, the VFH+ robot
+    turns off before its centre comes within 10 cm of the rim; driven straight it hits."""
+    register_controller("test_vfh_wander", _VFHWander, replace=True)
+    paths = {}
+    for name in ("test_vfh_wander", "wander"):
+        sim = Simulation(CONFIG.with_overrides({
+            "controller.name": name, "robots.count": 1, "pucks.per_colour": 0,
+            "layout.robots": [[50.0, 10.0, 10.0]],
+            "controller.wander.turn_probability": 0.0}), seed=1)
+        path = []
+        for _ in range(20):
+            sim.step(1)
+            st = sim.state()
+            path.append((rim_clearance(*st.robot_xy[0]), float(st.robot_heading[0])))
+        paths[name] = path
+    assert min(c for c, _ in paths["test_vfh_wander"]) > 10.0
+    assert abs(paths["test_vfh_wander"][-1][1] - math.radians(10.0)) > math.radians(60)
+    assert min(c for c, _ in paths["wander"]) < GEOM.length / 2 + 1.0  # pressed on the rim
