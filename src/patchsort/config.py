@@ -328,14 +328,12 @@ class VFHConfig(_Section):
     s_max: int = Field(8, ge=1, description="openings of this many sectors or more are wide "
                        "(code: VFHPlus.S_MAX)")
     mu_target: float = Field(5.0, ge=0, description="cost weight: away from the target (code: "
-                             "VFHPlus.MU_1, goal-directed)")
+                             "VFHPlus.MU_1 of a goal-directed VFHPlus, as every controller "
+                             "builds it: new VFHPlus(localMap, true))")
     mu_ahead: float = Field(2.0, ge=0, description="cost weight: away from straight ahead "
                             "(code: VFHPlus.MU_2)")
     mu_last: float = Field(3.0, ge=0, description="cost weight: away from the last choice "
                            "(code: VFHPlus.MU_3)")
-    goal_directed: bool = Field(True, description="candidate and cost use the target (code: "
-                                "every controller builds VFHPlus(localMap, true); false sets "
-                                "MU_1 = 0 as the code does)")
     turn_radius: float = Field(12.5, gt=0, description="turning circles' radius, cm (code: "
                                "VFHPlus.computeMasked, 'approximate turning radius')")
     turn_centre_back: float = Field(6.5, ge=0, description="turning circles' centres this far "

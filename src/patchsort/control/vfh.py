@@ -57,7 +57,9 @@ class VFHParams:
         tau_lo, tau_hi: binary thresholds (``TAU_LO``, ``TAU_HI``).
         s_max: wide-opening width, sectors (``S_MAX``).
         mu_target, mu_ahead, mu_last: cost weights (``MU_1``, ``MU_2``, ``MU_3``).
-        goal_directed: the target joins candidates and cost (``goalDirected``).
+        goal_directed: the target joins candidates and cost (``goalDirected``; every code
+            controller builds a goal-directed VFHPlus, so the config does not offer it;
+            False takes MU_1 = 0 and adds straight ahead and the last sector instead).
         turn_radius, turn_centre_back: turning circles, cm (``computeMasked``).
     """
 
@@ -82,8 +84,8 @@ class VFHParams:
         return cls(sectors=v.sectors, magnitude_range=v.magnitude_range,
                    safety_gamma=v.safety_gamma, safety_mask=v.safety_mask, tau_lo=v.tau_lo,
                    tau_hi=v.tau_hi, s_max=v.s_max, mu_target=v.mu_target,
-                   mu_ahead=v.mu_ahead, mu_last=v.mu_last, goal_directed=v.goal_directed,
-                   turn_radius=v.turn_radius, turn_centre_back=v.turn_centre_back)
+                   mu_ahead=v.mu_ahead, mu_last=v.mu_last, turn_radius=v.turn_radius,
+                   turn_centre_back=v.turn_centre_back)
 
     @property
     def alpha(self) -> float:
