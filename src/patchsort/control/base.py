@@ -49,6 +49,8 @@ class Controller(ABC):
 
     #: whether ``act`` ever reads the percept (if no controller does, no camera is rendered)
     needs_percept: bool = True
+    #: whether ``act`` reads ``Percept.local_map`` (vision builds maps only if one does)
+    needs_local_map: bool = False
 
     @property
     @abstractmethod
@@ -64,6 +66,13 @@ class Controller(ABC):
         """Whether the next ``act`` reads its percept; False lets the simulation skip this
         robot's frame. The default: whenever the controller reads percepts at all."""
         return self.needs_percept
+
+
+def wants_local_map(controller: Controller) -> bool:
+    """Whether ``controller`` reads ``Percept.local_map`` (its ``needs_local_map``; a
+    subsumption controller sets it from its layers). Vision builds local maps only when
+    some controller does, so the paper's runs are unchanged and no slower."""
+    return controller.needs_local_map
 
 
 ControllerFactory = Callable[[Config, np.random.Generator], Controller]
