@@ -128,7 +128,7 @@ def controller_config(config: Config) -> Config:
     return config.model_copy(update={"controller": controller})
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, slots=True)
 class Sensed:
     """What ``Simulation.sense`` saw of one state.
 
