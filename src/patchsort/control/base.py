@@ -29,7 +29,7 @@ from functools import partial
 import numpy as np
 
 from patchsort.config import Config, ConfigError
-from patchsort.percept import Percept
+from patchsort.percept import Blob, Percept
 
 Command = tuple[float, float]
 
@@ -66,6 +66,11 @@ class Controller(ABC):
         """Whether the next ``act`` reads its percept; False lets the simulation skip this
         robot's frame. The default: whenever the controller reads percepts at all."""
         return self.needs_percept
+
+    @property
+    def target(self) -> Blob | None:
+        """The blob the robot steers to now, if any (views draw it); None by default."""
+        return None
 
 
 def wants_local_map(controller: Controller) -> bool:

@@ -258,7 +258,7 @@ def seek_targets(sim: Simulation, sensed: WorldState | None = None
     state = sim.state() if sensed is None else sensed
     out: list[tuple[float, float] | None] = []
     for i, c in enumerate(sim.controllers):
-        blob = getattr(c, "target", None)
+        blob = c.target
         if blob is None or not (math.isfinite(blob.bearing) and math.isfinite(blob.distance)):
             out.append(None)
             continue
@@ -311,7 +311,7 @@ def camera_panel(sim: Simulation, selected: int, opt: ViewOptions,
     labels, percept = _view_of(sim, selected, sensed)
     if not opt.overlays:
         return labels_rgb(labels, sim.state().colours, opt.magnify)
-    target = getattr(sim.controllers[selected], "target", None)
+    target = sim.controllers[selected].target
     return np.asarray(draw_camera(labels, sim.sensor.calibration, percept,
                                   magnify=opt.magnify, target=target), dtype=np.uint8)
 
@@ -321,7 +321,7 @@ def _view_of(sim: Simulation, selected: int, sensed: WorldState | None
     """Label image and percept of one robot: of the state its last decision sensed when
     given (the frame that step rendered, or, for a robot whose frame that step skipped, a
     render of it), else of the state now."""
-    rendered = any(getattr(c, "needs_percept", False) for c in sim.controllers)
+    rendered = any(c.needs_percept for c in sim.controllers)
     if sensed is not None and rendered:
         step, robots = sim.last_frames
         if step == sensed.step and selected in robots:

@@ -42,11 +42,6 @@ class StartPositions:
     robots: np.ndarray
 
 
-#: the former name, still imported by world/physics.py (whose edits belong to another
-#: branch): remove once physics.py imports ``StartPositions``
-Layout = StartPositions
-
-
 def _uniform_point(rng: np.random.Generator, table: TableConfig,
                    margin: float) -> tuple[float, float]:
     """A uniform point in the table at least ``margin`` from the rim (rejection sampling)."""

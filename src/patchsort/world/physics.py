@@ -33,7 +33,7 @@ import pymunk
 import pymunk.batch as pbatch
 
 from patchsort.config import Config
-from patchsort.world.arena import Layout, rim_polyline
+from patchsort.world.arena import StartPositions, rim_polyline
 from patchsort.world.bodies import RobotGeometry
 from patchsort.world.gather import gather_poses
 from patchsort.world.state import WorldState
@@ -75,7 +75,7 @@ class PhysicsWorld:
     pymunk.
     """
 
-    def __init__(self, config: Config, layout: Layout) -> None:
+    def __init__(self, config: Config, layout: StartPositions) -> None:
         self.config = config
         self.geometry = RobotGeometry.from_config(config)
         ph = config.physics
