@@ -56,30 +56,81 @@ class _Section(BaseModel):
 
 
 class TableConfig(_Section):
-    """The stadium-shaped air-hockey table (paper III; construction from the authors' code)."""
+    """The table: the paper's stadium-shaped air-hockey table (paper III; construction from
+    the authors' code), or the rounded square of the authors' later code (Swarm Intelligence
+    2014). Both are rounded rectangles: the stadium's corners are half its width."""
 
-    length: float = Field(177.0, gt=0, description="overall length along x (paper)")
-    width: float = Field(111.0, gt=0, description="overall width along y (paper)")
+    shape: Literal["stadium", "rounded_square"] = Field(
+        "stadium", description="stadium: length x width, round ends (paper; the code's "
+        "src/arena/OvalEnclosure.java); rounded_square: side x side, corners of "
+        "corner_radius (the code's RoundedRectangleEnclosure, the enclosure its "
+        "src/arena/Arena.java builds, the Swarm Intelligence 2014 arena)")
+    length: float = Field(177.0, gt=0, description="stadium: overall length along x (paper)")
+    width: float = Field(111.0, gt=0, description="stadium: overall width along y (paper)")
+    side: float = Field(187.0, gt=0, description="rounded_square: overall side (code: "
+                        "src/arena/RoundedRectangleEnclosure.java, WIDTH = HEIGHT = "
+                        "scale * 187.0 cm, property RoundedRectangleEnclosure.scale = 1)")
+    corner_radius: float = Field(15.5, gt=0, description="rounded_square: radius of the "
+                                 "corners (code: RoundedRectangleEnclosure.java, R = scale * "
+                                 "15.5 cm)")
     wall_friction: float = Field(0.2, ge=0, description="friction of the rim (code)")
     wall_restitution: float = Field(0.0, ge=0, le=1, description="restitution of the rim (code)")
     wall_height: float = Field(5.0, gt=0, description="visible rim height (ours)")
-    arc_segments: int = Field(48, ge=8, le=1024, description="segments per rounded end")
+    arc_segments: int = Field(48, ge=8, le=1024,
+                              description="segments per rounded end (stadium) or corner")
 
     @model_validator(mode="after")
     def _stadium(self) -> TableConfig:
         if self.length < self.width:
             raise ValueError("table.length must be >= table.width (a stadium, long axis x)")
+        if self.shape == "rounded_square" and 2 * self.corner_radius > self.side:
+            raise ValueError(f"table.corner_radius: {self.corner_radius:g} must be at most "
+                             f"half of table.side ({self.side / 2:g})")
         return self
 
     @property
     def end_radius(self) -> float:
-        """Radius of the two rounded ends: half the width."""
+        """Radius of the stadium's two rounded ends: half the width."""
         return self.width / 2.0
 
     @property
     def end_centre(self) -> float:
-        """x of the centres of the end circles (+-): 33 for the paper's table."""
+        """x of the centres of the stadium's end circles (+-): 33 for the paper's table."""
         return self.length / 2.0 - self.end_radius
+
+    @property
+    def size_x(self) -> float:
+        """Overall extent along x, either shape."""
+        return self.length if self.shape == "stadium" else self.side
+
+    @property
+    def size_y(self) -> float:
+        """Overall extent along y, either shape."""
+        return self.width if self.shape == "stadium" else self.side
+
+    @property
+    def corner(self) -> float:
+        """Radius of the rim's rounded parts: the stadium's ends, the square's corners."""
+        return self.end_radius if self.shape == "stadium" else self.corner_radius
+
+    @property
+    def core(self) -> tuple[float, float]:
+        """(x, y) of the corner circles' centres (+-): (33, 0) for the paper's stadium."""
+        if self.shape == "stadium":
+            return self.end_centre, 0.0
+        half = self.side / 2.0 - self.corner_radius
+        return half, half
+
+    @property
+    def diameter(self) -> float:
+        """The table's diameter, the longest chord: corner circle to opposite corner circle."""
+        cx, cy = self.core
+        return 2.0 * (math.hypot(cx, cy) + self.corner)
+
+    @property
+    def size_field(self) -> str:
+        """The field that sets the table's narrow side (for messages)."""
+        return "table.width" if self.shape == "stadium" else "table.side"
 
 
 class PuckConfig(_Section):
@@ -383,16 +434,17 @@ class Config(_Section):
     def _room_on_the_table(self) -> Config:
         """Random placement draws points at least a robot's reach (a puck's radius) inside
         the rim; on a table narrower than twice that it never finds one."""
-        rob, room = self.robots, self.table.end_radius
+        t, rob = self.table, self.robots
+        room, size, name = min(t.size_x, t.size_y) / 2.0, min(t.size_x, t.size_y), t.size_field
         camera_x = rob.length / 2 - rob.camera_setback
         reach = max(camera_x + rob.gripper_offset + rob.gripper_radius,
                     math.hypot(rob.length / 2, rob.width / 2))
         if self.layout.robots is None and rob.count and 2 * reach > room:
-            raise ValueError(f"table.width: {self.table.width:g} leaves no room to place a "
+            raise ValueError(f"{name}: {size:g} leaves no room to place a "
                              f"robot: it must be at least {4 * reach:.1f} (4 x the robot's "
                              "reach from its centre, hull and gripper)")
         if self.layout.pucks is None and self.pucks.count and 2 * self.pucks.radius > room:
-            raise ValueError(f"table.width: {self.table.width:g} leaves no room to place a "
+            raise ValueError(f"{name}: {size:g} leaves no room to place a "
                              f"puck: it must be at least {2 * self.pucks.diameter:g} "
                              "(2 x pucks.diameter)")
         return self

@@ -53,7 +53,7 @@ def puck_cluster_sizes(xy: np.ndarray, colour: np.ndarray, config: Config) -> np
     (``metrics.rule``: grid cells of one diameter, or centre distance), per colour."""
     sizes = np.zeros(len(xy), dtype=np.int64)
     d = config.pucks.diameter
-    corner = (-config.table.length / 2, -config.table.width / 2)
+    corner = (-config.table.size_x / 2, -config.table.size_y / 2)
     for k in range(len(config.pucks.colours)):
         idx = np.flatnonzero(colour == k)
         if len(idx) == 0:

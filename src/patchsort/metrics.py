@@ -74,7 +74,7 @@ def cluster_sizes(xy: np.ndarray, colour: np.ndarray, n_colours: int, config: Co
     for k in range(n_colours):
         pts = xy[colour == k]
         if config.metrics.rule == "grid":
-            corner = (-config.table.length / 2, -config.table.width / 2)
+            corner = (-config.table.size_x / 2, -config.table.size_y / 2)
             labels = grid_clusters(pts, d, corner)
         else:
             labels = distance_clusters(pts, config.metrics.link_distance * d)

@@ -277,6 +277,14 @@ def _pm(mean: float, std: float, digits: int = 1) -> str:
     return _num(mean, digits) if math.isnan(std) else f"{_num(mean, digits)} ± {_num(std, digits)}"
 
 
+def _shape_note(config: Config) -> str:
+    """The table's shape where it is not the paper's stadium."""
+    t = config.table
+    if t.shape == "stadium":
+        return ""
+    return f" ({t.shape.replace('_', ' ')}, corner radius {t.corner_radius:g} cm)"
+
+
 def _setup_lines(spec: ExperimentSpec, n_stored: int) -> list[str]:
     base = spec.base
     tasks = spec.tasks()
@@ -288,8 +296,9 @@ def _setup_lines(spec: ExperimentSpec, n_stored: int) -> list[str]:
              f"every {base.metrics.log_every} steps; half-time = step "
              f"{base.experiment.steps // 2}",
              f"- {base.pucks.count} pucks ({base.pucks.per_colour} each of "
-             f"{', '.join(base.pucks.colours)}), table {base.table.length:g} x "
-             f"{base.table.width:g} cm, cluster rule `{base.metrics.rule}`",
+             f"{', '.join(base.pucks.colours)}), table {base.table.size_x:g} x "
+             f"{base.table.size_y:g} cm{_shape_note(base)}, cluster rule "
+             f"`{base.metrics.rule}`",
              f"- trials stored: {n_stored} of {len(tasks)}"]
     paper = Config.paper().model_dump(mode="json")
     mine = base.model_dump(mode="json")

@@ -106,7 +106,7 @@ def clear_robot_poses(config: Config, seed: int, clearance: float = CLEARANCE,
     for _ in range(tries):
         if len(poses) == config.robots.count:
             break
-        x, y = rng.uniform(-t.length / 2, t.length / 2), rng.uniform(-t.width / 2, t.width / 2)
+        x, y = rng.uniform(-t.size_x / 2, t.size_x / 2), rng.uniform(-t.size_y / 2, t.size_y / 2)
         if (float(wall_distance(t, x, y)) >= geom.extent
                 and near_pucks(config, np.array([[x, y]]), clearance) == 0
                 and all(math.hypot(x - a, y - b) >= min_robot for a, b, _ in poses)):

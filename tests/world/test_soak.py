@@ -64,14 +64,16 @@ def check_world(sim: Simulation, colours: np.ndarray) -> tuple[float, float, flo
     return pp, rim, out
 
 
-def soak(physics_steps: int, seed: int) -> tuple[Simulation, np.ndarray]:
+def soak(physics_steps: int, seed: int, **overrides: object) -> tuple[Simulation, np.ndarray]:
     """Run a crowded wander trial for at least ``physics_steps`` physics steps, checking the
-    world after every control step from ``SETTLE`` on.
+    world after every control step from ``SETTLE`` on (``overrides``: config fields, e.g.
+    the table's shape).
 
     Returns:
         The simulation and the overlaps, one row per checked step, one column per kind.
     """
-    cfg = wander_config(**{"robots.count": ROBOTS, "pucks.per_colour": PER_COLOUR})
+    cfg = wander_config(**{"robots.count": ROBOTS, "pucks.per_colour": PER_COLOUR,
+                           **overrides})
     sim = Simulation(cfg, seed=seed)
     colours = sim.state().puck_colour.copy()
     bodies = len(sim.world.space.bodies)

@@ -267,7 +267,7 @@ def build_calibration(config: Config) -> Calibration:
         far_order=_far_first(grho.ravel()),
         up_index=np.flatnonzero(kind.ravel() == render.KIND_UP_RAY).astype(np.int64),
         tiles=_floor_tiles(ground, grho, wall_zone & left, wall_zone & right,
-                           2.0 * (config.table.end_centre + config.table.end_radius)),
+                           config.table.diameter),
         zones=_zone_bits(wall_zone & left, wall_zone & right, robot_zone & left,
                          robot_zone & right, bz, gripper_centre))
 
@@ -382,8 +382,8 @@ def _render_params(config: Config, geom: RobotGeometry, lens: Lens, pitch: float
         render.P_C: p.c, render.P_D: p.d, render.P_E: p.e, render.P_THETA_MAX: lens.fov / 2,
         render.P_H: config.camera.height, render.P_W: config.camera.width,
         render.P_PUCK_R: config.pucks.radius, render.P_PUCK_H: config.pucks.height,
-        render.P_END_CENTRE: config.table.end_centre,
-        render.P_END_RADIUS: config.table.end_radius, render.P_WALL_H: config.table.wall_height,
+        render.P_END_CENTRE: config.table.core[0], render.P_CORE_Y: config.table.core[1],
+        render.P_END_RADIUS: config.table.corner, render.P_WALL_H: config.table.wall_height,
     }
     for i, v in values.items():
         prm[i] = v

@@ -12,7 +12,7 @@ How it is fast (SPEC asks for a frame to cost little more than touching its pixe
 - The background is one pass over static per-pixel tables: masked pixels are known in
   advance; a floor ray whose ground point is nearer than the camera's distance to the rim is
   FLOOR without a test, one farther than the table's diameter is WALL; the others are
-  tested against the stadium by tiles of nearby ground points (a tile wholly inside or
+  tested against the rim by tiles of nearby ground points (a tile wholly inside or
   outside needs one test), pixel by pixel only across the rim.
 - The counts the percept needs (zone, BZ, gripper, ROBOT and active pixels) are kept as
   pixels are written, from static per-pixel zone bits, so nothing rescans the frame.
@@ -51,8 +51,10 @@ KIND_SKY = 3  # at or above the horizon, over the rim: MASKED unless a robot is 
 # indices into the float parameter vector
 P_CAM_X, P_CAM_H, P_SIN, P_COS, P_THETA0, P_ROW0, P_COL0 = 0, 1, 2, 3, 4, 5, 6
 P_C, P_D, P_E, P_THETA_MAX, P_H, P_W, P_PUCK_R, P_PUCK_H = 7, 8, 9, 10, 11, 12, 13, 14
-P_END_CENTRE, P_END_RADIUS, P_WALL_H = 15, 16, 17
-N_PARAMS = 18
+# the rim, a rounded rectangle (``world.arena``): the corner circles' centres (+-END_CENTRE,
+# +-CORE_Y) and radius END_RADIUS; the stadium's CORE_Y is 0
+P_END_CENTRE, P_END_RADIUS, P_WALL_H, P_CORE_Y = 15, 16, 17, 18
+N_PARAMS = 19
 
 # tiles of floor-ray pixels (see ``_floor_walls``): start offsets (T+1) into the pixel list,
 # pixel list, ground centre (T, 2), radius (T,), farthest ground distance (T,), the number
@@ -64,34 +66,49 @@ TILE_EPS = 1e-9  # relative slack of the tile tests, far above the rounding of t
 
 
 @nb.njit(cache=True, nogil=True, inline="always")
-def _wall_distance(x: float, y: float, end_centre: float, end_radius: float) -> float:
-    dx = abs(x) - end_centre
-    if dx < 0.0:
-        dx = 0.0
-    return end_radius - math.sqrt(dx * dx + y * y)
+def _wall_distance(x: float, y: float, end_centre: float, end_radius: float,
+                   core_y: float) -> float:
+    """``world.arena.wall_distance`` of the rounded rectangle (the stadium: core_y = 0)."""
+    qx = abs(x) - end_centre
+    qy = abs(y) - core_y
+    dx = qx if qx > 0.0 else 0.0
+    dy = qy if qy > 0.0 else 0.0
+    inside = min(max(qx, qy), 0.0)  # 0 beyond the core rectangle, always on the stadium
+    return end_radius - math.sqrt(dx * dx + dy * dy) - inside
 
 
 @nb.njit(cache=True, nogil=True)
-def _exit_distance(x: float, y: float, ux: float, uy: float, c: float, r: float) -> float:
-    """Horizontal distance from an inside point along unit (ux, uy) to the stadium's rim."""
+def _exit_distance(x: float, y: float, ux: float, uy: float, c: float, r: float,
+                   cy: float) -> float:
+    """Horizontal distance from an inside point along unit (ux, uy) to the rim: the rounded
+    rectangle of corner circles at (+-c, +-cy), radius r (the stadium: cy = 0)."""
     best = 1e30
-    # the two straight sides y = +-r, for |x| <= c
+    # the two long straight sides y = +-(cy + r), for |x| <= c
     if uy != 0.0:
-        for side in (r, -r):
+        for side in (cy + r, -cy - r):
             s = (side - y) / uy
             if s >= 0.0 and abs(x + s * ux) <= c and s < best:
                 best = s
-    # the two end circles, only their outer halves
-    for cx in (c, -c):
-        ox = x - cx
-        b = ox * ux + y * uy
-        q = ox * ox + y * y - r * r
-        disc = b * b - q
-        if disc >= 0.0:
-            s = -b + math.sqrt(disc)
-            px = x + s * ux
-            if s >= 0.0 and (px - cx) * cx >= 0.0 and s < best:
+    # the square's two other sides x = +-(c + r), for |y| <= cy (the stadium has none)
+    if ux != 0.0 and cy > 0.0:
+        for side in (c + r, -c - r):
+            s = (side - x) / ux
+            if s >= 0.0 and abs(y + s * uy) <= cy and s < best:
                 best = s
+    # the corner circles, only their outer quarters (the stadium's two ends: outer halves)
+    for cx in (c, -c):
+        for k in range(2 if cy > 0.0 else 1):
+            ccy = cy if k == 0 else -cy
+            ox, oy = x - cx, y - ccy
+            b = ox * ux + oy * uy
+            q = ox * ox + oy * oy - r * r
+            disc = b * b - q
+            if disc >= 0.0:
+                s = -b + math.sqrt(disc)
+                px, py = x + s * ux, y + s * uy
+                if (s >= 0.0 and (px - cx) * cx >= 0.0 and (py - ccy) * ccy >= 0.0
+                        and s < best):
+                    best = s
     return best
 
 
@@ -242,10 +259,10 @@ def _hit_box(ox: float, oy: float, oz: float, dx: float, dy: float, dz: float,
 
 @nb.njit(cache=True, nogil=True, inline="always")
 def _is_wall(x: float, y: float, ox: float, oy: float, c: float, s: float, ec: float,
-             er: float) -> bool:
+             er: float, ey: float) -> bool:
     """Whether the ground point (x, y) of the robot frame at pose (ox, oy, c, s) lies on or
-    outside the stadium's rim."""
-    return _wall_distance(ox + c * x - s * y, oy + s * x + c * y, ec, er) <= 0.0
+    outside the table's rim."""
+    return _wall_distance(ox + c * x - s * y, oy + s * x + c * y, ec, er, ey) <= 0.0
 
 
 @nb.njit(cache=True, nogil=True, inline="always")
@@ -273,7 +290,7 @@ def _floor_walls(lab: np.ndarray, ox: float, oy: float, c: float, s: float, safe
     FLOOR, farther outside all WALL (and then beyond ``safe`` too); only the tiles across the
     rim are tested pixel by pixel, with the very test of ``_floor_walls_pixels``.
     """
-    ec, er = prm[P_END_CENTRE], prm[P_END_RADIUS]
+    ec, er, ey = prm[P_END_CENTRE], prm[P_END_RADIUS], prm[P_CORE_Y]
     start, pix, centre, radius, reach, wall_n, beyond = tiles
     for k in range(beyond.shape[0]):
         _wall(lab, beyond[k], zones, cnt)
@@ -281,7 +298,7 @@ def _floor_walls(lab: np.ndarray, ox: float, oy: float, c: float, s: float, safe
         if reach[t] < safe:  # tiles are ordered by their farthest ground point
             break
         tx, ty = centre[t, 0], centre[t, 1]
-        f = _wall_distance(ox + c * tx - s * ty, oy + s * tx + c * ty, ec, er)
+        f = _wall_distance(ox + c * tx - s * ty, oy + s * tx + c * ty, ec, er, ey)
         margin = radius[t] + TILE_EPS * (1.0 + reach[t] + abs(ox) + abs(oy))
         if f > margin:
             continue
@@ -293,7 +310,7 @@ def _floor_walls(lab: np.ndarray, ox: float, oy: float, c: float, s: float, safe
             continue
         for k in range(start[t], start[t + 1]):
             p = pix[k]
-            if grho[p] >= safe and _is_wall(ground[p, 0], ground[p, 1], ox, oy, c, s, ec, er):
+            if grho[p] >= safe and _is_wall(ground[p, 0], ground[p, 1], ox, oy, c, s, ec, er, ey):
                 _wall(lab, p, zones, cnt)
 
 
@@ -305,12 +322,12 @@ def _floor_walls_pixels(lab: np.ndarray, ox: float, oy: float, c: float, s: floa
     """``_floor_walls`` pixel by pixel (the oracle of the tiles): floor rays are visited
     from the farthest ground point inward, while it lies beyond the camera's distance
     ``safe`` to the rim (nearer ones are inside the table)."""
-    ec, er = prm[P_END_CENTRE], prm[P_END_RADIUS]
+    ec, er, ey = prm[P_END_CENTRE], prm[P_END_RADIUS], prm[P_CORE_Y]
     for k in range(far_order.shape[0]):
         p = far_order[k]
         if grho[p] < safe:
             break
-        if _is_wall(ground[p, 0], ground[p, 1], ox, oy, c, s, ec, er):
+        if _is_wall(ground[p, 0], ground[p, 1], ox, oy, c, s, ec, er, ey):
             _wall(lab, p, zones, cnt)
 
 
@@ -325,10 +342,10 @@ def _background(lab: np.ndarray, ox: float, oy: float, c: float, s: float, base:
     WALL (``_floor_walls``; ``brute``: pixel by pixel); ``up_index`` are rays that may hit
     the rim from below its top.
     """
-    ec, er, wh = prm[P_END_CENTRE], prm[P_END_RADIUS], prm[P_WALL_H]
+    ec, er, ey, wh = prm[P_END_CENTRE], prm[P_END_RADIUS], prm[P_CORE_Y], prm[P_WALL_H]
     camx = ox + c * prm[P_CAM_X]
     camy = oy + s * prm[P_CAM_X]
-    safe = _wall_distance(camx, camy, ec, er)
+    safe = _wall_distance(camx, camy, ec, er, ey)
     for p in range(base.shape[0]):  # (an explicit loop: numba's slice copy is 10x slower)
         lab[p] = base[p]
     for k in range(cnt.shape[0]):
@@ -344,7 +361,7 @@ def _background(lab: np.ndarray, ox: float, oy: float, c: float, s: float, base:
         hn = math.sqrt(rx * rx + ry * ry)
         if hn > 0.0 and safe > 0.0:
             ux, uy = (c * rx - s * ry) / hn, (s * rx + c * ry) / hn
-            d = _exit_distance(camx, camy, ux, uy, ec, er)
+            d = _exit_distance(camx, camy, ux, uy, ec, er, ey)
             if prm[P_CAM_H] + d * rz / hn <= wh:
                 _wall(lab, p, zones, cnt)
                 cnt[ms.C_ACTIVE] += 1

@@ -36,8 +36,8 @@ class TableView:
 
     def __init__(self, config: Config, scale: float) -> None:
         self.scale = scale
-        self.half_l = config.table.length / 2 + MARGIN
-        self.half_w = config.table.width / 2 + MARGIN
+        self.half_l = config.table.size_x / 2 + MARGIN
+        self.half_w = config.table.size_y / 2 + MARGIN
         self.size = (int(round(2 * self.half_l * scale)) + 1,
                      int(round(2 * self.half_w * scale)) + 1)
 

@@ -1,7 +1,9 @@
-"""The stadium table and the seeded initial placement of pucks and robots (SPEC 1).
+"""The table's rim and the seeded initial placement of pucks and robots (SPEC 1).
 
-The stadium is the set of points within ``end_radius`` of the segment joining the two
-end-circle centres, which makes the distance to the rim one line of arithmetic.
+Both tables are rounded rectangles: the points within ``corner`` of the rectangle
+``|x| <= core_x, |y| <= core_y``. The paper's stadium is the one with ``core_y = 0`` (its
+corners are its round ends, ``corner`` half its width); the code's rounded square has four
+quarter-circle corners. The distance to the rim is then one line of arithmetic.
 """
 
 from __future__ import annotations
@@ -16,21 +18,35 @@ from patchsort.world.bodies import RobotGeometry
 
 
 def wall_distance(table: TableConfig, x: np.ndarray | float, y: np.ndarray | float) -> np.ndarray:
-    """Distance from points to the rim, positive inside the table."""
-    dx = np.maximum(np.abs(np.asarray(x, dtype=float)) - table.end_centre, 0.0)
-    return table.end_radius - np.hypot(dx, np.asarray(y, dtype=float))
+    """Distance from points to the rim, positive inside the table (exact: 1-Lipschitz)."""
+    cx, cy = table.core
+    qx = np.abs(np.asarray(x, dtype=float)) - cx
+    qy = np.abs(np.asarray(y, dtype=float)) - cy
+    # beyond the core rectangle the nearest rim point is on a corner circle; within it
+    # (only the square has points there) the nearest straight side is min(-qx, -qy) + corner
+    outside = np.hypot(np.maximum(qx, 0.0), np.maximum(qy, 0.0))
+    return table.corner - outside - np.minimum(np.maximum(qx, qy), 0.0)
+
+
+def _rim_arcs(table: TableConfig) -> list[tuple[float, float, float, float]]:
+    """The rim's arcs, counter-clockwise from the bottom right: (centre x, centre y, from,
+    to angle); the straight sides join one arc's end to the next arc's start."""
+    cx, cy = table.core
+    h = math.pi / 2
+    if table.shape == "stadium":
+        return [(cx, 0.0, -h, h), (-cx, 0.0, h, 3 * h)]
+    return [(cx, -cy, -h, 0.0), (cx, cy, 0.0, h), (-cx, cy, h, 2 * h),
+            (-cx, -cy, 2 * h, 3 * h)]
 
 
 def rim_polyline(table: TableConfig, offset: float = 0.0) -> np.ndarray:
-    """Closed polyline (M, 2) of the rim, pushed outward by ``offset``; first point repeated."""
-    c, r = table.end_centre, table.end_radius + offset
-    n = table.arc_segments
-    right = [(c + r * math.cos(a), r * math.sin(a))
-             for a in np.linspace(-math.pi / 2, math.pi / 2, n + 1)]
-    left = [(-c + r * math.cos(a), r * math.sin(a))
-            for a in np.linspace(math.pi / 2, 3 * math.pi / 2, n + 1)]
-    pts = right + left + [right[0]]
-    return np.array(pts, dtype=float)
+    """Closed polyline (M, 2) of the rim, pushed outward by ``offset``; first point repeated.
+
+    Each rounded end (stadium) or corner (square) is ``arc_segments`` chords."""
+    r = table.corner + offset
+    pts = [(x0 + r * math.cos(a), y0 + r * math.sin(a)) for x0, y0, a0, a1 in _rim_arcs(table)
+           for a in np.linspace(a0, a1, table.arc_segments + 1)]
+    return np.array([*pts, pts[0]], dtype=float)
 
 
 @dataclass(frozen=True)
@@ -46,8 +62,8 @@ def _uniform_point(rng: np.random.Generator, table: TableConfig,
                    margin: float) -> tuple[float, float]:
     """A uniform point in the table at least ``margin`` from the rim (rejection sampling)."""
     while True:
-        x = rng.uniform(-table.length / 2, table.length / 2)
-        y = rng.uniform(-table.width / 2, table.width / 2)
+        x = rng.uniform(-table.size_x / 2, table.size_x / 2)
+        y = rng.uniform(-table.size_y / 2, table.size_y / 2)
         if wall_distance(table, x, y) >= margin:
             return float(x), float(y)
 
