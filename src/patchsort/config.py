@@ -368,9 +368,18 @@ class MetricsConfig(_Section):
 
     rule: Literal["grid", "distance"] = Field(
         "grid", description="grid: 8-connected cells of one diameter (paper); distance: "
-        "centres closer than link_distance")
+        "per colour, connected components of centres closer than link_distance (the code's "
+        "src/analysis/Analyze.java, by PositionList.getClusterStats and "
+        "LocalMap.extractClusters)")
     link_distance: float = Field(1.5, gt=0, description="distance rule: centres closer than "
-                                 "this many diameters are linked")
+                                 "this are linked, in link_units (1.5 diameters = 9.45 cm: "
+                                 "the code's commented-out LocalMap.CLUSTER_DISTANCE_THRESHOLD "
+                                 "= 1.5f * Puck.WIDTH)")
+    link_units: Literal["diameters", "cm"] = Field(
+        "diameters", description="units of link_distance; cm with link_distance 1.5 is the "
+        "code's active src/localmap/LocalMap.java CLUSTER_DISTANCE_THRESHOLD = 1.5f (world "
+        "units are cm, Puck.WIDTH = 6.3f), which Analyze.java applies to puck centres: it "
+        "links no two pucks that do not overlap by 4.8 cm, so every puck is its own cluster")
     log_every: int = Field(100, ge=1, description="control steps between logged rows (code)")
 
 

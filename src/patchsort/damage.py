@@ -26,7 +26,7 @@ from typing import Any
 import numpy as np
 
 from patchsort.config import Config
-from patchsort.metrics import distance_clusters, grid_clusters
+from patchsort.metrics import distance_clusters, grid_clusters, link_length
 from patchsort.world.physics import held_pucks
 from patchsort.world.state import WorldState
 
@@ -62,7 +62,7 @@ def puck_cluster_sizes(xy: np.ndarray, colour: np.ndarray, config: Config) -> np
         if config.metrics.rule == "grid":
             labels = grid_clusters(pts, d, corner)
         else:
-            labels = distance_clusters(pts, config.metrics.link_distance * d)
+            labels = distance_clusters(pts, link_length(config))
         sizes[idx] = np.bincount(labels)[labels]
     return sizes
 
