@@ -4,17 +4,6 @@ The paper writes puck positions into a coarse grid (cell = one puck diameter) an
 8-connected components per colour; ``rule="distance"`` links pucks whose centres are closer
 than ``link_distance`` diameters instead. Completion is the sum over colours of that colour's
 largest cluster, over the number of pucks, in percent.
-
-The distance rule is the completion of the authors' later code (src/analysis/Analyze.java:
-per colour file of puck centres, ``PositionList.getClusterStats`` ->
-``LocalMap.extractClusters``: connected components of "distance < threshold", the largest
-per colour summed, over ``Arena.nPucks``, times 100). The code's active threshold,
-``LocalMap.CLUSTER_DISTANCE_THRESHOLD = 1.5f``, is in its world units, cm, tuned for the
-local map's blob centres; on puck centres (6.3 cm apart when touching) it links nothing.
-Its commented-out value, ``1.5f * Puck.WIDTH`` (9.45 cm), is our default link;
-``link_units = "cm"`` gives the active one. The code compares in float32 after a round trip
-of the positions through text; we compare squared distances in float64, which differs only
-for pairs within rounding of the threshold.
 """
 
 from __future__ import annotations
@@ -45,7 +34,20 @@ def grid_clusters(xy: np.ndarray, cell: float, origin: tuple[float, float] = (0.
 
 
 def link_length(config: Config) -> float:
-    """The distance rule's link in cm: ``metrics.link_distance`` in ``metrics.link_units``."""
+    """The distance rule's link in cm: ``metrics.link_distance`` in ``metrics.link_units``.
+
+    The distance rule is the completion of the authors' later code
+    (src/analysis/Analyze.java: per colour file of puck centres,
+    ``PositionList.getClusterStats`` -> ``LocalMap.extractClusters``: connected components
+    of "distance < threshold", the largest per colour summed, over ``Arena.nPucks``, times
+    100). The code's active threshold, ``LocalMap.CLUSTER_DISTANCE_THRESHOLD = 1.5f``, is in
+    its world units, cm, tuned for the local map's blob centres; on puck centres (6.3 cm
+    apart when touching) it links nothing. Its commented-out value, ``1.5f * Puck.WIDTH``
+    (9.45 cm), is our default link; ``link_units = "cm"`` gives the active one. The code
+    compares in float32 after a round trip of the positions through text; we compare
+    squared distances in float64, which differs only for pairs within rounding of the
+    threshold.
+    """
     m = config.metrics
     return m.link_distance * (config.pucks.diameter if m.link_units == "diameters" else 1.0)
 

@@ -187,6 +187,14 @@ def plot_completion(cell_list: list[Cell], names: Sequence[str], path: Path
     return data
 
 
+def _shape_note(config: Config) -> str:
+    """The table's shape where it is not the paper's stadium."""
+    t = config.table
+    if t.shape == "stadium":
+        return ""
+    return f" ({t.shape.replace('_', ' ')}, corner radius {t.corner_radius:g} cm)"
+
+
 def _layout_image(trial: StoredTrial, which: int, config: Config) -> np.ndarray | None:
     """The table with the stored pucks and no robots (``draw_world`` if it is available)."""
     try:
@@ -275,14 +283,6 @@ def _pm(mean: float, std: float, digits: int = 1) -> str:
     if math.isnan(mean):
         return "–"
     return _num(mean, digits) if math.isnan(std) else f"{_num(mean, digits)} ± {_num(std, digits)}"
-
-
-def _shape_note(config: Config) -> str:
-    """The table's shape where it is not the paper's stadium."""
-    t = config.table
-    if t.shape == "stadium":
-        return ""
-    return f" ({t.shape.replace('_', ' ')}, corner radius {t.corner_radius:g} cm)"
 
 
 def _setup_lines(spec: ExperimentSpec, n_stored: int) -> list[str]:
