@@ -76,6 +76,14 @@ def _col(name: str) -> int:
     return SUMMARY_STATS.index(name)
 
 
+def _shape_note(config: Config) -> str:
+    """The table's shape where it is not the paper's stadium."""
+    t = config.table
+    if t.shape == "stadium":
+        return ""
+    return f" ({t.shape.replace('_', ' ')}, corner radius {t.corner_radius:g} cm)"
+
+
 def _robot_axes(ax: Any, robots: Sequence[int], ylabel: str) -> None:
     ax.set_xlabel("robots")
     ax.set_ylabel(ylabel)
@@ -185,14 +193,6 @@ def plot_completion(cell_list: list[Cell], names: Sequence[str], path: Path
     fig.tight_layout()
     _save(fig, path)
     return data
-
-
-def _shape_note(config: Config) -> str:
-    """The table's shape where it is not the paper's stadium."""
-    t = config.table
-    if t.shape == "stadium":
-        return ""
-    return f" ({t.shape.replace('_', ' ')}, corner radius {t.corner_radius:g} cm)"
 
 
 def _layout_image(trial: StoredTrial, which: int, config: Config) -> np.ndarray | None:
