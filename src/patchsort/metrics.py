@@ -33,6 +33,25 @@ def grid_clusters(xy: np.ndarray, cell: float, origin: tuple[float, float] = (0.
     return labels[ij[:, 0], ij[:, 1]].astype(np.int64) - 1
 
 
+def link_length(config: Config) -> float:
+    """The distance rule's link in cm: ``metrics.link_distance`` in ``metrics.link_units``.
+
+    The distance rule is the completion of the authors' later code
+    (src/analysis/Analyze.java: per colour file of puck centres,
+    ``PositionList.getClusterStats`` -> ``LocalMap.extractClusters``: connected components
+    of "distance < threshold", the largest per colour summed, over ``Arena.nPucks``, times
+    100). The code's active threshold, ``LocalMap.CLUSTER_DISTANCE_THRESHOLD = 1.5f``, is in
+    its world units, cm, tuned for the local map's blob centres; on puck centres (6.3 cm
+    apart when touching) it links nothing. Its commented-out value, ``1.5f * Puck.WIDTH``
+    (9.45 cm), is our default link; ``link_units = "cm"`` gives the active one. The code
+    compares in float32 after a round trip of the positions through text; we compare
+    squared distances in float64, which differs only for pairs within rounding of the
+    threshold.
+    """
+    m = config.metrics
+    return m.link_distance * (config.pucks.diameter if m.link_units == "diameters" else 1.0)
+
+
 def distance_clusters(xy: np.ndarray, link: float) -> np.ndarray:
     """Cluster label per puck: connected components of 'centres closer than ``link``'."""
     n = len(xy)
@@ -74,10 +93,10 @@ def cluster_sizes(xy: np.ndarray, colour: np.ndarray, n_colours: int, config: Co
     for k in range(n_colours):
         pts = xy[colour == k]
         if config.metrics.rule == "grid":
-            corner = (-config.table.length / 2, -config.table.width / 2)
+            corner = (-config.table.size_x / 2, -config.table.size_y / 2)
             labels = grid_clusters(pts, d, corner)
         else:
-            labels = distance_clusters(pts, config.metrics.link_distance * d)
+            labels = distance_clusters(pts, link_length(config))
         sizes = np.bincount(labels) if len(labels) else np.zeros(0, dtype=np.int64)
         out.append(np.sort(sizes[sizes > 0])[::-1])
     return out

@@ -30,8 +30,10 @@ KIND_SKY = 3  # at or above the horizon, over the rim: MASKED unless a robot is 
 # indices into the float parameter vector
 P_CAM_X, P_CAM_H, P_SIN, P_COS, P_THETA0, P_ROW0, P_COL0 = 0, 1, 2, 3, 4, 5, 6
 P_C, P_D, P_E, P_THETA_MAX, P_H, P_W, P_PUCK_R, P_PUCK_H = 7, 8, 9, 10, 11, 12, 13, 14
-P_END_CENTRE, P_END_RADIUS, P_WALL_H = 15, 16, 17
-N_PARAMS = 18
+# the rim, a rounded rectangle (``world.arena``): the corner circles' centres (+-END_CENTRE,
+# +-CORE_Y) and radius END_RADIUS; the stadium's CORE_Y is 0
+P_END_CENTRE, P_END_RADIUS, P_WALL_H, P_CORE_Y = 15, 16, 17, 18
+N_PARAMS = 19
 
 TILE_SIZE = 16  # px: the largest tile; tiles are halved while their ground spread is wide
 TILE_SPREAD = 0.3  # a tile's ground radius may be this fraction of its nearest distance
@@ -140,7 +142,7 @@ def build_render_tables(config: Config, calib: Calibration) -> RenderTables:
         base=np.where(kind == KIND_FLOOR_RAY, FLOOR, MASKED).astype(np.uint8),
         far_order=_far_first(grho.ravel()),
         tiles=_floor_tiles(calib.ground, grho, left, right,
-                           2.0 * (table.end_centre + table.end_radius)),
+                           table.diameter),
         up_index=np.flatnonzero(kind == KIND_UP_RAY).astype(np.int64),
         ray=np.ascontiguousarray(calib.ray.reshape(-1, 3)), ground=calib.flat_ground,
         grho=np.ascontiguousarray(grho.ravel()), zones=calib.zones)
@@ -239,8 +241,8 @@ def _render_params(config: Config, calib: Calibration) -> np.ndarray:
         P_C: p.c, P_D: p.d, P_E: p.e, P_THETA_MAX: lens.fov / 2,
         P_H: calib.height, P_W: calib.width,
         P_PUCK_R: config.pucks.radius, P_PUCK_H: config.pucks.height,
-        P_END_CENTRE: config.table.end_centre,
-        P_END_RADIUS: config.table.end_radius, P_WALL_H: config.table.wall_height,
+        P_END_CENTRE: config.table.core[0], P_CORE_Y: config.table.core[1],
+        P_END_RADIUS: config.table.corner, P_WALL_H: config.table.wall_height,
     }
     for i, v in values.items():
         prm[i] = v
