@@ -9,10 +9,11 @@ import math
 import numpy as np
 import pytest
 
-from patchsort.camera import render
+from patchsort.camera import render_tables as rt
 from patchsort.camera.calibration import Calibration, calibration_for
 from patchsort.camera.labels import FLOOR, MASKED, WALL
 from patchsort.camera.render import render_labels
+from patchsort.camera.render_tables import render_tables_for
 from patchsort.config import Config, TableConfig
 from patchsort.world.arena import wall_distance
 
@@ -45,15 +46,15 @@ def oracle(cfg: Config, cal: Calibration, pose: np.ndarray) -> tuple[np.ndarray,
     t = cfg.table
     ox, oy, hd = pose
     c, s = math.cos(hd), math.sin(hd)
-    kind = cal.kind.reshape(cal.height, cal.width)
+    kind = render_tables_for(cfg).kind.reshape(cal.height, cal.width)
     out = np.full(kind.shape, MASKED, dtype=np.uint8)
     decided = np.ones(kind.shape, dtype=bool)
-    floor = kind == render.KIND_FLOOR_RAY
+    floor = kind == rt.KIND_FLOOR_RAY
     gx, gy = cal.ground[floor, 0], cal.ground[floor, 1]
     f = wall_distance(t, ox + c * gx - s * gy, oy + s * gx + c * gy)
     out[floor] = np.where(f <= 0.0, WALL, FLOOR)
     decided[floor] = np.abs(f) > EPS
-    up = kind == render.KIND_UP_RAY
+    up = kind == rt.KIND_UP_RAY
     if up.any():
         rx, ry, rz = cal.ray[up, 0], cal.ray[up, 1], cal.ray[up, 2]
         hn = np.hypot(rx, ry)
@@ -87,7 +88,7 @@ def test_corner_frames_show_the_rounded_squares_walls(camera: dict[str, object])
     cfg = square(**camera)
     cal = calibration_for(cfg)
     poses = corner_poses()
-    frames = render_labels(cal, poses, np.full(len(poses), -1), np.zeros((0, 2)),
+    frames = render_labels(render_tables_for(cfg), poses, np.full(len(poses), -1), np.zeros((0, 2)),
                            np.zeros(0, int), poses[:0])
     for k, pose in enumerate(poses):
         expected, decided = oracle(cfg, cal, pose)
@@ -95,7 +96,7 @@ def test_corner_frames_show_the_rounded_squares_walls(camera: dict[str, object])
         assert np.array_equal(frames[k][decided], expected[decided]), (k, pose)
         assert (frames[k] == WALL).sum() > 0.05 * (frames[k] != MASKED).sum(), k
     if camera.get("mount_height") == 4.0:  # rays above the horizon were tested
-        assert (cal.kind == render.KIND_UP_RAY).sum() > 100
+        assert (render_tables_for(cfg).kind == rt.KIND_UP_RAY).sum() > 100
 
 
 def test_the_stadium_and_the_square_show_different_walls_at_one_pose() -> None:
@@ -106,7 +107,7 @@ def test_the_stadium_and_the_square_show_different_walls_at_one_pose() -> None:
     seen = {}
     for shape in ("stadium", "rounded_square"):
         cfg = Config.paper().with_overrides({"table.shape": shape})
-        frame = render_labels(calibration_for(cfg), pose, np.full(1, -1), none,
+        frame = render_labels(render_tables_for(cfg), pose, np.full(1, -1), none,
                               np.zeros(0, int), pose[:0])
         seen[shape] = int((frame == FLOOR).sum())
     assert seen["rounded_square"] > 1.2 * seen["stadium"]
@@ -137,7 +138,7 @@ def square_rim_poses(rng: np.random.Generator, n: int) -> np.ndarray:
 def test_square_rim_tiles_agree_with_the_pixel_test(camera: dict[str, object]) -> None:
     """The tiled rim test labels the floor exactly as testing every floor pixel does on the
     square too (its wall distance is 1-Lipschitz and the square convex, as the tiles need)."""
-    cal = calibration_for(square(**camera))
+    cal = render_tables_for(square(**camera))
     poses = square_rim_poses(np.random.default_rng(19), 400)
     assert (np.abs(wall_distance(square().table, poses[:, 0], poses[:, 1])) < 4.0).mean() > 0.4
     none, own = np.zeros((0, 2)), np.full(len(poses), -1)

@@ -8,9 +8,9 @@ import pytest
 
 from patchsort import Config, Simulation
 from patchsort.cli import main
+from patchsort.draw.frame import ViewOptions, render_frame
 from patchsort.draw.palette import BACKGROUND_RGB, TABLE_RGB
 from patchsort.draw.world import TableView, draw_world
-from patchsort.video import ViewOptions, render_frame
 from patchsort.world.state import WorldState
 
 #: table points (cm) and whether the rounded square's floor covers them: beyond the
