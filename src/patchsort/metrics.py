@@ -3,7 +3,9 @@
 The paper writes puck positions into a coarse grid (cell = one puck diameter) and labels
 8-connected components per colour; ``rule="distance"`` links pucks whose centres are closer
 than ``link_distance`` diameters instead. Completion is the sum over colours of that colour's
-largest cluster, over the number of pucks, in percent.
+largest cluster, over the number of pucks, in percent. Over a logged series, ``time_to``
+gives the first step at a level (the paper's time to 40 %, the authors' code's steps to
+50 %) and ``time_weighted_completion`` the authors' code's one-number summary of a trial.
 """
 
 from __future__ import annotations
@@ -131,3 +133,29 @@ def time_to(steps: np.ndarray, completion: np.ndarray, level: float) -> int | No
     """First logged step at which completion >= ``level`` percent, or None if never."""
     hit = np.flatnonzero(np.asarray(completion) >= level)
     return int(np.asarray(steps)[hit[0]]) if len(hit) else None
+
+
+def time_weighted_completion(steps: np.ndarray, completion: np.ndarray) -> float:
+    """The authors' time-weighted completion of one trial, a fraction in [0, 1].
+
+    As ``timeWeightedCompletion`` in ``computeEnsembleData`` of the authors' code
+    (BOTSlab/PuckSwarm, src/analysis/Analyze.java): the sum over the logged rows of
+    ``step * completion / 100``, divided by the sum of the logged steps. Late rows weigh
+    more, so a trial scores high by being sorted at the end and by having got there early;
+    it is 1 only if completion is 100 % at every logged step after step 0. (The code's
+    fork for robot aggregation, AnalyzeAggregate.java, uses an unweighted time average
+    instead; Analyze.java is the one for pucks.)
+
+    Args:
+        steps: the logged steps (step 0 weighs nothing).
+        completion: completion in percent at those steps.
+
+    Returns:
+        The weighted mean completion as a fraction; nan when the steps sum to 0 (a series
+        of step 0 alone, where the code would divide by zero).
+    """
+    s = np.asarray(steps, dtype=float)
+    total = float(s.sum())
+    if total == 0.0:
+        return float("nan")
+    return float((s * np.asarray(completion, dtype=float) / 100.0).sum() / total)

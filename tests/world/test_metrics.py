@@ -1,11 +1,20 @@
-"""Cluster metrics: the paper's grid rule, the distance rule, completion and time to X."""
+"""Cluster metrics: the paper's grid rule, the distance rule, completion, time to X and the
+authors' time-weighted completion."""
 
 from __future__ import annotations
+
+import math
 
 import numpy as np
 import pytest
 
-from patchsort.metrics import distance_clusters, grid_clusters, sorting_metrics, time_to
+from patchsort.metrics import (
+    distance_clusters,
+    grid_clusters,
+    sorting_metrics,
+    time_to,
+    time_weighted_completion,
+)
 from tests.conftest import wander_config
 
 
@@ -43,3 +52,35 @@ def test_time_to_level() -> None:
     comp = np.array([10.0, 30.0, 45.0, 39.0])
     assert time_to(steps, comp, 40) == 200
     assert time_to(steps, comp, 50) is None
+
+
+def test_time_to_50_is_the_first_step_at_or_above_it() -> None:
+    steps = np.array([0, 100, 200, 300, 400])
+    comp = np.array([10.0, 49.9, 50.0, 20.0, 80.0])
+    assert time_to(steps, comp, 50) == 200  # reached exactly, then lost: still 200
+
+
+def test_time_weighted_completion_of_a_hand_made_series() -> None:
+    """Analyze.java: sum(step * completion / 100) / sum(step)."""
+    steps = np.array([0, 100, 200, 300])
+    comp = np.array([10.0, 30.0, 45.0, 39.0])
+    want = (100 * 0.30 + 200 * 0.45 + 300 * 0.39) / (100 + 200 + 300)
+    assert time_weighted_completion(steps, comp) == pytest.approx(want)  # 0.395
+    assert time_weighted_completion(steps, np.full(4, 100.0)) == pytest.approx(1.0)
+    assert time_weighted_completion(steps, np.zeros(4)) == 0.0
+
+
+def test_time_weighted_completion_weighs_late_rows_more() -> None:
+    """The same values late rather than early score higher; step 0 weighs nothing."""
+    steps = np.arange(0, 1001, 100)
+    rising = np.linspace(10, 90, len(steps))
+    assert time_weighted_completion(steps, rising) > time_weighted_completion(
+        steps, rising[::-1])
+    other_start = rising.copy()
+    other_start[0] = 99.0
+    assert time_weighted_completion(steps, other_start) == time_weighted_completion(
+        steps, rising)
+
+
+def test_time_weighted_completion_of_step_0_alone_is_undefined() -> None:
+    assert math.isnan(time_weighted_completion(np.array([0]), np.array([50.0])))

@@ -8,6 +8,10 @@ mean, Student's t), the lowest and highest over the trials of each trial's *peak
 that is reached or exceeded in all five trials", is ``peak_min``), the time to 40 % completion
 over the trials that reached it (mean, std, max, how many reached it) and how many trials
 reached 100 % at any logged step (the paper does not require 100 % to be maintained).
+After those come the two time metrics of the authors' code (src/analysis/Analyze.java): the
+time to 50 % (its ``TARGET_PERCENT_COMPLETION``), summarised as the time to 40 %, and the
+time-weighted completion (``metrics.time_weighted_completion``, a fraction; mean, std and
+95 % CI). Both are computed from the logged rows, so trial files of every format have them.
 Undefined values (the std of one trial, the time to 40 % of a cell where no trial reached it)
 are empty fields.
 """
@@ -26,18 +30,22 @@ from scipy.stats import t as student_t
 
 from patchsort.experiments.grid import value_text
 from patchsort.experiments.store import StoredTrial
-from patchsort.metrics import time_to
+from patchsort.metrics import time_to, time_weighted_completion
 from patchsort.outputs import fmt
 
 #: the completion level the paper compares speeds at (its Fig. 7b)
 LEVEL = 40.0
+#: the level the authors' code times (Analyze.java, ``TARGET_PERCENT_COMPLETION = 50f``)
+CODE_LEVEL = 50.0
 
 SUMMARY_STATS = ["trials", "steps",
                  "final_mean", "final_std", "final_min", "final_max",
                  "final_ci_low", "final_ci_high",
                  "half_mean", "half_std", "half_min", "half_max",
                  "peak_min", "peak_max",
-                 "t40_mean", "t40_std", "t40_max", "t40_reached", "reached_100"]
+                 "t40_mean", "t40_std", "t40_max", "t40_reached", "reached_100",
+                 "t50_mean", "t50_std", "t50_max", "t50_reached",
+                 "twc_mean", "twc_std", "twc_ci_low", "twc_ci_high"]
 
 
 @dataclass(frozen=True)
@@ -46,7 +54,8 @@ class TrialStats:
 
     ``final`` and ``half`` are the completion at the end and at half-time; ``peak`` is the
     highest completion at any logged step (the paper counts a level as reached even if it is
-    later lost).
+    later lost); ``t40`` and ``t50`` the first logged steps at 40 % and 50 % (None if never);
+    ``twc`` the time-weighted completion (a fraction, ``metrics.time_weighted_completion``).
     """
 
     seed: int
@@ -56,6 +65,8 @@ class TrialStats:
     t40: int | None
     reached_100: bool
     peak: float
+    t50: int | None
+    twc: float
     series: tuple[np.ndarray, np.ndarray] = field(repr=False, compare=False)
 
 
@@ -71,6 +82,8 @@ def trial_stats(trial: StoredTrial) -> TrialStats:
     return TrialStats(seed=r.seed, steps=r.steps, final=final, half=half,
                       t40=time_to(steps, completion, LEVEL),
                       reached_100=peak >= 100.0 - 1e-9, peak=peak,
+                      t50=time_to(steps, completion, CODE_LEVEL),
+                      twc=time_weighted_completion(steps, completion),
                       series=(steps, completion))
 
 
@@ -106,13 +119,21 @@ def cell_row(cell: Cell) -> list[float]:
     final = [t.final for t in cell.trials]
     half = [t.half for t in cell.trials]
     peak = [t.peak for t in cell.trials]
-    t40 = [float(t.t40) for t in cell.trials if t.t40 is not None]
-    nan = math.nan
+    twc = [t.twc for t in cell.trials]
     return [len(cell.trials), max(t.steps for t in cell.trials),
             float(np.mean(final)), _std(final), min(final), max(final), *_ci95(final),
             float(np.mean(half)), _std(half), min(half), max(half), min(peak), max(peak),
-            float(np.mean(t40)) if t40 else nan, _std(t40), max(t40) if t40 else nan,
-            len(t40), sum(t.reached_100 for t in cell.trials)]
+            *_times([t.t40 for t in cell.trials]), sum(t.reached_100 for t in cell.trials),
+            *_times([t.t50 for t in cell.trials]),
+            float(np.mean(twc)), _std(twc), *_ci95(twc)]
+
+
+def _times(times: Sequence[int | None]) -> list[float]:
+    """Mean, std and max over the trials that reached a level, and how many did."""
+    hit = [float(t) for t in times if t is not None]
+    if not hit:
+        return [math.nan, math.nan, math.nan, 0]
+    return [float(np.mean(hit)), _std(hit), max(hit), len(hit)]
 
 
 def cells(trials: list[StoredTrial], group_names: Sequence[str]) -> list[Cell]:
