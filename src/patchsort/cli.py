@@ -23,6 +23,7 @@ COMMANDS = {
     "snapshot": "snapshot",
     "reproduce": "reproduce",
     "sweep": "sweep",
+    "compare": "compare",
     "report": "report",
     "verify": "verify",
     "view": "view",

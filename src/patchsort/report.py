@@ -49,7 +49,7 @@ Series = dict[str, dict[str, list[float]]]
 FIGURES = ("fig5.png", "fig6.png", "fig7a.png", "fig7b.png", "completion.png")
 
 
-def _save(fig: Figure, path: Path) -> None:
+def save_figure(fig: Figure, path: Path) -> None:
     """Write a PNG atomically (temporary name in the same folder, then rename)."""
     FigureCanvasAgg(fig)
     fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
@@ -100,7 +100,7 @@ def plot_fig5(cell_list: list[Cell], names: Sequence[str], path: Path) -> Series
     ax.set_title("Fig. 5: completion at the end (mean ± std)")
     ax.set_ylim(0, 105)
     _robot_axes(ax, [int(r) for d in data.values() for r in d["robots"]], "completion (%)")
-    _save(fig, path)
+    save_figure(fig, path)
     return data
 
 
@@ -122,7 +122,7 @@ def plot_fig7a(cell_list: list[Cell], names: Sequence[str], path: Path) -> Serie
     ax.set_ylim(0, 105)
     _robot_axes(ax, [int(r) for d in data.values() for r in d["robots"]],
                 "peak completion, min over trials (%)")
-    _save(fig, path)
+    save_figure(fig, path)
     return data
 
 
@@ -150,7 +150,7 @@ def plot_fig7b(cell_list: list[Cell], names: Sequence[str], path: Path) -> Serie
     ax.set_title(f"Fig. 7b: time to {LEVEL:.0f} % completion")
     ax.set_ylim(bottom=0)
     _robot_axes(ax, [int(r) for d in data.values() for r in d["robots"]], "control steps")
-    _save(fig, path)
+    save_figure(fig, path)
     return data
 
 
@@ -183,7 +183,7 @@ def plot_completion(cell_list: list[Cell], names: Sequence[str], path: Path
         ax.grid(alpha=0.3)
     axes[-1].legend(loc="lower right", fontsize=8)
     fig.tight_layout()
-    _save(fig, path)
+    save_figure(fig, path)
     return data
 
 
@@ -262,7 +262,7 @@ def plot_fig6(trials: list[StoredTrial], names: Sequence[str], path: Path,
         panels.append(row)
     fig.suptitle(f"Fig. 6: puck layouts, {r} robots", fontsize=9)
     fig.tight_layout()
-    _save(fig, path)
+    save_figure(fig, path)
     return {"robots": r, "columns": columns, "seeds": seeds, "panels": panels}
 
 
@@ -277,7 +277,9 @@ def _pm(mean: float, std: float, digits: int = 1) -> str:
     return _num(mean, digits) if math.isnan(std) else f"{_num(mean, digits)} ± {_num(std, digits)}"
 
 
-def _setup_lines(spec: ExperimentSpec, n_stored: int) -> list[str]:
+def setup_lines(spec: ExperimentSpec, n_stored: int) -> list[str]:
+    """The report's setup: grid, seeds, steps, pucks, table and any departure from the
+    paper's config (also the comparison report's)."""
     base = spec.base
     tasks = spec.tasks()
     lines = ["- grid: " + "; ".join(f"`{a.name}` = " + ", ".join(value_text(v) for v in a.values)
@@ -322,7 +324,7 @@ def report_markdown(spec: ExperimentSpec, cell_list: list[Cell], names: Sequence
     if mixed:
         out += ["> **This store is mixed:** " + mixed[0].removeprefix("- **mixed**: ")
                 + " (see Provenance).", ""]
-    out += ["## Setup", "", *_setup_lines(spec, n_stored), ""]
+    out += ["## Setup", "", *setup_lines(spec, n_stored), ""]
     if versions:
         out += ["## Provenance", "", "The software that computed the stored trials (each trial "
                 "file's provenance block; `patchsort verify` checks the files):", "",
@@ -343,8 +345,9 @@ def report_markdown(spec: ExperimentSpec, cell_list: list[Cell], names: Sequence
             "", "## Results per cell", "",
             "| " + " | ".join(names) + " | trials | end (mean ± std) | end min | end max | "
             "end 95 % CI | half-time (mean ± std) | peak min | time to 40 % (mean ± std) | "
-            "reached 40 % | reached 100 % |",
-            "|" + "---|" * (len(names) + 10)]
+            "reached 40 % | reached 100 % | time to 50 % (mean ± std) | reached 50 % | "
+            "time-weighted completion (mean ± std) |",
+            "|" + "---|" * (len(names) + 13)]
     for c in cell_list:
         row = cell_row(c)
         v = dict(zip(SUMMARY_STATS, row, strict=True))
@@ -354,11 +357,14 @@ def report_markdown(spec: ExperimentSpec, cell_list: list[Cell], names: Sequence
                    f"[{_num(v['final_ci_low'])}, {_num(v['final_ci_high'])}] | "
                    f"{_pm(v['half_mean'], v['half_std'])} | {_num(v['peak_min'])} | "
                    f"{_pm(v['t40_mean'], v['t40_std'], 0)} | {int(v['t40_reached'])} | "
-                   f"{int(v['reached_100'])} |")
+                   f"{int(v['reached_100'])} | {_pm(v['t50_mean'], v['t50_std'], 0)} | "
+                   f"{int(v['t50_reached'])} | {_pm(v['twc_mean'], v['twc_std'], 3)} |")
     out += ["", "Completion in %; std is the sample standard deviation over trials; \"end\" is "
             "completion at the last step; \"peak min\" is the lowest over the trials of each "
             "trial's highest logged completion (Fig. 7a); times in "
-            "control steps, over the trials that reached the level. Full numbers: "
+            "control steps, over the trials that reached the level (50 % is the level the "
+            "authors' code times, Analyze.java); time-weighted completion is that code's "
+            "sum of step x completion over the sum of steps, a fraction. Full numbers: "
             "`summary.csv`; every logged row: `trials.csv`.", "", "## Figures", "",
             "![Fig. 5](fig5.png)", "", "![Fig. 6](fig6.png)", "",
             "![Fig. 7a: minimum over trials of peak completion](fig7a.png)", "",
@@ -367,11 +373,14 @@ def report_markdown(spec: ExperimentSpec, cell_list: list[Cell], names: Sequence
 
 
 def build_report(folder: str | Path) -> dict[str, Any]:
-    """Rewrite every table, figure and the report of a store folder from its trials.
+    """Rewrite every table, figure and the report of a store folder from its trials (a
+    comparison's store, whose manifest says ``report = "compare"``, gets the comparison
+    report of ``patchsort.compare_report`` instead of the paper's figures and claims).
 
     Returns:
         The plotted data per figure (``fig5``, ``fig6``, ``fig7a``, ``fig7b``,
-        ``completion``) and the computed ``claims``.
+        ``completion``) and the computed ``claims``; for a comparison, what
+        ``compare_report.write_comparison`` returns.
 
     Raises:
         OutputError: the folder is not a results folder or holds no finished trial.
@@ -388,6 +397,11 @@ def build_report(folder: str | Path) -> dict[str, Any]:
     cell_list = cells(trials, names)
     atomic_write(root / "trials.csv", trials_csv_text(trials, names))
     atomic_write(root / "summary.csv", summary_csv_text(cell_list, names))
+    versions = version_lines(t.provenance for t in trials)
+    if spec.report == "compare":
+        from patchsort.compare_report import write_comparison
+
+        return write_comparison(root, spec, cell_list, len(trials), versions)
     data: dict[str, Any] = {
         "fig5": plot_fig5(cell_list, names, root / "fig5.png"),
         "fig6": plot_fig6(trials, names, root / "fig6.png"),
@@ -396,7 +410,6 @@ def build_report(folder: str | Path) -> dict[str, Any]:
         "completion": plot_completion(cell_list, names, root / "completion.png"),
     }
     claims = paper_claims(cell_list, names)
-    versions = version_lines(t.provenance for t in trials)
     atomic_write(root / "report.md",
                  report_markdown(spec, cell_list, names, claims, len(trials), versions))
     data["claims"] = claims

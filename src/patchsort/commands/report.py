@@ -11,12 +11,17 @@ HELP = "rebuild trials.csv, summary.csv, the figures and report.md of a results 
 
 
 def add_arguments(p: argparse.ArgumentParser) -> None:
-    p.add_argument("folder", metavar="DIR", help="a folder written by reproduce or sweep")
+    p.add_argument("folder", metavar="DIR", help="a folder written by reproduce, sweep or compare")
 
 
 def run(args: argparse.Namespace) -> int:
     out = Path(args.folder)
     data = build_report(out)
+    if "comparison" in data:
+        comp = data["comparison"]
+        print(f"report: {out / 'report.md'} ({len(comp.controllers)} controllers compared, "
+              f"ranked {', '.join(r.controller for r in comp.ranking)})")
+        return 0
     done = sum(c.verdict == "reproduced" for c in data["claims"])
     tested = sum(c.verdict != "not tested" for c in data["claims"])
     print(f"report: {out / 'report.md'} ({done} of {tested} tested claims reproduced)")

@@ -4,7 +4,9 @@
 axes; every combination of their values runs ``trials`` times with seeds ``seed_base``,
 ``seed_base + 1``, ... (the same seeds in every cell, so cells differ only by the grid).
 ``robots`` is short for ``robots.count`` and ``controller`` for ``controller.name``.
-The experiment's manifest (``ExperimentSpec.manifest``) identifies it in a store folder.
+The experiment's manifest (``ExperimentSpec.manifest``) identifies it in a store folder;
+its ``report`` member (written only when it is not the default ``"paper"``) says which
+report ``patchsort report`` rebuilds: ``"compare"`` for ``patchsort compare``'s stores.
 """
 
 from __future__ import annotations
@@ -23,6 +25,8 @@ from patchsort.outputs import fmt
 ALIASES = {"controller": "controller.name", "robots": "robots.count"}
 SHORT = {v: k for k, v in ALIASES.items()}
 MANIFEST_FORMAT = "patchsort-experiment/1"
+#: the report kinds a store may ask for: the reproduction's and the comparison's
+REPORTS = ("paper", "compare")
 #: longest grid value, as text: values name the trial files (a file name has 255 bytes)
 MAX_VALUE_TEXT = 40
 
@@ -126,12 +130,14 @@ def _slug(text: str) -> str:
 
 @dataclass(frozen=True)
 class ExperimentSpec:
-    """A base config (TOML), grid axes, trials per cell and the first seed."""
+    """A base config (TOML), grid axes, trials per cell, the first seed, and the report
+    kind (one of ``REPORTS``) that its store is written up with."""
 
     base_toml: str
     axes: tuple[Axis, ...]
     trials: int
     seed_base: int = 0
+    report: str = "paper"
 
     @property
     def base(self) -> Config:
@@ -163,16 +169,26 @@ class ExperimentSpec:
         return out
 
     def manifest(self) -> dict[str, Any]:
-        """What identifies this experiment in a store folder (no times, no hosts)."""
-        return {"format": MANIFEST_FORMAT,
-                "base_config": self.base_toml,
-                "grid": [{"field": a.field, "values": list(a.values)} for a in self.axes],
-                "trials": self.trials, "seed_base": self.seed_base,
-                "group_names": self.group_names,
-                "tasks": [t.key for t in self.tasks()]}
+        """What identifies this experiment in a store folder (no times, no hosts). The
+        ``report`` kind is written only when it is not ``"paper"``, so the manifests of
+        reproduce and sweep stores are what they were before comparisons existed."""
+        data: dict[str, Any] = {
+            "format": MANIFEST_FORMAT,
+            "base_config": self.base_toml,
+            "grid": [{"field": a.field, "values": list(a.values)} for a in self.axes],
+            "trials": self.trials, "seed_base": self.seed_base,
+            "group_names": self.group_names,
+            "tasks": [t.key for t in self.tasks()]}
+        if self.report != "paper":
+            data["report"] = self.report
+        return data
 
     @classmethod
     def from_manifest(cls, data: dict[str, Any]) -> ExperimentSpec:
+        report = str(data.get("report", "paper"))
+        if report not in REPORTS:
+            raise ValueError(f"report is {report!r}, not one of {', '.join(REPORTS)}")
         return cls(base_toml=data["base_config"],
                    axes=tuple(Axis(g["field"], tuple(g["values"])) for g in data["grid"]),
-                   trials=int(data["trials"]), seed_base=int(data["seed_base"]))
+                   trials=int(data["trials"]), seed_base=int(data["seed_base"]),
+                   report=report)

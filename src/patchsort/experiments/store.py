@@ -248,6 +248,9 @@ def manifest_difference(stored: dict[str, Any], new: dict[str, Any]) -> str | No
     for field in ("trials", "seed_base"):
         if stored.get(field) != new.get(field):
             return f"{field}: stored {stored.get(field)}, now {new.get(field)}"
+    if stored.get("report", "paper") != new.get("report", "paper"):
+        return (f"report: stored {stored.get('report', 'paper')}, now "
+                f"{new.get('report', 'paper')} (a comparison and a sweep never share a folder)")
     s_grid = {g["field"]: g["values"] for g in stored.get("grid", [])}
     n_grid = {g["field"]: g["values"] for g in new.get("grid", [])}
     if s_grid != n_grid:
@@ -404,6 +407,8 @@ class Store:
             return ExperimentSpec.from_manifest(self.manifest())
         except (KeyError, TypeError) as err:
             raise OutputError(f"{self.root / MANIFEST}: missing field {err}") from None
+        except ValueError as err:
+            raise OutputError(f"{self.root / MANIFEST}: {err}") from None
 
     @staticmethod
     def read(path: Path) -> StoredTrial:
