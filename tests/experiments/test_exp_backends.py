@@ -55,7 +55,7 @@ def test_pool_workers_live_for_the_whole_run(tmp_path: Path) -> None:
     spec = tiny_spec(steps=300, trials=3, robots=(2, 3))
     run_experiment(spec, tmp_path / "pool", workers=2, progress=False, report=False)
     log = (tmp_path / "pool" / "run.log").read_text()
-    hosts = set(re.findall(r"^trial \S+ \S+ on (\S+)$", log, re.M))
+    hosts = set(re.findall(r"^trial \S+ .+ on (\S+)$", log, re.M))
     assert len(re.findall(r"^trial ", log, re.M)) == 6
     assert len(hosts) <= 2
 

@@ -83,13 +83,16 @@ class SchedulerError(ConfigError):
 @dataclass(frozen=True)
 class TaskOutput:
     """What a worker sends back: the result, wall time and host for ``run.log``, and the
-    worker's provenance block for the trial file (versions it ran with, wall time)."""
+    worker's provenance block for the trial file (versions it ran with, wall time).
+    ``cpu_seconds`` is the worker process's CPU time for the trial (``run.log`` only): on
+    shared cores it measures the trial's cost where wall time measures the neighbours too."""
 
     key: str
     result: TrialResult
     seconds: float
     host: str
     provenance: dict[str, Any] = field(default_factory=dict)
+    cpu_seconds: float = float("nan")
 
 
 def execute_task(task: Task, channel: str = "none") -> TaskOutput:
@@ -109,12 +112,12 @@ def execute_task(task: Task, channel: str = "none") -> TaskOutput:
         def report(done: int, total: int) -> None:
             worker.log_event(PROGRESS_TOPIC, {"key": task.key, "frac": done / max(total, 1)})
 
-    t0 = time.perf_counter()
+    t0, c0 = time.perf_counter(), time.process_time()
     _one_numba_thread()  # a worker runs one trial per core (pool and Dask workers alike)
     result = run_trial(task.config(), task.seed, report)
     seconds = time.perf_counter() - t0
     return TaskOutput(task.key, result, seconds, f"{socket.gethostname()}:{os.getpid()}",
-                      trial_provenance(seconds))
+                      trial_provenance(seconds), time.process_time() - c0)
 
 
 def _init_pool_worker(queue: Any) -> None:
@@ -231,7 +234,8 @@ def run_tasks(tasks: list[Task], store: Store, *, workers: int = 1, client: Any 
         store.save(task, out.result, out.provenance)
         bar.finish(task.key)
         bar.refresh()
-        store.log(f"trial {task.key} {out.seconds:.2f}s on {out.host}")
+        store.log(f"trial {task.key} {out.seconds:.2f}s (cpu {out.cpu_seconds:.2f}s) on "
+                  f"{out.host}")
 
     try:
         if client is not None:
@@ -243,11 +247,11 @@ def run_tasks(tasks: list[Task], store: Store, *, workers: int = 1, client: Any 
                 def report(done: int, total: int, key: str = task.key) -> None:
                     bar.partial(key, done / max(total, 1))
                     bar.refresh()
-                t1 = time.perf_counter()
+                t1, c1 = time.perf_counter(), time.process_time()
                 result = run_trial(task.config(), task.seed, report)
                 seconds = time.perf_counter() - t1
                 finished(TaskOutput(task.key, result, seconds, "local",
-                                    trial_provenance(seconds)), task)
+                                    trial_provenance(seconds), time.process_time() - c1), task)
     finally:
         bar.close()
     store.log(f"ran {len(tasks)} trials in {time.perf_counter() - t0:.2f}s on {where}")
