@@ -120,6 +120,9 @@ def plot_metrics(comp: Comparison, path: Path) -> dict[str, dict[str, dict[str, 
             data.setdefault(m.name, {})[ctrl] = {"robots": x, "mean": mean, "low": low,
                                                  "high": high}
         title = m.title
+        if m.timed and comp.end_step:  # times past the end are censored: show where it is
+            ax.axhline(comp.end_step, linestyle=":", color="grey", linewidth=0.8)
+            ax.set_ylim(0, comp.end_step * 1.15)
         if m.timed:
             title += ", lower is better\n(open marker: a lower bound, not every trial got there)"
         ax.set_title(title, fontsize=8)
@@ -221,7 +224,8 @@ def _method(comp: Comparison) -> list[str]:
         f"- **Ranking**: at each robot count the controllers are ranked by mean "
         f"{BY_NAME[RANK_METRIC].title} (the code's one-number summary; equal means share a "
         "rank); the place is by the mean "
-        "of those ranks, ties broken by more significant wins on it. Wins and losses count "
+        "of those ranks, ties broken by more significant wins on it, then fewer losses, then "
+        "the higher mean over all robot counts. Wins and losses count "
         "the significant orderings of the time-weighted completion over all robot counts.",
     ]
 

@@ -14,7 +14,13 @@ from scipy import stats as sps
 from patchsort.cli import main
 from patchsort.compare_report import FIGURES, TABLES
 from patchsort.control.base import controller_names
-from patchsort.experiments.comparison import Comparison, compare_spec, comparison
+from patchsort.experiments.comparison import (
+    CellStat,
+    Comparison,
+    compare_spec,
+    comparison,
+    ranking,
+)
 from patchsort.experiments.grid import ExperimentSpec, Task
 from patchsort.experiments.runner import run_experiment
 from patchsort.experiments.store import LEGACY_FORMAT, Store
@@ -248,3 +254,16 @@ def test_report_kind_in_a_manifest_is_checked(tmp_path: Path) -> None:
     (tmp_path / "experiment.json").write_text(json.dumps(manifest))
     with pytest.raises(OutputError, match="report is 'poster', not one of paper, compare"):
         build_report(tmp_path)
+
+
+def test_ranking_breaks_a_tie_of_mean_ranks_by_the_overall_mean() -> None:
+    """a wins at 2 robots by a little, b at 3 by a lot: both have mean rank 1.5, b goes
+    first; equal means share a rank."""
+    def stat(c: str, r: int, mean: float) -> CellStat:
+        return CellStat(c, r, "twc", 5, mean, mean - 0.01, mean + 0.01, 5)
+
+    stats = [stat("a", 2, 0.51), stat("b", 2, 0.50), stat("a", 3, 0.40), stat("b", 3, 0.70),
+             stat("c", 2, 0.50), stat("c", 3, 0.10)]
+    rows = ranking(stats, [], ["a", "b", "c"], [2, 3])
+    assert [(r.controller, r.mean_rank) for r in rows] == [("b", 1.5), ("a", 1.5), ("c", 2.5)]
+    assert rows[2].ranks == {2: 2, 3: 3}  # c ties b at 2 robots: both rank 2

@@ -131,6 +131,7 @@ class Comparison:
     tests: tuple[PairTest, ...]
     ranking: tuple[Rank, ...]
     per_trial: tuple[dict[str, float | int | str | None], ...]
+    end_step: int = 0
 
     def stat(self, controller: str, robots: int, metric: str) -> CellStat | None:
         return next((s for s in self.stats if (s.controller, s.robots, s.metric)
@@ -176,7 +177,8 @@ def _ranks(means: dict[str, float]) -> dict[str, int]:
 def ranking(stats: Sequence[CellStat], tests: Sequence[PairTest], controllers: Sequence[str],
             robots: Sequence[int]) -> list[Rank]:
     """Places by the mean over robot counts of each count's rank by mean ``RANK_METRIC``;
-    ties broken by more significant wins, then by fewer losses, then by name."""
+    ties broken by more significant wins, then fewer losses, then the higher mean of
+    ``RANK_METRIC`` over every robot count, then name."""
     per_r: dict[int, dict[str, int]] = {}
     for r in robots:
         means = {s.controller: s.mean for s in stats if s.robots == r
@@ -187,10 +189,13 @@ def ranking(stats: Sequence[CellStat], tests: Sequence[PairTest], controllers: S
     for c in controllers:
         ranks = {r: per_r[r][c] for r in robots if c in per_r[r]}
         mean_rank = sum(ranks.values()) / len(ranks) if ranks else math.nan
+        overall = [s.mean for s in stats if s.controller == c and s.metric == RANK_METRIC
+                   and not math.isnan(s.mean)]
+        level = sum(overall) / len(overall) if overall else -math.inf
         rows.append((c, mean_rank, ranks, sum(t.better == c for t in sig),
-                     sum(t.worse == c for t in sig)))
-    rows.sort(key=lambda x: (math.inf if math.isnan(x[1]) else x[1], -x[3], x[4], x[0]))
-    return [Rank(c, i + 1, mr, rk, w, lo) for i, (c, mr, rk, w, lo) in enumerate(rows)]
+                     sum(t.worse == c for t in sig), level))
+    rows.sort(key=lambda x: (math.inf if math.isnan(x[1]) else x[1], -x[3], x[4], -x[5], x[0]))
+    return [Rank(c, i + 1, mr, rk, w, lo) for i, (c, mr, rk, w, lo, _) in enumerate(rows)]
 
 
 def comparison(cells: Sequence[Cell], names: Sequence[str]) -> Comparison:
@@ -203,8 +208,9 @@ def comparison(cells: Sequence[Cell], names: Sequence[str]) -> Comparison:
     per_trial = tuple({"controller": c, "robots": r, "seed": t.seed, "steps": t.steps,
                        "final": t.final, "t40": t.t40, "t50": t.t50, "twc": t.twc}
                       for (c, r), trials in by.items() for t in trials)
+    end = max((t.steps for trials in by.values() for t in trials), default=0)
     return Comparison(controllers, robots, tuple(stats), tuple(tests),
-                      tuple(ranking(stats, tests, controllers, robots)), per_trial)
+                      tuple(ranking(stats, tests, controllers, robots)), per_trial, end)
 
 
 # ---- files --------------------------------------------------------------------------------
