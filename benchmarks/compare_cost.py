@@ -9,8 +9,14 @@ idle machine if the pool keeps every core busy (longest trials first). Controlle
 store does not hold are costed like the mean of its camera controllers (every controller
 but ``wander`` looks through the camera); that is an assumption, and the output says so.
 
-    python benchmarks/compare_cost.py /tmp/compare_measure --controllers 6 --seeds 10 \\
-        --steps 20000 --cores 2
+A short trial's CPU time holds a fixed part (building the simulation and its camera tables,
+loading the compiled kernels in a fresh worker) that a long one spreads thin. With
+``--shorter STORE2`` (the same cells run for fewer steps) each cell's cost is fitted as
+``fixed + per_step x steps`` through the two stores' means, and that line is extrapolated
+instead of the longer store's cost per step.
+
+    python benchmarks/compare_cost.py /tmp/compare_measure6k --shorter /tmp/compare_measure \\
+        --controllers 6 --seeds 10 --steps 20000 --cores 2
 """
 
 from __future__ import annotations
@@ -27,26 +33,34 @@ LINE = re.compile(r"^trial (\S+) ([\d.]+)s \(cpu ([\d.]+)s\) on ")
 RAN = re.compile(r"^ran (\d+) trials in ([\d.]+)s on (.+)$")
 
 
-def main() -> None:
-    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("store", type=Path)
-    ap.add_argument("--controllers", type=int, default=6)
-    ap.add_argument("--seeds", type=int, default=10)
-    ap.add_argument("--steps", type=int, default=20_000)
-    ap.add_argument("--cores", type=int, default=2)
-    args = ap.parse_args()
-    manifest = json.loads((args.store / "experiment.json").read_text())
+def read_store(store: Path) -> tuple[int, dict[tuple[str, int], list[float]],
+                                     dict[tuple[str, int], list[float]], list[tuple]]:
+    """Steps per trial, wall and CPU seconds per (controller, robots), and the run lines."""
+    manifest = json.loads((store / "experiment.json").read_text())
     steps = tomllib.loads(manifest["base_config"])["experiment"]["steps"]
     wall: dict[tuple[str, int], list[float]] = defaultdict(list)
     cpu: dict[tuple[str, int], list[float]] = defaultdict(list)
     runs = []
-    for line in (args.store / "run.log").read_text().splitlines():
+    for line in (store / "run.log").read_text().splitlines():
         if m := LINE.match(line):
             ctrl, r = m.group(1).split("_")[:2]
             wall[(ctrl, int(r[1:]))].append(float(m.group(2)))
             cpu[(ctrl, int(r[1:]))].append(float(m.group(3)))
         elif m := RAN.match(line):
             runs.append((int(m.group(1)), float(m.group(2)), m.group(3)))
+    return steps, wall, cpu, runs
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("store", type=Path)
+    ap.add_argument("--shorter", type=Path, help="the same cells run for fewer steps")
+    ap.add_argument("--controllers", type=int, default=6)
+    ap.add_argument("--seeds", type=int, default=10)
+    ap.add_argument("--steps", type=int, default=20_000)
+    ap.add_argument("--cores", type=int, default=2)
+    args = ap.parse_args()
+    steps, wall, cpu, runs = read_store(args.store)
     controllers = sorted({c for c, _ in cpu})
     robots = sorted({r for _, r in cpu})
     print(f"store: {args.store} ({steps} steps per trial)")
@@ -64,11 +78,31 @@ def main() -> None:
         total_cpu = sum(sum(v) for v in cpu.values())
         print(f"run: {n} trials in {seconds:.0f} s wall on {where}; CPU of the trials "
               f"{total_cpu:.0f} s ({total_cpu / seconds:.2f} cores busy on average)")
+    # a trial's CPU seconds at the target length, per cell: the longer store's cost per
+    # step, or the line through both stores
+    at_target = {k: v * args.steps / 1000 for k, v in per_k.items()}
+    if args.shorter is not None:
+        short_steps, _, short_cpu, _ = read_store(args.shorter)
+        print(f"fit through {args.shorter} ({short_steps} steps): fixed CPU s + CPU s per "
+              "1000 steps")
+        for c in controllers:
+            fits = []
+            for r in robots:
+                long_mean = statistics.mean(cpu[(c, r)])
+                short_mean = statistics.mean(short_cpu[(c, r)])
+                per_step = (long_mean - short_mean) / (steps - short_steps)
+                fixed = long_mean - per_step * steps
+                at_target[(c, r)] = fixed + per_step * args.steps
+                fits.append(f"{fixed:>6.2f} + {per_step * 1000:.2f}")
+            print(f"{c:<10} " + "".join(f"{x:>21}" for x in fits))
     camera = [c for c in controllers if c != "wander"] or controllers
     missing = max(args.controllers - len(controllers), 0)
-    per_r = {r: sum(per_k[(c, r)] for c in controllers)
-             + missing * statistics.mean(per_k[(c, r)] for c in camera) for r in robots}
-    total = sum(per_r.values()) * args.steps / 1000 * args.seeds
+    per_r = {r: sum(at_target[(c, r)] for c in controllers)
+             + missing * statistics.mean(at_target[(c, r)] for c in camera) for r in robots}
+    total = sum(per_r.values()) * args.seeds
+    longest = max(at_target.values())
+    print(f"one trial of {args.steps} steps: {min(at_target.values()):.0f} to {longest:.0f} "
+          "CPU s")
     print(f"extrapolated: {args.controllers} controllers ({missing} costed like the mean of "
           f"{', '.join(camera)}) x robots {robots} x {args.seeds} seeds x {args.steps} steps "
           f"= {total:.0f} CPU s = {total / args.cores / 60:.1f} min on {args.cores} idle cores")
