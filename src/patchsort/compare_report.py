@@ -225,7 +225,8 @@ def _method(comp: Comparison) -> list[str]:
         f"{BY_NAME[RANK_METRIC].title} (the code's one-number summary; equal means share a "
         "rank); the place is by the mean "
         "of those ranks, ties broken by more significant wins on it, then fewer losses, then "
-        "the higher mean over all robot counts. Wins and losses count "
+        "the higher mean over all robot counts (in a partly run store, over the robot counts "
+        "a controller has trials at). Wins and losses count "
         "the significant orderings of the time-weighted completion over all robot counts.",
     ]
 
