@@ -25,7 +25,7 @@ from patchsort.experiments.grid import ExperimentSpec, Task
 from patchsort.experiments.runner import run_experiment
 from patchsort.experiments.store import LEGACY_FORMAT, Store
 from patchsort.experiments.summary import Cell, cells, read_summary_csv, summary_csv_text
-from patchsort.experiments.trial import Layout, TrialResult
+from patchsort.experiments.trial import PuckSnapshot, TrialResult
 from patchsort.outputs import OutputError
 from patchsort.report import build_report
 
@@ -50,7 +50,7 @@ def made_up(task: Task) -> TrialResult:
     steps, comp = curve(final + task.seed + p["robots"], t40 + 10 * task.seed)
     xy = tuple((float(i), 0.0) for i in range(30))
     colour = tuple(i // 10 for i in range(30))
-    lays = tuple(Layout(s, xy, colour, (float(comp[s // 100]),)) for s in (0, STEPS // 2, STEPS))
+    lays = tuple(PuckSnapshot(s, xy, colour, (float(comp[s // 100]),)) for s in (0, STEPS // 2, STEPS))
     rows = tuple((float(s), float(c)) for s, c in zip(steps, comp, strict=True))
     return TrialResult(task.seed, task.config_toml, ("red", "green", "pink"),
                        ("step", "completion"), rows, lays)
