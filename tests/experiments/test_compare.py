@@ -50,7 +50,8 @@ def made_up(task: Task) -> TrialResult:
     steps, comp = curve(final + task.seed + p["robots"], t40 + 10 * task.seed)
     xy = tuple((float(i), 0.0) for i in range(30))
     colour = tuple(i // 10 for i in range(30))
-    lays = tuple(PuckSnapshot(s, xy, colour, (float(comp[s // 100]),)) for s in (0, STEPS // 2, STEPS))
+    lays = tuple(PuckSnapshot(s, xy, colour, (float(comp[s // 100]),))
+                 for s in (0, STEPS // 2, STEPS))
     rows = tuple((float(s), float(c)) for s, c in zip(steps, comp, strict=True))
     return TrialResult(task.seed, task.config_toml, ("red", "green", "pink"),
                        ("step", "completion"), rows, lays)

@@ -94,3 +94,26 @@ def test_a_foreign_trial_file_is_never_overwritten(tmp_path: Path) -> None:
     with pytest.raises(OutputError, match="does not match this experiment"):
         run_experiment(spec, tmp_path / "r", workers=1, progress=False)
     assert second.read_bytes() == first.read_bytes()
+
+
+def test_a_store_written_before_new_config_fields_resumes() -> None:
+    """A manifest whose config lacks sections added since (here the local map's
+    ``controller.vfh``, whose defaults change no paper run) is the same experiment; a changed
+    value is still named."""
+    import tomllib
+
+    import tomli_w
+
+    from patchsort.config import Config
+    from patchsort.experiments.store import manifest_difference
+
+    now = Config.paper().to_toml()
+    data = tomllib.loads(now)
+    del data["controller"]["vfh"]
+    before = tomli_w.dumps(data)
+    assert before != now
+    new = {"trials": 4, "seed_base": 0, "grid": [], "base_config": now}
+    assert manifest_difference({**new, "base_config": before}, new) is None
+    data["pucks"]["per_colour"] = 7
+    changed = {**new, "base_config": tomli_w.dumps(data)}
+    assert manifest_difference(changed, new) == "pucks.per_colour: stored 7, now 10"

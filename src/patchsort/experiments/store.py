@@ -55,6 +55,7 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import IO, Any
 
+from patchsort.config import Config, ConfigError
 from patchsort.experiments.grid import ExperimentSpec, Task
 from patchsort.experiments.provenance import trial_provenance, version_of
 from patchsort.experiments.trial import TrialResult
@@ -259,14 +260,25 @@ def manifest_difference(stored: dict[str, Any], new: dict[str, Any]) -> str | No
                 return f"grid {field}: stored {s_grid.get(field)}, now {n_grid.get(field)}"
         return "grid order differs"
     if stored.get("base_config") != new.get("base_config"):
-        a = flatten(tomllib.loads(stored.get("base_config", "")))
-        b = flatten(tomllib.loads(new.get("base_config", "")))
+        a = flatten(tomllib.loads(_filled(stored.get("base_config", ""))))
+        b = flatten(tomllib.loads(_filled(new.get("base_config", ""))))
         for field in sorted(set(a) | set(b)):
             if a.get(field) != b.get(field):
                 return f"{field}: stored {a.get(field)}, now {b.get(field)}"
-    if stored != new:
+    rest = {k: v for k, v in stored.items() if k != "base_config"}
+    if rest != {k: v for k, v in new.items() if k != "base_config"}:
         return "the manifest format differs"
     return None
+
+
+def _filled(text: str) -> str:
+    """A stored config with today's defaults filled in for fields added since it was
+    written (a new field's default keeps the old behaviour, so such a store resumes); the
+    text as it is if it no longer validates (the field-by-field difference then names it)."""
+    try:
+        return Config.from_toml(text, source="manifest").to_toml()
+    except (ConfigError, ValueError):
+        return text
 
 
 class Store:
