@@ -8,6 +8,7 @@ import numpy as np
 import pytest
 
 from patchsort import Config, Simulation
+from patchsort.control.wander import Wander
 from patchsort.draw.frame import LastSight, ViewOptions, render_frame, seek_targets, status_text
 from patchsort.draw.palette import BEHAVIOUR_RGB, ROBOT_RGB, puck_rgb
 from patchsort.percept import Blob
@@ -92,6 +93,18 @@ def test_status_line_reports_simulated_time_and_completion(sim: Simulation) -> N
     assert (strip == (230, 230, 230)).all(axis=-1).any()  # some text was drawn
 
 
+class Aiming(Wander):
+    """A wanderer that reports a fixed target (views draw the controller's ``target``)."""
+
+    def __init__(self, config: Config, rng: np.random.Generator, blob: Blob) -> None:
+        super().__init__(config, rng)
+        self._blob = blob
+
+    @property
+    def target(self) -> Blob | None:
+        return self._blob
+
+
 @pytest.mark.parametrize("bearing, distance", [(0.0, 30.0), (math.pi / 2, 20.0),
                                                (-0.6, 45.0)])
 def test_seek_target_lies_at_the_blobs_bearing_and_camera_distance(bearing: float,
@@ -103,7 +116,7 @@ def test_seek_target_lies_at_the_blobs_bearing_and_camera_distance(bearing: floa
     cam = RobotGeometry.from_config(WANDER).camera_x
     blob = Blob(colour=0, pixels=10, area=5.0, row=70.0, col=80.0, bearing=bearing,
                 distance=distance, near_robot=False, touches_gripper=False)
-    s.controllers[1].target = blob  # type: ignore[attr-defined]
+    s.controllers[1] = Aiming(WANDER, np.random.default_rng(0), blob)
     targets = seek_targets(s)
     assert targets[0] is None and targets[2] is None and targets[1] is not None
     x, y = st.robot_xy[1]
