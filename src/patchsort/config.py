@@ -298,6 +298,139 @@ class WanderConfig(_Section):
     turn_max_steps: int = Field(10, ge=1, description="a turn lasts 1..this steps")
 
 
+_BHD = "BHDController.java"
+_PS = "ProbSeekController.java"
+_CC = "CacheConsController.java"
+_TURN_MIN = ("turn after a deposit lasts at least this many steps, toward the freer side (code "
+             "{}: TURNTIME_MIN = Robot.ONE_EIGHTY_TIME / 2)")
+_TURN_MAX = ("... and at most this many, uniform (code {}: Robot.ONE_EIGHTY_TIME = 10 steps "
+             "per half turn, Robot.java)")
+
+
+class ClustersConfig(_Section):
+    """How the code's controllers see clusters (src/localmap/LocalMap.java), from blobs."""
+
+    link_diameters: float = Field(
+        1.5, gt=0, description="pucks closer than this many diameters are one cluster (code: "
+        "LocalMap.CLUSTER_DISTANCE_THRESHOLD = 1.5 * Puck.WIDTH in its commented definition; "
+        "the live line reads 1.5, in cm, which joins no two pucks 6.3 cm apart; as "
+        "metrics.link_distance)")
+    view_ahead: float = Field(35.6, gt=0, description="pucks are seen up to this far ahead of "
+                              "the camera, cm (code: SimSuite's GridCamera senses only its "
+                              "grid calibration, data/srv1/grid_calib/192.168.0.114/"
+                              "phase2_160x120.csv: Xr 2.5-35.6)")
+    view_side: float = Field(30.5, gt=0, description="... and this far to either side, cm "
+                             "(the same grid: |Yr| <= 30.5)")
+    turning_radius: float = Field(12.5, ge=0, description="a target inside either turning "
+                                  "circle (centred this far left and right of the camera) is "
+                                  "unreachable (code: LocalMap.isReachable, circleYr)")
+    area_of_one: float | None = Field(
+        None, gt=0, description="ground area of one puck's blob, cm^2; None: measured from "
+        "the camera by range (camera.puck_area). A blob's puck count is its area over this "
+        "(the code counts the centre dots of its DotPucks; our pucks are plain discs)")
+
+
+class BHDConfig(_Section):
+    """``bhd``: Beckers, Holland & Deneubourg (1994) clustering (code: BHDController.java)."""
+
+    push_in_steps: int = Field(1, ge=0, description=f"steps pushing on after the carried "
+                               f"puck meets a cluster (code {_BHD}: PUSH_IN_TIME)")
+    backup_steps: int = Field(5, ge=0, description=f"steps backing up (code {_BHD}: "
+                              "BACKUP_TIME)")
+    turn_min_steps: int = Field(5, ge=0, description=_TURN_MIN.format(_BHD))
+    turn_max_steps: int = Field(10, ge=0, description=_TURN_MAX.format(_BHD))
+    obstacle_deg: float = Field(45.0, gt=0, le=90, description=f"path ahead blocked when "
+                                f"VFH+ finds no direction or one over this (code {_BHD}: "
+                                "Math.PI/4)")
+
+    @model_validator(mode="after")
+    def _turns(self) -> BHDConfig:
+        if self.turn_max_steps < self.turn_min_steps:
+            raise ValueError("controller.bhd.turn_max_steps must be >= turn_min_steps")
+        return self
+
+
+class ProbSeekConfig(_Section):
+    """``probseek``: Deneubourg et al. (1991) pick-up and drop on visible cluster sizes
+    (code: ProbSeekController.java, cluster/ExtremaSelector.java, cluster/Deneubourg.java)."""
+
+    k1: float = Field(1.0, description=f"pick-up: the smallest visible cluster is targeted "
+                      f"with probability (k1 / (k1 + size))^2; < 0: always (code {_PS}: K1, "
+                      "ClusterTargetSelector.getProb)")
+    k2: float = Field(8.0, description=f"deposit: the largest matching cluster with "
+                      f"probability (size / (k2 + size))^2; < 0: always (code {_PS}: K2)")
+    always_target_isolated: bool = Field(
+        False, description="target a lone smallest puck without the draw (code "
+        f"{_PS}: ALWAYS_TARGET_ISOLATED, off: it reads the key ProbSeekController.K2 with "
+        "default false). Unused by the code too: the MemorySelector and PieSelector it imports")
+    pick_up_steps: int = Field(20, ge=0, description=f"a pick-up attempt is given up after "
+                               f"more steps than this (code {_PS}: PICK_UP_TIME)")
+    placement_steps: int = Field(40, ge=0, description=f"a placement attempt likewise (code "
+                                 f"{_PS}: PLACEMENT_TIME)")
+    push_in_steps: int = Field(1, ge=0, description=f"code {_PS}: PUSH_IN_TIME")
+    backup_steps: int = Field(5, ge=0, description=f"code {_PS}: BACKUP_TIME")
+    turn_min_steps: int = Field(5, ge=0, description=_TURN_MIN.format(_PS))
+    turn_max_steps: int = Field(10, ge=0, description=_TURN_MAX.format(_PS))
+    prediction_distance: float = Field(10.0, gt=0, description=f"a target is kept while a "
+                                       f"puck lies this close to its last place, cm (code "
+                                       f"{_PS}: PREDICTION_DISTANCE_SQD = 10 * 10)")
+    wander_sd: float = Field(0.5, ge=0, description=f"rad, s.d. of the Gaussian heading "
+                             f"noise handed to VFH+ while scanning (code {_PS}: ST_DEV)")
+
+    @model_validator(mode="after")
+    def _turns(self) -> ProbSeekConfig:
+        if self.turn_max_steps < self.turn_min_steps:
+            raise ValueError("controller.probseek.turn_max_steps must be >= turn_min_steps")
+        return self
+
+
+class CacheConsConfig(_Section):
+    """``cachecons``: Cache Consensus (Vardy, Vorobyev & Banzhaf 2014; code:
+    CacheConsController.java)."""
+
+    k1: float = Field(1.0, description=f"pick-up probability constant (code {_CC}: K1)")
+    k2: float = Field(8.0, description=f"code {_CC}: K2, read but unused: a carrier homes on "
+                      "its cache instead of drawing a deposit")
+    pick_up_steps: int = Field(20, ge=0, description=f"code {_CC}: PICK_UP_TIME")
+    push_in_steps: int = Field(1, ge=0, description=f"code {_CC}: PUSH_IN_TIME")
+    backup_steps: int = Field(5, ge=0, description=f"code {_CC}: BACKUP_TIME")
+    exile_steps: int = Field(20, ge=0, description=f"steps driving away from the cache after "
+                             f"a deposit (code {_CC}: EXILE_TIME)")
+    spit_out_steps: int = Field(10, ge=0, description=f"steps backing out a puck of a colour "
+                                f"with no cache (code {_CC}: SPIT_OUT_TIME; "
+                                "CacheConsensusBehaviour.java: 20)")
+    prediction_distance: float = Field(10.0, gt=0, description=f"cm (code {_CC}: "
+                                       "PREDICTION_DISTANCE_SQD = 10 * 10)")
+    wander_sd: float = Field(0.5, ge=0, description=f"rad (code {_CC}: ST_DEV)")
+    cache_selection: Literal["relative", "relative_forget", "prob_relative",
+                             "prob_absolute"] = Field(
+        "relative", description=f"when the largest visible cluster becomes the cache "
+        f"(code {_CC}: CACHE_SELECTION_OPTION): relative, when larger than the remembered "
+        "cache; relative_forget, also forgetting every cache with forget_probability per "
+        "step; prob_relative, with probability ((size - remembered) / (k_relative + ...))^2; "
+        "prob_absolute, with (size / (k_absolute + size))^2")
+    k_absolute: float = Field(40.0, description=f"code {_CC}: K_ABSOLUTE (prob_absolute only)")
+    k_relative: float = Field(8.0, description=f"code {_CC}: K_RELATIVE (prob_relative only)")
+    forget_probability: float = Field(0.001, ge=0, le=1, description=f"code {_CC}: "
+                                      "FORGET_PROB (relative_forget only)")
+    cache_separation: Literal["accept_larger", "accept_isolated", "nullify_old",
+                              "ignore"] = Field(
+        "accept_larger", description=f"other colours' caches near a new one (code {_CC}: "
+        "CACHE_SEPARATION_OPTION): accept_larger, the new cache must be larger than every "
+        "remembered one within separation_distance, which are then forgotten; "
+        "accept_isolated, none may be near; nullify_old, the near ones are forgotten; "
+        "ignore")
+    separation_distance: float = Field(50.0, ge=0, description=f"cm (code {_CC}: "
+                                       "HOME_SEPARATION_DISTANCE)")
+    ignore_pucks: bool = Field(False, description=f"VFH+ ignores pucks (code {_CC}: "
+                               "IGNORE_PUCKS, for ECAL 2013; unused by default, like its "
+                               "preset caches and PRESET_ROW_HEIGHT)")
+    pose: Literal["odometry"] = Field(
+        "odometry", description="where the robot's pose for its cache points comes from: "
+        "dead reckoning of its own commands (ours, camera-free; the code reads SimAPS, "
+        "the simulator's true pose)")
+
+
 class ControllerConfig(_Section):
     """Which controller the robots run and the constants of every behaviour (SPEC 3)."""
 
@@ -310,6 +443,10 @@ class ControllerConfig(_Section):
     steer_away: SteerAwayConfig = Field(default_factory=SteerAwayConfig)
     colour_seek: ColourSeekConfig = Field(default_factory=ColourSeekConfig)
     wander: WanderConfig = Field(default_factory=WanderConfig)
+    clusters: ClustersConfig = Field(default_factory=ClustersConfig)
+    bhd: BHDConfig = Field(default_factory=BHDConfig)
+    probseek: ProbSeekConfig = Field(default_factory=ProbSeekConfig)
+    cachecons: CacheConsConfig = Field(default_factory=CacheConsConfig)
 
 
 class MetricsConfig(_Section):

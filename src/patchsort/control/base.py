@@ -88,3 +88,6 @@ def _load_builtins() -> None:
     except ModuleNotFoundError as err:  # the paper's controllers are optional until built
         if err.name != "patchsort.control.controllers":
             raise
+    import patchsort.control.bhd  # noqa: F401
+    import patchsort.control.cachecons  # noqa: F401
+    import patchsort.control.probseek  # noqa: F401

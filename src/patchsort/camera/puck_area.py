@@ -1,0 +1,62 @@
+"""The ground area of one puck's blob by range: how the camera-only controllers count pucks.
+
+The authors' controllers count the pucks of a cluster one by one: their simulated pucks are
+DotPucks (a coloured dot inside an unseen ring, src/arena/DotPuck.java), so touching pucks
+stay separate blobs. Our pucks are plain discs, and touching pucks merge into one blob, so a
+blob's puck count is estimated as its ground area over the area one lone puck's blob has at
+that range. That area is not constant (the puck's side shows more with range, pixels grow
+coarser), so it is measured here once per camera config: one puck is rendered through the
+real renderer and vision at ranges 8-40 cm from the camera and bearings -60..60 degrees, and
+the areas are averaged per range.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from patchsort.camera.calibration import calibration_for, calibration_key
+from patchsort.camera.render import render_labels
+from patchsort.config import Config
+
+RANGES = np.arange(8.0, 41.0, 1.0)  # cm from the camera
+BEARINGS = np.radians(np.arange(-60.0, 61.0, 15.0))
+
+_CACHE: dict[str, tuple[np.ndarray, np.ndarray]] = {}
+
+
+def single_puck_area(config: Config) -> tuple[np.ndarray, np.ndarray]:
+    """(ranges, areas): the mean ground area (cm^2) of a lone puck's blob at each range
+    (cm from the camera) of the camera of ``config`` (cached per camera)."""
+    key = calibration_key(config)
+    if key not in _CACHE:
+        _CACHE[key] = _measure(config)
+    return _CACHE[key]
+
+
+def area_at(table: tuple[np.ndarray, np.ndarray], distance: float) -> float:
+    """The lone-puck area at ``distance`` (interpolated; the ends held beyond the table)."""
+    ranges, areas = table
+    if not math.isfinite(distance):
+        return float(areas[-1])
+    return float(np.interp(distance, ranges, areas))
+
+
+def _measure(config: Config) -> tuple[np.ndarray, np.ndarray]:
+    from patchsort.vision import Sensor  # vision builds on this package
+
+    calib = calibration_for(config)
+    r, b = np.meshgrid(RANGES, BEARINGS, indexing="ij")
+    # observers placed so that the puck at the origin lies at (range, bearing) of the camera
+    px = calib.camera_x + r * np.cos(b)
+    py = r * np.sin(b)
+    poses = np.column_stack([-px.ravel(), -py.ravel(), np.zeros(px.size)])
+    labels = render_labels(calib, poses, np.full(len(poses), -1), np.zeros((1, 2)),
+                           np.zeros(1, dtype=np.int64), np.zeros((0, 3)))
+    percepts = Sensor(config).percepts(labels)
+    area = np.array([max((bl.area for bl in p.blobs), default=np.nan) for p in percepts])
+    area = area.reshape(r.shape)
+    means = np.nanmean(np.where(area > 0, area, np.nan), axis=1)
+    ok = np.isfinite(means)
+    return RANGES[ok].copy(), means[ok]
