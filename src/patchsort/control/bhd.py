@@ -26,8 +26,8 @@ import numpy as np
 from patchsort.config import Config
 from patchsort.control.base import Command
 from patchsort.control.clusters import ClusterView
-from patchsort.control.movement import movement_command
 from patchsort.control.navigation import Navigator
+from patchsort.control.vfh import movement_command
 from patchsort.percept import Percept
 
 
@@ -49,6 +49,7 @@ class BHDController:
     name = "bhd"
     busy = False
     blind = False
+    needs_local_map = True
     target = None
 
     def __init__(self, config: Config, rng: np.random.Generator) -> None:

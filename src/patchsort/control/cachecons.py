@@ -47,8 +47,9 @@ from patchsort.control.clusters import (
     match_target,
     select_target,
 )
-from patchsort.control.movement import Odometry, movement_command
 from patchsort.control.navigation import Navigator
+from patchsort.control.odometry import Odometry
+from patchsort.control.vfh import movement_command
 from patchsort.percept import Percept
 
 Point = tuple[float, float]
@@ -78,6 +79,7 @@ class CacheConsController:
     name = "cachecons"
     busy = False
     blind = False
+    needs_local_map = True
     target = None
 
     def __init__(self, config: Config, rng: np.random.Generator) -> None:

@@ -16,11 +16,12 @@ build the same from the percept's blobs alone (camera-only, no simulator knowled
 - a laden robot's held puck is not a blob (vision crops a laden frame above the gripper), so
   it joins as a blob of one at the pocket, as the code's hole blob does.
 
-Only pucks inside the code's sensed area count (``view_ahead`` x ``view_side``): its
-simulated camera senses only its grid calibration. Filtering for targets follows
-``filterClusters``, except that "near another robot" is vision's per-blob ``near_robot`` (a
-ROBOT pixel within ``colour_seek.robot_filter_px``) rather than the code's 10 cm on the
-ground. The selection rules are ``ExtremaSelector`` and ``ClusterTargetSelector``
+Only pucks inside the code's sensed area count (the local map's, ``controller.vfh.
+map_forward`` x ``map_side``): its simulated camera senses only its grid calibration.
+Filtering for targets follows ``filterClusters``, except that "near another robot" is
+vision's per-blob ``near_robot`` (a ROBOT pixel within ``colour_seek.robot_filter_px``)
+rather than the code's 10 cm on the ground. The selection rules are ``ExtremaSelector``
+and ``ClusterTargetSelector``
 (src/controllers/cluster/), with Deneubourg et al.'s probabilities (``Deneubourg.java``).
 How close the camera-only sizes come to the true cluster sizes: ``benchmarks/
 cluster_sizes.py`` (figures in the module docstring of ``control.probseek``).
@@ -120,6 +121,8 @@ class ClusterView:
 
         geom = RobotGeometry.from_config(config)
         self.params = p
+        self.view_ahead = config.controller.vfh.map_forward
+        self.view_side = config.controller.vfh.map_side
         self.radius = config.pucks.radius
         self.link = p.link_diameters * config.pucks.diameter
         self.camera_x = geom.camera_x
@@ -129,8 +132,7 @@ class ClusterView:
     def spot(self, blob: Blob) -> Spot | None:
         """The blob as a ground patch, or None when it lies outside the sensed area."""
         x, y = self.ground_point(blob)
-        p = self.params
-        if not (0.0 < x <= p.view_ahead and abs(y) <= p.view_side):
+        if not (0.0 < x <= self.view_ahead and abs(y) <= self.view_side):
             return None
         size = max(1, round(blob.area / self._area(blob.distance)))
         return Spot(x, y, blob.colour, size, self._reach(size), blob.near_robot)

@@ -1,22 +1,18 @@
-"""VFH+ steering for the code's state-machine controllers (``MovementUtils.applyVFH``).
+"""VFH+ steering for the code's state-machine controllers, over the percept's local map.
 
-The controllers ask three things of the robot's local map: the VFH+ direction for a desired
-turn (``VFHPlus.computeTurnAngle``), which image half is freer of walls and robots
-(``LocalMap.getFreeerSide``), and the command that follows (``MovementUtils.applyVFH``:
-no free direction, half speed turning to the freer side; else full speed toward the VFH+
-angle, scaled by pi / 2 as the code does).
-
-PLACEHOLDER until the ``localmap`` branch lands: ``heading`` and ``freer_side`` read the
-percept's avoidance-zone counts, not a VFH+ histogram.
+The controllers ask three things of the robot's local map (``Percept.local_map``, which
+vision builds because these controllers set ``needs_local_map``): the VFH+ direction for a
+desired turn (``VFHPlus.computeTurnAngle``), which half is freer of walls and robots
+(``LocalMap.getFreeerSide``), and the command that follows (``MovementUtils.applyVFH``).
+Each controller keeps one ``VFHPlus`` (its hysteresis and last choice), as the code's do.
 """
 
 from __future__ import annotations
 
-import math
-
 from patchsort.config import Config
 from patchsort.control.base import Command
-from patchsort.control.movement import movement_command
+from patchsort.control.vfh import VFHParams, VFHPlus, steer_to
+from patchsort.localmap import LocalMap, puck_code
 from patchsort.percept import Percept
 
 
@@ -24,30 +20,30 @@ class Navigator:
     """One robot's obstacle avoidance over its local map."""
 
     def __init__(self, config: Config) -> None:
-        self.config = config
+        self.vfh = VFHPlus(VFHParams.from_config(config))
+
+    @staticmethod
+    def local_map(percept: Percept, ignore_colour: int | None = None) -> LocalMap:
+        """The frame's map, with pucks of ``ignore_colour`` cleared (``postFilterOccupancy``)."""
+        m = percept.local_map
+        if m is None:
+            raise ValueError("these controllers steer on Percept.local_map; set "
+                             "needs_local_map so that vision builds it")
+        return m if ignore_colour is None else m.without(puck_code(ignore_colour))
 
     def heading(self, percept: Percept, desired: float, ignore_pucks: bool = False,
                 ignore_colour: int | None = None) -> float | None:
-        """The VFH+ direction nearest ``desired`` (rad, robot frame), None if none is free."""
-        left = percept.wall_left + percept.robot_left
-        right = percept.wall_right + percept.robot_right
-        if left == 0 and right == 0:
-            return max(-math.pi / 2, min(math.pi / 2, desired))
-        if left > 0 and right > 0:
-            return None
-        return math.pi / 3 if right > 0 else -math.pi / 3
+        """The VFH+ direction for ``desired`` (rad, + left), None if none is free."""
+        return self.vfh.compute_turn_angle(self.local_map(percept, ignore_colour), desired,
+                                           ignore_pucks)
 
     def freer_side(self, percept: Percept) -> int:
         """+1 when the left half holds no more walls and robots than the right, else -1."""
-        left = percept.wall_left + percept.robot_left
-        right = percept.wall_right + percept.robot_right
-        return 1 if left <= right else -1
+        return self.local_map(percept).freer_side()
 
     def steer(self, percept: Percept, desired: float, ignore_pucks: bool = False,
               ignore_colour: int | None = None) -> Command:
         """``MovementUtils.applyVFH``; ``ignore_colour``: pucks of this colour are not
-        obstacles (HOMING's ``postFilterOccupancy`` of the carried colour)."""
-        angle = self.heading(percept, desired, ignore_pucks, ignore_colour)
-        if angle is None:
-            return movement_command(0.5, 0.5 * math.pi * self.freer_side(percept))
-        return movement_command(1.0, 0.5 * math.pi * angle)
+        obstacles (HOMING clears the carried colour so the cache is not avoided)."""
+        m = self.local_map(percept, ignore_colour)
+        return steer_to(self.vfh.compute_turn_angle(m, desired, ignore_pucks), m.freer_side())

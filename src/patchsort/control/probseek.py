@@ -37,8 +37,8 @@ from patchsort.control.clusters import (
     match_target,
     select_target,
 )
-from patchsort.control.movement import movement_command
 from patchsort.control.navigation import Navigator
+from patchsort.control.vfh import movement_command
 from patchsort.percept import Percept
 
 
@@ -65,6 +65,7 @@ class ProbSeekController:
     name = "probseek"
     busy = False
     blind = False
+    needs_local_map = True
     target = None
 
     def __init__(self, config: Config, rng: np.random.Generator) -> None:
