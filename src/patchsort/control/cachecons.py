@@ -18,8 +18,8 @@ cache point per colour, a place on the floor with the remembered size of the clu
 What it reads: camera output for clusters (``control.clusters``, camera-only sizes) and a
 pose for its cache points. The code's pose is ``SimAPS``, the simulator's true pose of the
 body (an overhead localisation system on the real robots). Ours is dead reckoning of the
-robot's own commands (``control.movement.Odometry``): robot-side and camera-free; it drifts
-when the robot pushes against something, which ``benchmarks/odometry_drift.py`` measures.
+robot's own commands (``control.odometry.Odometry``): robot-side and camera-free; it drifts
+when the robot pushes against something (figures in ``control.odometry``).
 
 The code's other options are here (``controller.cachecons``): the selection rules
 relative_forget, prob_relative, prob_absolute and the separation rules accept_isolated,
