@@ -73,7 +73,7 @@ def main() -> None:
         if step % a.every:
             continue
         for i, p in enumerate(sim.percepts()):
-            layer = sim.controllers[i].layer("cachecons")  # type: ignore[attr-defined]
+            layer = sim.controllers[i]
             seen = layer.view.see(p).raw
             truth = true_clusters(sim, i, link, v.map_forward, v.map_side, cam_x)
             for colour, size, x, y in truth:
@@ -105,7 +105,7 @@ def main() -> None:
 def _drift(sim: Simulation, i: int, start: tuple[float, float, float]
            ) -> tuple[float, float]:
     """(position error cm, |heading error| rad) of robot ``i``'s odometry."""
-    odo = sim.controllers[i].layer("cachecons").odometry  # type: ignore[attr-defined]
+    odo = sim.controllers[i].odometry  # type: ignore[attr-defined]
     x0, y0, h0 = start
     st = sim.state()
     dx, dy = float(st.robot_xy[i][0]) - x0, float(st.robot_xy[i][1]) - y0

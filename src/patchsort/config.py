@@ -323,6 +323,10 @@ class ClustersConfig(_Section):
         None, gt=0, description="ground area of one puck's blob, cm^2; None: measured from "
         "the camera by range (camera.puck_area). A blob's puck count is its area over this "
         "(the code counts the centre dots of its DotPucks; our pucks are plain discs)")
+    area_by_range: list[float] | None = Field(
+        None, description="the lone-puck areas at 8, 9, ..., 40 cm from the camera, cm^2; "
+        "None: measured from the camera when the trial starts (camera.puck_area); used when "
+        "area_of_one is None")
 
 
 class BHDConfig(_Section):

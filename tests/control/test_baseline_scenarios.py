@@ -34,7 +34,7 @@ def test_laden_bhd_robot_meeting_a_puck_pushes_backs_up_and_turns_to_the_freer_s
     carried puck stays with the one it met."""
     sim = scenario([(HELD, y0, "green"), (HELD + D + 6.0, y0, "green")], (0.0, y0, 0.0),
                    "bhd")
-    bhd = sim.controllers[0].layer("bhd")
+    bhd = sim.controllers[0]
     states, headings = [], []
     for _ in range(30):
         sim.step()
@@ -64,7 +64,7 @@ def test_short_trial_runs_and_repeats_for_a_seed(name: str) -> None:
         seen: set[str] = set()
         for _ in range(200):
             sim.step()
-            seen.update(c.layers[0].state.value for c in sim.controllers)  # type: ignore
+            seen.update(c.state.value for c in sim.controllers)  # type: ignore[attr-defined]
         runs.append((sim.log, sim.state().puck_xy.copy(), sim.state().robot_xy.copy(), seen))
     (log_a, pucks_a, robots_a, seen_a), (log_b, pucks_b, robots_b, _) = runs
     assert log_a == log_b

@@ -27,8 +27,8 @@ _CACHE: dict[str, tuple[np.ndarray, np.ndarray]] = {}
 
 
 def single_puck_area(config: Config) -> tuple[np.ndarray, np.ndarray]:
-    """(ranges, areas): the mean ground area (cm^2) of a lone puck's blob at each range
-    (cm from the camera) of the camera of ``config`` (cached per camera)."""
+    """(ranges, areas): the mean ground area (cm^2) of a lone puck's blob at each range of
+    ``RANGES`` (8, 9, ..., 40 cm from the camera) of the camera of ``config`` (cached)."""
     key = calibration_key(config)
     if key not in _CACHE:
         _CACHE[key] = _measure(config)
@@ -59,4 +59,5 @@ def _measure(config: Config) -> tuple[np.ndarray, np.ndarray]:
     area = area.reshape(r.shape)
     means = np.nanmean(np.where(area > 0, area, np.nan), axis=1)
     ok = np.isfinite(means)
-    return RANGES[ok].copy(), means[ok]
+    # a range where the own gripper hides every placement takes its neighbours' value
+    return RANGES.copy(), np.interp(RANGES, RANGES[ok], means[ok])

@@ -24,7 +24,7 @@ from enum import Enum
 import numpy as np
 
 from patchsort.config import Config
-from patchsort.control.base import Command
+from patchsort.control.base import Command, Controller
 from patchsort.control.clusters import ClusterView
 from patchsort.control.navigation import Navigator
 from patchsort.control.vfh import movement_command
@@ -38,8 +38,8 @@ class State(Enum):
     TURN = "turn"
 
 
-class BHDController:
-    """The whole ``bhd`` controller as one behaviour, always in control.
+class BHDController(Controller):
+    """The whole ``bhd`` controller: the code's state machine, one per robot.
 
     Attributes:
         state: the current ``State``.
@@ -47,9 +47,11 @@ class BHDController:
     """
 
     name = "bhd"
-    busy = False
-    blind = False
+    needs_percept = True
     needs_local_map = True
+    #: count pucks in blobs: the simulation resolves ``controller.clusters.area_by_range``
+    needs_puck_area = True
+    #: no seek-target blob for the views (``goal`` is a cluster, camera frame)
     target = None
 
     def __init__(self, config: Config, rng: np.random.Generator) -> None:
@@ -63,10 +65,13 @@ class BHDController:
         self._turn_steps = 0
         self._turn_dir = 1
 
-    def ready(self, percept: Percept) -> bool:
-        return True
+    @property
+    def behaviour(self) -> str:
+        """The controller's name (its state is ``state``)."""
+        return self.name
 
-    def act(self, percept: Percept) -> Command:
+    def act(self, percept: Percept | None) -> Command:
+        assert percept is not None, "these controllers read every frame"
         self._transition(percept)
         self._steps += 1
         return self._movement()
@@ -109,11 +114,3 @@ class BHDController:
             return movement_command(-1.0, 0.0)
         return movement_command(0.0, 0.5 * math.pi * self._turn_dir)
 
-
-def _register() -> None:
-    from patchsort.control.controllers import register_behaviours
-
-    register_behaviours("bhd", [BHDController])
-
-
-_register()

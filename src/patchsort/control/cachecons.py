@@ -37,7 +37,7 @@ from enum import Enum
 import numpy as np
 
 from patchsort.config import Config
-from patchsort.control.base import Command
+from patchsort.control.base import Command, Controller
 from patchsort.control.clusters import (
     Cluster,
     ClusterView,
@@ -65,8 +65,8 @@ class State(Enum):
     SPIT_OUT = "spit_out"
 
 
-class CacheConsController:
-    """The whole ``cachecons`` controller as one behaviour, always in control.
+class CacheConsController(Controller):
+    """The whole ``cachecons`` controller: the code's state machine, one per robot.
 
     Attributes:
         state: the current ``State``.
@@ -77,9 +77,11 @@ class CacheConsController:
     """
 
     name = "cachecons"
-    busy = False
-    blind = False
+    needs_percept = True
     needs_local_map = True
+    #: count pucks in blobs: the simulation resolves ``controller.clusters.area_by_range``
+    needs_puck_area = True
+    #: no seek-target blob for the views (``goal`` is a cluster, camera frame)
     target = None
 
     def __init__(self, config: Config, rng: np.random.Generator) -> None:
@@ -101,10 +103,13 @@ class CacheConsController:
         self._steps = 0
         self._last: Command = (0.0, 0.0)
 
-    def ready(self, percept: Percept) -> bool:
-        return True
+    @property
+    def behaviour(self) -> str:
+        """The controller's name (its state is ``state``)."""
+        return self.name
 
-    def act(self, percept: Percept) -> Command:
+    def act(self, percept: Percept | None) -> Command:
+        assert percept is not None, "these controllers read every frame"
         self.odometry.advance(self._last)
         self._check_forget()
         seen = self.view.see(percept)
@@ -278,11 +283,3 @@ class CacheConsController:
         assert cp is not None
         return math.atan2(cp[1], cp[0])
 
-
-def _register() -> None:
-    from patchsort.control.controllers import register_behaviours
-
-    register_behaviours("cachecons", [CacheConsController])
-
-
-_register()

@@ -7,8 +7,8 @@ build the same from the percept's blobs alone (camera-only, no simulator knowled
 
 - each blob's ground point (camera frame: x ahead of the camera, y left) comes from its
   bearing and range; its puck count is its ground area over a lone puck's at that range
-  (``camera.puck_area``: touching plain discs merge into one blob, where the code's DotPucks
-  stay apart);
+  (``controller.clusters.area_by_range``, measured by ``camera.puck_area``: touching
+  plain discs merge into one blob, where the code's DotPucks stay apart);
 - a blob of k pucks is taken as a disc of k pucks' area: it reaches ``link + (R - r)``
   from its centre, R its equivalent radius, r a puck's (for one puck: the code's rule);
 - blobs of one colour whose reaches overlap form a cluster (size: their pucks; centroid:
@@ -41,6 +41,9 @@ import numpy as np
 
 from patchsort.config import Config
 from patchsort.percept import Blob, Percept
+
+#: range (cm from the camera) of the first entry of ``controller.clusters.area_by_range``
+FIRST_RANGE = 8.0
 
 
 def pickup_prob(size: float, k1: float) -> float:
@@ -331,11 +334,20 @@ def match_target(view: ClusterView, seen: Seen, last: Cluster, distance: float
 
 
 def _area_rule(config: Config) -> Callable[[float], float]:
-    """The lone-puck area at a range: the config's constant, or the camera's table."""
-    fixed = config.controller.clusters.area_of_one
+    """The lone-puck area at a range: the config's constant, or its table by range (filled
+    from the camera by ``patchsort.simulation.controller_config``; control/ never imports
+    the camera)."""
+    p = config.controller.clusters
+    fixed = p.area_of_one
     if fixed is not None:
         return lambda d: fixed
-    from patchsort.camera.puck_area import area_at, single_puck_area
+    if p.area_by_range is None:
+        raise ValueError("controller.clusters.area_by_range is not resolved: build the "
+                         "controllers from patchsort.simulation.controller_config(config)")
+    areas = np.asarray(p.area_by_range, dtype=float)
+    ranges = FIRST_RANGE + np.arange(len(areas))
 
-    table = single_puck_area(config)
-    return lambda d: area_at(table, d)
+    def area(d: float) -> float:
+        return float(np.interp(d if math.isfinite(d) else ranges[-1], ranges, areas))
+
+    return area

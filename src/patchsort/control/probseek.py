@@ -28,7 +28,7 @@ from enum import Enum
 import numpy as np
 
 from patchsort.config import Config
-from patchsort.control.base import Command
+from patchsort.control.base import Command, Controller
 from patchsort.control.clusters import (
     Cluster,
     ClusterView,
@@ -52,8 +52,8 @@ class State(Enum):
     DE_TURN = "de_turn"
 
 
-class ProbSeekController:
-    """The whole ``probseek`` controller as one behaviour, always in control.
+class ProbSeekController(Controller):
+    """The whole ``probseek`` controller: the code's state machine, one per robot.
 
     Attributes:
         state: the current ``State``.
@@ -63,9 +63,11 @@ class ProbSeekController:
     """
 
     name = "probseek"
-    busy = False
-    blind = False
+    needs_percept = True
     needs_local_map = True
+    #: count pucks in blobs: the simulation resolves ``controller.clusters.area_by_range``
+    needs_puck_area = True
+    #: no seek-target blob for the views (``goal`` is a cluster, camera frame)
     target = None
 
     def __init__(self, config: Config, rng: np.random.Generator) -> None:
@@ -83,10 +85,13 @@ class ProbSeekController:
         self._turn_steps = 0
         self._turn_dir = 1
 
-    def ready(self, percept: Percept) -> bool:
-        return True
+    @property
+    def behaviour(self) -> str:
+        """The controller's name (its state is ``state``)."""
+        return self.name
 
-    def act(self, percept: Percept) -> Command:
+    def act(self, percept: Percept | None) -> Command:
+        assert percept is not None, "these controllers read every frame"
         seen = self.view.see(percept)
         self._transition(percept, seen)
         self._steps += 1
@@ -169,11 +174,3 @@ class ProbSeekController:
             return movement_command(-1.0, 0.0)
         return movement_command(0.0, 0.5 * math.pi * self._turn_dir)
 
-
-def _register() -> None:
-    from patchsort.control.controllers import register_behaviours
-
-    register_behaviours("probseek", [ProbSeekController])
-
-
-_register()
