@@ -109,9 +109,9 @@ def trial_generators(seed: int, n_robots: int) -> tuple[np.random.Generator,
             [np.random.default_rng(s) for s in robots])
 
 
-def controller_config(config: Config) -> Config:
-    """The config the controllers are built from: ``config`` with the colour-back-up
-    thresholds the camera derives filled in (``tau_match``, and ``tau_no_match`` unless set).
+def _with_thresholds(config: Config) -> Config:
+    """``config`` with the colour-back-up thresholds the camera derives filled in
+    (``tau_match``, and ``tau_no_match`` unless set).
 
     Resolved here, once per trial and outside control/, so the behaviours read every
     constant from their config and never import the camera. A config that sets tau_match
@@ -131,6 +131,25 @@ def controller_config(config: Config) -> Config:
     cb = cb.model_copy(update={"tau_match": float(tau_match),
                                "tau_no_match": float(tau_no_match)})
     controller = config.controller.model_copy(update={"colour_back_up": cb})
+    return config.model_copy(update={"controller": controller})
+
+
+def controller_config(config: Config) -> Config:
+    """The config the controllers are built from: the colour-back-up thresholds
+    (``_with_thresholds``) and, for a controller that counts pucks in blobs
+    (``needs_puck_area``: bhd, probseek, cachecons), the lone-puck blob areas by range
+    (``controller.clusters.area_by_range``, from ``camera.puck_area``) filled in."""
+    config = _with_thresholds(config)
+    cl = config.controller.clusters
+    factory = controller_factory(config.controller.name)
+    if cl.area_of_one is not None or cl.area_by_range is not None \
+            or not getattr(factory, "needs_puck_area", False):
+        return config
+    from patchsort.camera.puck_area import single_puck_area
+
+    _, areas = single_puck_area(config)
+    cl = cl.model_copy(update={"area_by_range": [float(a) for a in areas]})
+    controller = config.controller.model_copy(update={"clusters": cl})
     return config.model_copy(update={"controller": controller})
 
 

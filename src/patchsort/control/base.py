@@ -41,6 +41,9 @@ BUILTINS: dict[str, str] = {
     "proximal": "patchsort.control.controllers:PROXIMAL",
     "seeker": "patchsort.control.controllers:SEEKER",
     "wander": "patchsort.control.wander:Wander",
+    "bhd": "patchsort.control.bhd:BHDController",
+    "probseek": "patchsort.control.probseek:ProbSeekController",
+    "cachecons": "patchsort.control.cachecons:CacheConsController",
 }
 
 
@@ -49,8 +52,6 @@ class Controller(ABC):
 
     #: whether ``act`` ever reads the percept (if no controller does, no camera is rendered)
     needs_percept: bool = True
-    #: whether ``act`` reads ``Percept.local_map`` (vision builds maps only if one does)
-    needs_local_map: bool = False
 
     @property
     @abstractmethod
@@ -61,6 +62,9 @@ class Controller(ABC):
     def act(self, percept: Percept | None) -> Command:
         """The drive command for this control step (``percept`` is None when
         ``wants_percept()`` was False)."""
+
+    #: set True to be given ``Percept.local_map`` (see ``wants_local_map``)
+    needs_local_map: bool = False
 
     def wants_percept(self) -> bool:
         """Whether the next ``act`` reads its percept; False lets the simulation skip this
