@@ -53,8 +53,8 @@ def _measure(config: Config) -> tuple[np.ndarray, np.ndarray]:
     px = calib.camera_x + r * np.cos(b)
     py = r * np.sin(b)
     poses = np.column_stack([-px.ravel(), -py.ravel(), np.zeros(px.size)])
-    labels = render_labels(render_tables_for(config), poses, np.full(len(poses), -1), np.zeros((1, 2)),
-                           np.zeros(1, dtype=np.int64), np.zeros((0, 3)))
+    labels = render_labels(render_tables_for(config), poses, np.full(len(poses), -1),
+                           np.zeros((1, 2)), np.zeros(1, dtype=np.int64), np.zeros((0, 3)))
     percepts = Sensor(config).percepts(labels)
     area = np.array([max((bl.area for bl in p.blobs), default=np.nan) for p in percepts])
     area = area.reshape(r.shape)
