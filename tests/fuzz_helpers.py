@@ -51,11 +51,13 @@ class Field:
 
     @property
     def kind(self) -> str:
-        """``int``, ``float``, ``str``, ``literal``, ``str_list``, ``pair``, ``pucks``,
-        ``poses``: what a right-typed value looks like."""
+        """``bool``, ``int``, ``float``, ``str``, ``literal``, ``str_list``, ``float_list``,
+        ``pair``, ``pucks``, ``poses``: what a right-typed value looks like."""
         ann = _strip_none(self.annotation)
         if typing.get_origin(ann) is typing.Literal:
             return "literal"
+        if ann is bool:
+            return "bool"
         if ann in (int, float, str):
             return ann.__name__
         if typing.get_origin(ann) is tuple:
@@ -64,6 +66,8 @@ class Field:
             (item,) = typing.get_args(ann)
             if item is str:
                 return "str_list"
+            if item is float:
+                return "float_list"
             return "pucks" if str in typing.get_args(item) else "poses"
         raise TypeError(f"{self.dotted}: no strategy for {ann!r}; add one to the fuzz tests")
 

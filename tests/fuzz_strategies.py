@@ -55,6 +55,11 @@ def in_range(f: Field) -> st.SearchStrategy[Any]:
                          exclude_max=f.high_open and f.high is not None, allow_nan=False)
     if kind == "literal":
         return st.sampled_from(f.options)
+    if kind == "bool":
+        return st.booleans()
+    if kind == "float_list":
+        return st.lists(st.floats(0.0, 1000.0), min_size=f.min_length or 0,
+                        max_size=f.max_length or 40)
     if kind == "str":
         return st.one_of(st.sampled_from(["seeker", "proximal", "wander"]), _WORDS)
     if kind == "str_list":
@@ -100,11 +105,14 @@ NON_FINITE = st.sampled_from([math.nan, math.inf, -math.inf])
 def wrong_type(f: Field) -> st.SearchStrategy[Any]:
     """Values of another type than the field's."""
     kind = f.kind
-    others: list[st.SearchStrategy[Any]] = [st.booleans(), st.dictionaries(_WORDS, st.integers(),
-                                                                          max_size=2)]
+    others: list[st.SearchStrategy[Any]] = [st.dictionaries(_WORDS, st.integers(), max_size=2)]
+    if kind != "bool":
+        others.append(st.booleans())
+    else:
+        others.append(st.sampled_from([0, 1, 2.5, "yes"]))
     if kind not in ("str", "literal"):
         others.append(_WORDS)
-    if kind not in ("str_list", "pucks", "poses", "pair"):
+    if kind not in ("str_list", "float_list", "pucks", "poses", "pair"):
         others.append(st.lists(st.integers(-5, 5), max_size=3))
     else:
         others += [st.integers(-5, 5), st.lists(_WORDS, min_size=1, max_size=3),
