@@ -6,9 +6,16 @@ could drive a real robot whose camera pipeline produced the same summary.
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
+import math
+from dataclasses import dataclass, field, fields
 
 import numpy as np
+
+
+def _same(a: object, b: object) -> bool:
+    """Equal values, NaN equal to NaN (a blob without a ground point has a NaN bearing)."""
+    return bool(a == b) or (isinstance(a, float) and isinstance(b, float)
+                            and math.isnan(a) and math.isnan(b))
 
 
 @dataclass(frozen=True)
@@ -38,6 +45,17 @@ class Blob:
     near_robot: bool
     touches_gripper: bool
 
+    # Value equality with NaN equal to NaN, so two renders of one frame compare equal
+    # (the environment's seed checks compare the percepts it hands out in ``info``).
+    def __eq__(self, other: object) -> bool:
+        if other.__class__ is not self.__class__:
+            return NotImplemented
+        return all(_same(getattr(self, f.name), getattr(other, f.name)) for f in fields(self))
+
+    def __hash__(self) -> int:
+        return hash(tuple(None if isinstance(v, float) and math.isnan(v) else v
+                          for v in (getattr(self, f.name) for f in fields(self))))
+
 
 @dataclass(frozen=True)
 class Percept:
@@ -60,3 +78,14 @@ class Percept:
     robot_fraction: float = 0.0
     carrying: int | None = None
     blobs: tuple[Blob, ...] = field(default_factory=tuple)
+
+    # Value equality (the generated one compares ``bz`` arrays and raises); unhashable, as
+    # it holds an array.
+    def __eq__(self, other: object) -> bool:
+        if not isinstance(other, Percept):
+            return NotImplemented
+        return (np.array_equal(self.bz, other.bz, equal_nan=True)
+                and all(_same(getattr(self, f.name), getattr(other, f.name))
+                        for f in fields(self) if f.name != "bz"))
+
+    __hash__ = None  # type: ignore[assignment]

@@ -1,0 +1,119 @@
+"""The trial behind every patchsort environment: seeding, the phases, observations, rewards.
+
+An environment step is the simulation's own tick with the policy in the middle:
+``advance(commands)`` with the agents' actions, then ``sense`` for the next observations
+(every robot: a policy may read any frame). Rendering and vision are pure functions of the
+world, so rendering a frame the robot's controller would have skipped changes nothing in
+the trial; the physics and every robot's random stream are those of
+``Simulation(config, seed)``.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from typing import Any
+
+import numpy as np
+from gymnasium import spaces
+
+from patchsort.camera.calibration import calibration_for
+from patchsort.env._phases import PhasedSimulation as Simulation
+from patchsort.env._phases import Sensed
+from patchsort.env.display import top_view, top_view_shape
+from patchsort.env.observations import Observer
+from patchsort.env.options import EnvOptions
+from patchsort.env.rewards import Reward
+
+#: trial seeds drawn for resets without a seed lie in [0, SEED_RANGE)
+SEED_RANGE = 2**31
+
+#: every agent's action: forward and turn, the behaviours' command
+ACTION_SPACE_ARGS: dict[str, Any] = {"low": -1.0, "high": 1.0, "shape": (2,),
+                                     "dtype": np.float32}
+
+
+def command(action: Any) -> tuple[float, float]:
+    """An action as the drive command ``(forward, turn)``, clipped to [-1, 1].
+
+    The values are taken at the precision given (a float64 action is not rounded to
+    float32), so a policy that reproduces a controller reproduces its commands exactly.
+    """
+    a = np.asarray(action, dtype=np.float64).reshape(-1)
+    if a.shape != (2,) or not np.all(np.isfinite(a)):
+        raise ValueError(f"action: expected two finite numbers (forward, turn), got {action!r}")
+    forward, turn = a.tolist()
+    return (min(1.0, max(-1.0, forward)), min(1.0, max(-1.0, turn)))
+
+
+def next_trial_seed(seed: int | None, stream: np.random.Generator | None
+                    ) -> tuple[int, np.random.Generator]:
+    """The trial seed of a reset and the stream later unseeded resets draw from.
+
+    ``reset(seed=s)`` runs trial ``s`` (as ``Simulation(config, s)``) and restarts the
+    stream from ``s``; ``reset()`` draws the next trial seed from the stream (seeded from
+    the operating system if no seed was ever given), so a seeded env's later episodes are
+    reproducible too.
+    """
+    if seed is not None:
+        return int(seed), np.random.default_rng(int(seed))
+    stream = np.random.default_rng() if stream is None else stream
+    return int(stream.integers(SEED_RANGE)), stream
+
+
+class Core:
+    """One environment's trial and what is read from it.
+
+    Args:
+        options: the resolved keyword arguments.
+    """
+
+    def __init__(self, options: EnvOptions) -> None:
+        self.options = options
+        self.config = options.config
+        self.n = options.config.robots.count
+        self.calibration = calibration_for(self.config)
+        self.observer = Observer(options.obs, self.calibration, options.n_blobs)
+        self.reward = Reward(options.reward, self.config, self.n)
+        self.state_space = spaces.Box(0, 255, top_view_shape(self.config, options.state_scale),
+                                      dtype=np.uint8)
+        self.sim: Simulation | None = None
+        self.sensed: Sensed | None = None
+
+    def start(self, seed: int) -> None:
+        """A new trial, exactly ``Simulation(config, seed)``."""
+        self.sim = Simulation(self.config, seed)
+        self.reward.reset(self.sim.state())
+        self.sensed = None
+
+    @property
+    def steps(self) -> int:
+        return 0 if self.sim is None else self.sim.steps_done
+
+    def sense(self, which: Sequence[int] | None = None) -> Sensed:
+        """Percepts (and label images if the observation needs them) of robots ``which``."""
+        assert self.sim is not None, "reset first"
+        self.sensed = self.sim.sense(which, labels=self.observer.needs_labels)
+        return self.sensed
+
+    def observation(self, i: int) -> Any:
+        """Robot ``i``'s observation of the last ``sense``."""
+        s = self.sensed
+        assert s is not None and s.percepts[i] is not None, "robot not sensed"
+        labels = None if s.labels is None else s.labels[i]
+        return self.observer(s.percepts[i], labels)  # type: ignore[arg-type]
+
+    def info(self, i: int) -> dict[str, Any]:
+        """Robot ``i``'s info: the exact ``Percept`` its observation was made from."""
+        assert self.sensed is not None
+        return {"percept": self.sensed.percepts[i], "step": self.sensed.step}
+
+    def advance(self, commands: Sequence[tuple[float, float]]) -> list[float]:
+        """Drive and step the world; the rewards of this step, per robot."""
+        assert self.sim is not None, "reset first"
+        self.sim.advance(commands)
+        return self.reward(self.sim.state())
+
+    def state(self) -> np.ndarray:
+        """The global top view of the table now."""
+        assert self.sim is not None, "reset first"
+        return top_view(self.sim.state(), self.config, self.options.state_scale)
