@@ -72,7 +72,7 @@ class Core:
         self.config = options.config
         self.n = options.config.robots.count
         self.calibration = calibration_for(self.config)
-        self.observer = Observer(options.obs, self.calibration, options.n_blobs)
+        self.observer = Observer(options.obs, self.calibration, options.n_blobs, self.config)
         self.reward = Reward(options.reward, self.config, self.n)
         self.state_space = spaces.Box(0, 255, top_view_shape(self.config, options.state_scale),
                                       dtype=np.uint8)

@@ -27,11 +27,13 @@ slots                            meaning                                     bou
 ===============================  ==========================================  ============
 
 The blobs are the k largest by ground area (ties keep the vision's order); missing ones are
-all zeros. "pixels" is the number of pixels of that zone half, r_max the farthest ground
-point any pixel images and a_max the ground area of the whole image, all read from the
-camera's calibration, so the bounds are the ones the values can reach. A blob whose pixels
-image no floor (no ground point, bearing and range NaN in the ``Percept``) gets bearing 0
-and range r_max: straight ahead, as far as the camera sees.
+all zeros. "pixels" is the number of pixels of that zone half; r_max the farthest ground
+point a pixel showing a puck can have (``farthest_puck_point``: the table's length, made
+longer by the puck's height along the ray; 191 cm on the paper's table) and a_max the
+ground area of all pixels imaging the floor within r_max (a blob is a set of such pixels):
+bounds the values can never pass, read from the camera's calibration and the table. A
+blob whose pixels image no floor (no ground point, bearing and range NaN in the
+``Percept``) gets bearing 0 and range r_max: straight ahead, as far as the camera sees.
 
 The vector is a summary for learners: float32, and only k blobs. What the behaviours read
 exactly is the ``Percept`` itself, which every step also hands over in
@@ -48,6 +50,7 @@ from gymnasium import spaces
 
 from patchsort.camera.calibration import Calibration
 from patchsort.camera.labels import PUCK0
+from patchsort.config import Config
 from patchsort.percept import Percept
 
 MODES = ("rgb", "labels", "percept")
@@ -80,9 +83,10 @@ class PerceptVector:
     Args:
         calibration: the camera's tables (colours, zone sizes, ground ranges and areas).
         n_blobs: k, the number of blobs kept (the largest).
+        config: for the table and puck sizes that bound a blob's range.
     """
 
-    def __init__(self, calibration: Calibration, n_blobs: int) -> None:
+    def __init__(self, calibration: Calibration, n_blobs: int, config: Config) -> None:
         if n_blobs < 0:
             raise ValueError(f"n_blobs: {n_blobs} must be 0 or more")
         cal = calibration
@@ -90,8 +94,10 @@ class PerceptVector:
         self.n_blobs = n_blobs
         self.slots = percept_slots(self.colours, n_blobs)
         c = len(self.colours)
-        self.r_max = float(np.max(cal.ground_distance[cal.has_ground], initial=0.0))
-        self.a_max = float(np.sum(cal.ground_area))
+        dist = cal.ground_distance
+        self.r_max = min(float(np.max(dist[cal.has_ground], initial=0.0)),
+                         farthest_puck_point(config))
+        self.a_max = float(np.sum(cal.ground_area[dist <= self.r_max]))
         zone = [len(cal.wall_left), len(cal.wall_right), len(cal.robot_left),
                 len(cal.robot_right)]
         blob_low = [0.0] * c + [-math.pi, 0.0, 0.0]
@@ -120,6 +126,18 @@ class PerceptVector:
         return v
 
 
+def farthest_puck_point(config: Config) -> float:
+    """The farthest ground point a pixel showing a puck can have, cm.
+
+    Two points of the stadium are at most ``table.length`` apart, and a ray that meets a
+    puck's top (``pucks.height`` above the floor) at distance d meets the floor at
+    d * h / (h - height), h the camera's height.
+    """
+    h, top = config.camera.mount_height, config.pucks.height
+    reach = config.table.length
+    return reach * h / (h - top) if h > top else math.inf
+
+
 def rgb_space(calibration: Calibration) -> spaces.Box:
     return spaces.Box(0, 255, (*calibration.shape, 3), dtype=np.uint8)
 
@@ -137,13 +155,15 @@ class Observer:
         modes: the observation modes (``parse_obs``).
         calibration: the camera's tables.
         n_blobs: blobs in the percept vector.
+        config: the trial's config.
     """
 
-    def __init__(self, modes: tuple[str, ...], calibration: Calibration, n_blobs: int) -> None:
+    def __init__(self, modes: tuple[str, ...], calibration: Calibration, n_blobs: int,
+                 config: Config) -> None:
         from patchsort.draw.camera import label_palette
 
         self.modes = modes
-        self.vector = PerceptVector(calibration, n_blobs)
+        self.vector = PerceptVector(calibration, n_blobs, config)
         self.palette = label_palette(calibration.colours)
         made = {"rgb": rgb_space(calibration), "labels": labels_space(calibration),
                 "percept": self.vector.space}

@@ -4,7 +4,7 @@
 >>> env = parallel_env(robots=2, max_cycles=3)
 >>> obs, infos = env.reset(seed=7)
 >>> sorted(obs), env.observation_space("robot_0").shape
-(['robot_0', 'robot_1'], (26,))
+(['robot_0', 'robot_1'], (35,))
 >>> while env.agents:
 ...     obs, rewards, terms, truncs, infos = env.step(
 ...         {a: env.action_space(a).sample() for a in env.agents})
