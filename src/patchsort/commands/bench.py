@@ -22,6 +22,10 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--repeats", type=int, help="repetitions per figure (default 5; quick 3)")
     p.add_argument("--steps", type=int, help="control steps per repetition (default 2000; "
                    "with --stability per trial, default 4000)")
+    p.add_argument("--env", action="store_true",
+                   help="the environment's speed instead (needs the rl extra): env step "
+                   "against Simulation.step, PettingZoo's performance_benchmark, vector envs "
+                   "of 1, 8 and 32 copies")
     p.add_argument("--stability", action="store_true",
                    help="the stability benchmark instead (benchmarks/stability.py): "
                    "completion after --steps from the sorted layout, and the behaviours "
@@ -34,6 +38,8 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
 def run(args: argparse.Namespace) -> int:
     if args.stability:
         return _run_stability(args)
+    if args.env:
+        return _run_env(args)
     given = [f for f in STABILITY_FLAGS if getattr(args, f) not in (None, [])]
     if given:
         flag = "--" + given[0].replace("_", "-")
@@ -54,6 +60,30 @@ def run(args: argparse.Namespace) -> int:
           f"{plan.steps} steps each) on {machine()}, {time.strftime('%Y-%m-%d')}")
     print()
     print(format_table(figures, split, ratios))
+    print(f"\n(bench took {time.perf_counter() - t0:.0f} s)")
+    return 0
+
+
+def _run_env(args: argparse.Namespace) -> int:
+    """``patchsort bench --env``: the environment against the simulation it wraps."""
+    try:
+        from patchsort.env.bench import EnvPlan, run_env_bench
+    except ImportError as err:
+        raise ConfigError(f"--env: needs the rl extra ({err.name} is missing): "
+                          "pip install 'patchsort[rl]'") from None
+    plan = EnvPlan.quick() if args.quick else EnvPlan()
+    if args.repeats is not None:
+        plan.repeats = max(1, args.repeats)
+    if args.steps is not None:
+        plan.steps = max(1, args.steps)
+    t0 = time.perf_counter()
+    lines = run_env_bench(plan, lambda s: print(f"measuring {s} ...", file=sys.stderr,
+                                                flush=True))
+    print(f"patchsort bench --env ({'quick' if args.quick else 'full'}; {plan.repeats} "
+          f"repetitions, {plan.steps} steps each; SEEKER, 3 robots, 160 x 120) on "
+          f"{machine()}, {time.strftime('%Y-%m-%d')}")
+    print()
+    print("\n".join(lines))
     print(f"\n(bench took {time.perf_counter() - t0:.0f} s)")
     return 0
 
