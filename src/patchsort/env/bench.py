@@ -12,7 +12,8 @@ interleaved so that a busy machine slows them alike:
   with ``obs="percept"`` and with ``obs="rgb"``;
 - PettingZoo's own ``performance_benchmark`` (AEC form, random actions, 5 s);
 - env-steps per second of Gymnasium vector envs of the single-agent env, for 1, 8 and 32
-  copies: ``SyncVectorEnv`` (one process) and ``AsyncVectorEnv`` (one process per copy).
+  copies: ``SyncVectorEnv`` (one process) and ``AsyncVectorEnv`` (one spawned process per
+  copy; forked ones die, see ``vector_rate``).
 
 Speed is reported, never asserted.
 """
@@ -128,8 +129,11 @@ def vector_rate(config: Config, n: int, steps: int, asynchronous: bool) -> float
     def make() -> Callable[[], Any]:
         return lambda: gymnasium.make(ENV_ID, config=config, max_cycles=100_000)
 
-    cls = gymnasium.vector.AsyncVectorEnv if asynchronous else gymnasium.vector.SyncVectorEnv
-    venv = cls([make() for _ in range(n)])
+    fns = [make() for _ in range(n)]
+    # spawned, not forked: a fork of a process whose numba kernels started OpenMP threads
+    # is killed by libgomp ("fork() called from a process already using GNU OpenMP")
+    venv = (gymnasium.vector.AsyncVectorEnv(fns, context="spawn") if asynchronous
+            else gymnasium.vector.SyncVectorEnv(fns))
     try:
         venv.reset(seed=0)
         rng = np.random.default_rng(0)
@@ -176,7 +180,11 @@ def run_env_bench(plan: EnvPlan, progress: Callable[[str], None] = lambda s: Non
             kind = "AsyncVectorEnv" if asynchronous else "SyncVectorEnv"
             progress(f"{kind} of {n}")
             r = Rate(f"{kind}, {n} envs")
-            for _ in range(max(1, plan.repeats // 2)):
-                r.values.append(vector_rate(config, n, plan.vector_steps, asynchronous))
+            try:
+                for _ in range(max(1, plan.repeats // 2)):
+                    r.values.append(vector_rate(config, n, plan.vector_steps, asynchronous))
+            except (OSError, EOFError, RuntimeError) as err:  # a worker died: say so
+                lines.append(f"| {r.name} | failed: {type(err).__name__} | | |")
+                continue
             lines.append(r.row("env-steps/s"))
     return lines
