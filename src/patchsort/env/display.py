@@ -82,3 +82,33 @@ class HumanWindow:
         if self._pg is not None:
             self._pg.display.quit()
         self._pg = self._screen = None
+
+
+class Rendering:
+    """The render modes of both environments (a mixin over ``self.core``, the ``Core``)."""
+
+    core: Any
+    render_mode: str | None
+    _window: HumanWindow | None = None
+
+    def render(self) -> np.ndarray | None:
+        """The viewer's frame: an array in "rgb_array" mode, a window in "human" mode."""
+        if self.render_mode is None or self.core.sim is None:
+            return None
+        rgb = frame(self.core.sim)
+        if self.render_mode == "rgb_array":
+            return rgb
+        if self._window is None:
+            self._window = HumanWindow()
+        self._window.show(rgb)
+        return None
+
+    def _show(self) -> None:
+        """After a reset or step: the human mode draws by itself, as Gymnasium's do."""
+        if self.render_mode == "human":
+            self.render()
+
+    def close(self) -> None:
+        if self._window is not None:
+            self._window.close()
+            self._window = None

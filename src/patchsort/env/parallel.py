@@ -28,12 +28,13 @@ from gymnasium import spaces
 from pettingzoo import AECEnv, ParallelEnv
 from pettingzoo.utils import conversions
 
-from patchsort.env.core import ACTION_SPACE_ARGS, Core, command, next_trial_seed
-from patchsort.env.display import HumanWindow, frame
+from patchsort.config import Config
+from patchsort.env.core import ACTION_SPACE_ARGS, Core, Simulation, command, next_trial_seed
+from patchsort.env.display import Rendering
 from patchsort.env.options import RENDER_MODES, resolve
 
 
-class PatchSortParallelEnv(ParallelEnv):
+class PatchSortParallelEnv(Rendering, ParallelEnv):
     """All robots of one trial as PettingZoo agents stepping together.
 
     Args:
@@ -56,16 +57,16 @@ class PatchSortParallelEnv(ParallelEnv):
                             for a in self.possible_agents}
         self._action_spaces = {a: spaces.Box(**ACTION_SPACE_ARGS) for a in self.possible_agents}
         self._seeds: np.random.Generator | None = None
-        self._window: HumanWindow | None = None
         #: the trial seed of the current episode
         self.trial_seed: int | None = None
 
     @property
-    def config(self) -> Any:
+    def config(self) -> Config:
+        """The resolved config of every episode."""
         return self.core.config
 
     @property
-    def simulation(self) -> Any:
+    def simulation(self) -> Simulation | None:
         """The episode's ``Simulation`` (read it; stepping it directly desynchronises)."""
         return self.core.sim
 
@@ -121,27 +122,6 @@ class PatchSortParallelEnv(ParallelEnv):
     def state(self) -> Any:
         """The global top view of the table, (H, W, 3) uint8 (``state_space``)."""
         return self.core.state()
-
-    def render(self) -> Any:
-        """The viewer's frame: an array in "rgb_array" mode, a window in "human" mode."""
-        if self.render_mode is None or self.core.sim is None:
-            return None
-        rgb = frame(self.core.sim)
-        if self.render_mode == "rgb_array":
-            return rgb
-        if self._window is None:
-            self._window = HumanWindow()
-        self._window.show(rgb)
-        return None
-
-    def _show(self) -> None:
-        if self.render_mode == "human":
-            self.render()
-
-    def close(self) -> None:
-        if self._window is not None:
-            self._window.close()
-            self._window = None
 
 
 def parallel_env(**kwargs: Any) -> PatchSortParallelEnv:

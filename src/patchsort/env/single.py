@@ -19,17 +19,17 @@ from __future__ import annotations
 from typing import Any
 
 import gymnasium
-import numpy as np
 from gymnasium import spaces
 
-from patchsort.env.core import ACTION_SPACE_ARGS, Core, command, next_trial_seed
-from patchsort.env.display import HumanWindow, frame
+from patchsort.config import Config
+from patchsort.env.core import ACTION_SPACE_ARGS, Core, Simulation, command, next_trial_seed
+from patchsort.env.display import Rendering
 from patchsort.env.options import RENDER_MODES, resolve
 
 ENV_ID = "patchsort/PatchSort-v0"
 
 
-class PatchSortEnv(gymnasium.Env):
+class PatchSortEnv(Rendering, gymnasium.Env):
     """Robot 0 of a trial as a Gymnasium agent; the others run a scripted controller.
 
     Args:
@@ -51,14 +51,14 @@ class PatchSortEnv(gymnasium.Env):
         self.observation_space = self.core.observer.space
         self.action_space = spaces.Box(**ACTION_SPACE_ARGS)
         self.trial_seed: int | None = None
-        self._window: HumanWindow | None = None
 
     @property
-    def config(self) -> Any:
+    def config(self) -> Config:
+        """The resolved config of every episode."""
         return self.core.config
 
     @property
-    def simulation(self) -> Any:
+    def simulation(self) -> Simulation | None:
         """The episode's ``Simulation`` (read it; stepping it directly desynchronises)."""
         return self.core.sim
 
@@ -91,27 +91,6 @@ class PatchSortEnv(gymnasium.Env):
         sim = self.core.sim
         assert sim is not None
         self.core.sense([0, *(i for i in sim.wanted() if i != 0)])
-
-    def render(self) -> np.ndarray | None:
-        """The viewer's frame: an array in "rgb_array" mode, a window in "human" mode."""
-        if self.render_mode is None or self.core.sim is None:
-            return None
-        rgb = frame(self.core.sim)
-        if self.render_mode == "rgb_array":
-            return rgb
-        if self._window is None:
-            self._window = HumanWindow()
-        self._window.show(rgb)
-        return None
-
-    def _show(self) -> None:
-        if self.render_mode == "human":
-            self.render()
-
-    def close(self) -> None:
-        if self._window is not None:
-            self._window.close()
-            self._window = None
 
 
 def register_envs() -> None:
