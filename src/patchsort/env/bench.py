@@ -2,7 +2,10 @@
 --env``).
 
 Every figure is the median of several repetitions, the repetitions of all figures
-interleaved so that a busy machine slows them alike:
+interleaved so that a busy machine slows them alike. The step rates of one process are
+per second of this process's CPU time (all its threads), which other processes on a
+shared machine disturb far less than wall time; the vector envs' rates are per wall second
+(their workers are other processes):
 
 - ``Simulation.step`` of SEEKER on the paper's world (its frames skipped while a robot
   replays a blind cycle), and the same loop of public phases rendering every robot every
@@ -32,6 +35,7 @@ from typing import Any
 import numpy as np
 
 from patchsort.config import Config
+from patchsort.simulation import Simulation
 
 #: warm-up steps before any timing (kernels compiled, caches filled)
 WARMUP = 10
@@ -78,17 +82,15 @@ def bench_config() -> Config:
 def sim_rate(config: Config, steps: int, every_frame: bool, seed: int = 1) -> float:
     """Control steps per second of ``Simulation.step``, or of the phases rendering every
     robot's frame every step."""
-    from patchsort.env.core import Simulation
-
     sim = Simulation(config, seed)
     sim.step(WARMUP)
-    t0 = time.perf_counter()
+    t0 = time.process_time()
     if every_frame:
         for _ in range(steps):
             sim.advance(sim.decide(sim.sense()))
     else:
         sim.step(steps)
-    return steps / (time.perf_counter() - t0)
+    return steps / (time.process_time() - t0)
 
 
 def env_rate(config: Config, steps: int, obs: str, seed: int = 1) -> float:
@@ -100,10 +102,10 @@ def env_rate(config: Config, steps: int, obs: str, seed: int = 1) -> float:
     policy = ControllerPolicy(config.controller.name).reset(env)
     for _ in range(WARMUP):
         o, _, _, _, infos = env.step(policy.actions(o, infos))
-    t0 = time.perf_counter()
+    t0 = time.process_time()
     for _ in range(steps):
         o, _, _, _, infos = env.step(policy.actions(o, infos))
-    return steps / (time.perf_counter() - t0)
+    return steps / (time.process_time() - t0)
 
 
 def pettingzoo_benchmark(config: Config) -> tuple[float, float]:
@@ -127,7 +129,9 @@ def vector_rate(config: Config, n: int, steps: int, asynchronous: bool) -> float
     from patchsort.env import ENV_ID
 
     def make() -> Callable[[], Any]:
-        return lambda: gymnasium.make(ENV_ID, config=config, max_cycles=100_000)
+        # the module prefix imports patchsort.env (which registers the id) in a fresh worker
+        return lambda: gymnasium.make(f"patchsort.env:{ENV_ID}", config=config,
+                                      max_cycles=100_000)
 
     fns = [make() for _ in range(n)]
     # spawned, not forked: a fork of a process whose numba kernels started OpenMP threads
@@ -161,14 +165,14 @@ def run_env_bench(plan: EnvPlan, progress: Callable[[str], None] = lambda s: Non
         rates["env, obs=percept"].values.append(env_rate(config, plan.steps, "percept"))
         rates["env, obs=rgb"].values.append(env_rate(config, plan.steps, "rgb"))
     lines = ["| figure | median | range | unit |", "|---|---|---|---|"]
-    lines += [r.row() for r in rates.values()]
+    lines += [r.row("steps per CPU-s") for r in rates.values()]
     sim, every = rates["Simulation.step"].median, rates["phases, every frame rendered"].median
     for name in ("env, obs=percept", "env, obs=rgb"):
         env = rates[name].median
         lines.append(f"| {name}: cost over Simulation.step | {100 * (sim / env - 1):+.1f} % "
-                     f"| | time per step |")
+                     f"| | CPU time per step |")
         lines.append(f"| {name}: cost over every-frame phases | "
-                     f"{100 * (every / env - 1):+.1f} % | | time per step |")
+                     f"{100 * (every / env - 1):+.1f} % | | CPU time per step |")
     if plan.pz_seconds:
         progress("pettingzoo performance_benchmark")
         turns, cycles = pettingzoo_benchmark(config)

@@ -17,12 +17,11 @@ import numpy as np
 from gymnasium import spaces
 
 from patchsort.camera.calibration import calibration_for
-from patchsort.env._phases import PhasedSimulation as Simulation
-from patchsort.env._phases import Sensed
 from patchsort.env.display import top_view, top_view_shape
 from patchsort.env.observations import Observer
 from patchsort.env.options import EnvOptions
 from patchsort.env.rewards import Reward
+from patchsort.simulation import Sensed, Simulation
 
 #: trial seeds drawn for resets without a seed lie in [0, SEED_RANGE)
 SEED_RANGE = 2**31

@@ -12,8 +12,9 @@ with the same seed, bit for bit. How that is exact:
 
 - the policy acts on the ``Percept`` in ``info["percept"]``, the one the env built the
   observation from, not on the float32 vector (which keeps only k blobs, rounded);
-- each agent's controller is built the way ``Simulation`` builds its own, from the config
-  with ``controller.name = name`` and the robot's random stream of the trial seed;
+- each agent's controller is built the way ``Simulation`` builds its own, from
+  ``controller_config`` of the config with ``controller.name = name`` (the camera's
+  thresholds resolved) and the robot's random stream of the trial seed;
 - the action is a float64 array, which the env takes at that precision;
 - a controller replaying a blind cycle ignores the percept it is given, and rendering its
   frame changes nothing (rendering is pure).
@@ -28,7 +29,7 @@ import numpy as np
 
 from patchsort.config import Config
 from patchsort.control.base import Controller, make_controller
-from patchsort.simulation import trial_generators
+from patchsort.simulation import controller_config, trial_generators
 
 
 class ControllerPolicy:
@@ -44,7 +45,8 @@ class ControllerPolicy:
 
     def start(self, config: Config, seed: int, agents: list[str]) -> ControllerPolicy:
         """New controllers for trial ``seed`` of ``config``, one per agent in robot order."""
-        cfg = config.with_overrides({"controller.name": self.name})
+        # built as Simulation builds its own: thresholds resolved, the robot's stream
+        cfg = controller_config(config.with_overrides({"controller.name": self.name}))
         _, _, streams = trial_generators(seed, cfg.robots.count)
         self.controllers = {a: make_controller(cfg, streams[i]) for i, a in enumerate(agents)}
         return self
