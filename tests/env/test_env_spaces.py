@@ -178,6 +178,19 @@ def test_bad_arguments_are_one_line_naming_them(kwargs: dict, message: str) -> N
     assert message in str(err.value) and "\n" not in str(err.value)
 
 
+def test_overrides_in_every_form_reach_the_config() -> None:
+    forms = [{"overrides": {"camera.width": 80, "camera.height": 60}},
+             {"overrides": ["camera.width=80", "camera.height=60"]},
+             {"**": {"camera.width": 80, "camera.height": 60}}]
+    for kwargs in forms:
+        env = parallel_env(robots=2, controller="proximal", **kwargs.get("**", kwargs))
+        c = env.config
+        assert (c.camera.width, c.camera.height, c.robots.count, c.controller.name) == \
+            (80, 60, 2, "proximal")
+        assert env.observation_space("robot_1").shape[0] == len(
+            percept_slots(c.pucks.colours, 4))
+
+
 def test_unknown_keyword_is_refused() -> None:
     with pytest.raises(TypeError, match="dotted"):
         parallel_env(robot=3)

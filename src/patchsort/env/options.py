@@ -3,8 +3,9 @@
 ``parallel_env(config=None, *, robots=None, controller=None, overrides=None, obs="percept",
 reward="completion_delta", max_cycles=None, render_mode=None, n_blobs=4, state_scale=2.0,
 **fields)``: a ``Config`` (or a TOML file's path; default the paper's), then ``--set`` style
-overrides, given as ``overrides={"camera.width": 80}`` or as keyword arguments whose names
-are dotted fields (``**{"camera.width": 80}``); ``robots`` and ``controller`` are the
+overrides, given as ``overrides={"camera.width": 80}``, as ``--set`` strings
+(``overrides=["camera.width=80"]``, values parsed as TOML) or as keyword arguments whose
+names are dotted fields (``**{"camera.width": 80}``); ``robots`` and ``controller`` are the
 shortcuts of ``robots.count`` and ``controller.name``. A bad value raises ``ConfigError``
 or ``ValueError`` with one line naming the argument or field and what is allowed.
 """
@@ -48,13 +49,20 @@ class EnvOptions:
 
 
 def resolve(config: Config | str | Path | None = None, *, robots: int | None = None,
-            controller: str | None = None, overrides: Mapping[str, Any] | None = None,
+            controller: str | None = None,
+            overrides: Mapping[str, Any] | Sequence[str] | None = None,
             obs: str | Sequence[str] = "percept", reward: str | RewardFn = "completion_delta",
             max_cycles: int | None = None, render_mode: str | None = None, n_blobs: int = 4,
             state_scale: float = 2.0, **fields: Any) -> EnvOptions:
     """The ``EnvOptions`` of these keyword arguments (see the module docstring)."""
     base = (Config.paper() if config is None else
             config if isinstance(config, Config) else Config.load(config))
+    if isinstance(overrides, str):
+        overrides = [overrides]
+    if overrides is not None and not isinstance(overrides, Mapping):
+        from patchsort.commands.common import parse_sets
+
+        overrides = parse_sets(list(overrides))
     changes = dict(overrides or {})
     for name, value in fields.items():
         if "." not in name:
