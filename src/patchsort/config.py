@@ -56,30 +56,81 @@ class _Section(BaseModel):
 
 
 class TableConfig(_Section):
-    """The stadium-shaped air-hockey table (paper III; construction from the authors' code)."""
+    """The table: the paper's stadium-shaped air-hockey table (paper III; construction from
+    the authors' code), or the rounded square of the authors' later code (Swarm Intelligence
+    2014). Both are rounded rectangles: the stadium's corners are half its width."""
 
-    length: float = Field(177.0, gt=0, description="overall length along x (paper)")
-    width: float = Field(111.0, gt=0, description="overall width along y (paper)")
+    shape: Literal["stadium", "rounded_square"] = Field(
+        "stadium", description="stadium: length x width, round ends (paper; the code's "
+        "src/arena/OvalEnclosure.java); rounded_square: side x side, corners of "
+        "corner_radius (the code's RoundedRectangleEnclosure, the enclosure its "
+        "src/arena/Arena.java builds, the Swarm Intelligence 2014 arena)")
+    length: float = Field(177.0, gt=0, description="stadium: overall length along x (paper)")
+    width: float = Field(111.0, gt=0, description="stadium: overall width along y (paper)")
+    side: float = Field(187.0, gt=0, description="rounded_square: overall side (code: "
+                        "src/arena/RoundedRectangleEnclosure.java, WIDTH = HEIGHT = "
+                        "scale * 187.0 cm, property RoundedRectangleEnclosure.scale = 1)")
+    corner_radius: float = Field(15.5, gt=0, description="rounded_square: radius of the "
+                                 "corners (code: RoundedRectangleEnclosure.java, R = scale * "
+                                 "15.5 cm)")
     wall_friction: float = Field(0.2, ge=0, description="friction of the rim (code)")
     wall_restitution: float = Field(0.0, ge=0, le=1, description="restitution of the rim (code)")
     wall_height: float = Field(5.0, gt=0, description="visible rim height (ours)")
-    arc_segments: int = Field(48, ge=8, le=1024, description="segments per rounded end")
+    arc_segments: int = Field(48, ge=8, le=1024,
+                              description="segments per rounded end (stadium) or corner")
 
     @model_validator(mode="after")
     def _stadium(self) -> TableConfig:
         if self.length < self.width:
             raise ValueError("table.length must be >= table.width (a stadium, long axis x)")
+        if self.shape == "rounded_square" and 2 * self.corner_radius > self.side:
+            raise ValueError(f"table.corner_radius: {self.corner_radius:g} must be at most "
+                             f"half of table.side ({self.side / 2:g})")
         return self
 
     @property
     def end_radius(self) -> float:
-        """Radius of the two rounded ends: half the width."""
+        """Radius of the stadium's two rounded ends: half the width."""
         return self.width / 2.0
 
     @property
     def end_centre(self) -> float:
-        """x of the centres of the end circles (+-): 33 for the paper's table."""
+        """x of the centres of the stadium's end circles (+-): 33 for the paper's table."""
         return self.length / 2.0 - self.end_radius
+
+    @property
+    def size_x(self) -> float:
+        """Overall extent along x, either shape."""
+        return self.length if self.shape == "stadium" else self.side
+
+    @property
+    def size_y(self) -> float:
+        """Overall extent along y, either shape."""
+        return self.width if self.shape == "stadium" else self.side
+
+    @property
+    def corner(self) -> float:
+        """Radius of the rim's rounded parts: the stadium's ends, the square's corners."""
+        return self.end_radius if self.shape == "stadium" else self.corner_radius
+
+    @property
+    def core(self) -> tuple[float, float]:
+        """(x, y) of the corner circles' centres (+-): (33, 0) for the paper's stadium."""
+        if self.shape == "stadium":
+            return self.end_centre, 0.0
+        half = self.side / 2.0 - self.corner_radius
+        return half, half
+
+    @property
+    def diameter(self) -> float:
+        """The table's diameter, the longest chord: corner circle to opposite corner circle."""
+        cx, cy = self.core
+        return 2.0 * (math.hypot(cx, cy) + self.corner)
+
+    @property
+    def size_field(self) -> str:
+        """The field that sets the table's narrow side (for messages)."""
+        return "table.width" if self.shape == "stadium" else "table.side"
 
 
 class PuckConfig(_Section):
@@ -298,6 +349,62 @@ class WanderConfig(_Section):
     turn_max_steps: int = Field(10, ge=1, description="a turn lasts 1..this steps")
 
 
+class VFHConfig(_Section):
+    """VFH+ obstacle avoidance over the camera's local map, as the authors' later code steers
+    its BHD, ProbSeek and Cache Consensus controllers (PuckSwarm src/localmap/VFHPlus.java,
+    LocalMap.java; Ulrich and Borenstein 1998). Frame: the camera's, x forward, y left."""
+
+    cell_size: float = Field(1.0, gt=0, description="local map cell, cm (code: LocalMap."
+                             "CELL_SIZE)")
+    map_forward: float = Field(35.6, gt=0, description="the map reaches this far ahead of the "
+                               "camera, cm (code: the extent of its grid calibration, "
+                               "data/srv1/grid_calib/192.168.0.114/phase2_160x120.csv, Xr <= "
+                               "35.57; LocalMap sizes its grid by it)")
+    map_side: float = Field(30.5, gt=0, description="and this far to either side, cm (code: "
+                            "that file's |Yr| <= 30.48)")
+    sectors: int = Field(73, ge=3, le=721, description="polar histogram sectors over -90..90 "
+                         "degrees, odd so one is straight ahead (code: VFHPlus.N = 72 + 1)")
+    magnitude_range: float = Field(
+        math.sqrt(100.0**2 / 3.0), gt=0, description="cells' magnitude falls from 1 to 0 at "
+        "this distance, cm (code: VFHPlus.A = 1, B = 1 / MAX_SENSED_DISTANCE_SQD, "
+        "MAX_SENSED_DISTANCE_SQD = 100^2 / 3)")
+    safety_gamma: float = Field(2.0, ge=0, description="obstacle enlargement radius, cm (code: "
+                                "VFHPlus.SAFETY_DISTANCE_GAMMA)")
+    safety_mask: float = Field(5.0, ge=0, description="clearance of the turning circles, cm "
+                               "(code: VFHPlus.SAFETY_DISTANCE_MASK)")
+    tau_lo: float = Field(0.7, ge=0, description="binary histogram: free below (code: "
+                          "VFHPlus.TAU_LO)")
+    tau_hi: float = Field(0.85, ge=0, description="binary histogram: blocked above; between "
+                          "the two a sector keeps its last value (code: VFHPlus.TAU_HI)")
+    s_max: int = Field(8, ge=1, description="openings of this many sectors or more are wide "
+                       "(code: VFHPlus.S_MAX)")
+    mu_target: float = Field(5.0, ge=0, description="cost weight: away from the target (code: "
+                             "VFHPlus.MU_1 of a goal-directed VFHPlus, as every controller "
+                             "builds it: new VFHPlus(localMap, true))")
+    mu_ahead: float = Field(2.0, ge=0, description="cost weight: away from straight ahead "
+                            "(code: VFHPlus.MU_2)")
+    mu_last: float = Field(3.0, ge=0, description="cost weight: away from the last choice "
+                           "(code: VFHPlus.MU_3)")
+    turn_radius: float = Field(12.5, gt=0, description="turning circles' radius, cm (code: "
+                               "VFHPlus.computeMasked, 'approximate turning radius')")
+    turn_centre_back: float = Field(6.5, ge=0, description="turning circles' centres this far "
+                                    "behind the camera, cm (code: computeMasked, 'camera "
+                                    "lies 6.5 cm ahead of the robot's center'; ours: 3.73)")
+
+    @field_validator("sectors")
+    @classmethod
+    def _odd(cls, value: int) -> int:
+        if value % 2 == 0:
+            raise ValueError("must be odd (one sector straight ahead)")
+        return value
+
+    @model_validator(mode="after")
+    def _taus(self) -> VFHConfig:
+        if self.tau_lo > self.tau_hi:
+            raise ValueError("controller.vfh.tau_lo must be <= tau_hi")
+        return self
+
+
 class ControllerConfig(_Section):
     """Which controller the robots run and the constants of every behaviour (SPEC 3)."""
 
@@ -310,6 +417,7 @@ class ControllerConfig(_Section):
     steer_away: SteerAwayConfig = Field(default_factory=SteerAwayConfig)
     colour_seek: ColourSeekConfig = Field(default_factory=ColourSeekConfig)
     wander: WanderConfig = Field(default_factory=WanderConfig)
+    vfh: VFHConfig = Field(default_factory=VFHConfig)
 
 
 class MetricsConfig(_Section):
@@ -317,9 +425,18 @@ class MetricsConfig(_Section):
 
     rule: Literal["grid", "distance"] = Field(
         "grid", description="grid: 8-connected cells of one diameter (paper); distance: "
-        "centres closer than link_distance")
+        "per colour, connected components of centres closer than link_distance (the code's "
+        "src/analysis/Analyze.java, by PositionList.getClusterStats and "
+        "LocalMap.extractClusters)")
     link_distance: float = Field(1.5, gt=0, description="distance rule: centres closer than "
-                                 "this many diameters are linked")
+                                 "this are linked, in link_units (1.5 diameters = 9.45 cm: "
+                                 "the code's commented-out LocalMap.CLUSTER_DISTANCE_THRESHOLD "
+                                 "= 1.5f * Puck.WIDTH)")
+    link_units: Literal["diameters", "cm"] = Field(
+        "diameters", description="units of link_distance; cm with link_distance 1.5 is the "
+        "code's active src/localmap/LocalMap.java CLUSTER_DISTANCE_THRESHOLD = 1.5f (world "
+        "units are cm, Puck.WIDTH = 6.3f), which Analyze.java applies to puck centres: it "
+        "links no two pucks that do not overlap by 4.8 cm, so every puck is its own cluster")
     log_every: int = Field(100, ge=1, description="control steps between logged rows (code)")
 
 
@@ -383,16 +500,17 @@ class Config(_Section):
     def _room_on_the_table(self) -> Config:
         """Random placement draws points at least a robot's reach (a puck's radius) inside
         the rim; on a table narrower than twice that it never finds one."""
-        rob, room = self.robots, self.table.end_radius
+        t, rob = self.table, self.robots
+        room, size, name = min(t.size_x, t.size_y) / 2.0, min(t.size_x, t.size_y), t.size_field
         camera_x = rob.length / 2 - rob.camera_setback
         reach = max(camera_x + rob.gripper_offset + rob.gripper_radius,
                     math.hypot(rob.length / 2, rob.width / 2))
         if self.layout.robots is None and rob.count and 2 * reach > room:
-            raise ValueError(f"table.width: {self.table.width:g} leaves no room to place a "
+            raise ValueError(f"{name}: {size:g} leaves no room to place a "
                              f"robot: it must be at least {4 * reach:.1f} (4 x the robot's "
                              "reach from its centre, hull and gripper)")
         if self.layout.pucks is None and self.pucks.count and 2 * self.pucks.radius > room:
-            raise ValueError(f"table.width: {self.table.width:g} leaves no room to place a "
+            raise ValueError(f"{name}: {size:g} leaves no room to place a "
                              f"puck: it must be at least {2 * self.pucks.diameter:g} "
                              "(2 x pucks.diameter)")
         return self
@@ -452,6 +570,15 @@ class Config(_Section):
         return Config.from_dict(data, source="flags")
 
 
+def parse_value(text: str) -> Any:
+    """A field value given as text (``--set``, ``--grid``): a TOML value if the text
+    parses as one (numbers, booleans, lists, quoted strings), else the text itself."""
+    try:
+        return tomllib.loads(f"v = {text}")["v"]
+    except tomllib.TOMLDecodeError:
+        return text
+
+
 def set_dotted(data: dict[str, Any], dotted: str, value: Any) -> None:
     """Set ``data[a][b][c] = value`` for ``dotted = "a.b.c"``; unknown names are errors."""
     parts = dotted.split(".")
@@ -478,8 +605,3 @@ def describe_error(err: ValidationError) -> str:
         if not isinstance(inp, dict):
             extra = f" (got {inp!r})"
     return f"{loc}: {msg}{extra}"
-
-
-def deg(x: float) -> float:
-    """Degrees to radians."""
-    return math.radians(x)

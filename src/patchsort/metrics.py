@@ -3,7 +3,9 @@
 The paper writes puck positions into a coarse grid (cell = one puck diameter) and labels
 8-connected components per colour; ``rule="distance"`` links pucks whose centres are closer
 than ``link_distance`` diameters instead. Completion is the sum over colours of that colour's
-largest cluster, over the number of pucks, in percent.
+largest cluster, over the number of pucks, in percent. Over a logged series, ``time_to``
+gives the first step at a level (the paper's time to 40 %, the authors' code's steps to
+50 %) and ``time_weighted_completion`` the authors' code's one-number summary of a trial.
 """
 
 from __future__ import annotations
@@ -31,6 +33,25 @@ def grid_clusters(xy: np.ndarray, cell: float, origin: tuple[float, float] = (0.
     grid[ij[:, 0], ij[:, 1]] = True
     labels, _ = ndimage.label(grid, structure=EIGHT)
     return labels[ij[:, 0], ij[:, 1]].astype(np.int64) - 1
+
+
+def link_length(config: Config) -> float:
+    """The distance rule's link in cm: ``metrics.link_distance`` in ``metrics.link_units``.
+
+    The distance rule is the completion of the authors' later code
+    (src/analysis/Analyze.java: per colour file of puck centres,
+    ``PositionList.getClusterStats`` -> ``LocalMap.extractClusters``: connected components
+    of "distance < threshold", the largest per colour summed, over ``Arena.nPucks``, times
+    100). The code's active threshold, ``LocalMap.CLUSTER_DISTANCE_THRESHOLD = 1.5f``, is in
+    its world units, cm, tuned for the local map's blob centres; on puck centres (6.3 cm
+    apart when touching) it links nothing. Its commented-out value, ``1.5f * Puck.WIDTH``
+    (9.45 cm), is our default link; ``link_units = "cm"`` gives the active one. The code
+    compares in float32 after a round trip of the positions through text; we compare
+    squared distances in float64, which differs only for pairs within rounding of the
+    threshold.
+    """
+    m = config.metrics
+    return m.link_distance * (config.pucks.diameter if m.link_units == "diameters" else 1.0)
 
 
 def distance_clusters(xy: np.ndarray, link: float) -> np.ndarray:
@@ -74,10 +95,10 @@ def cluster_sizes(xy: np.ndarray, colour: np.ndarray, n_colours: int, config: Co
     for k in range(n_colours):
         pts = xy[colour == k]
         if config.metrics.rule == "grid":
-            corner = (-config.table.length / 2, -config.table.width / 2)
+            corner = (-config.table.size_x / 2, -config.table.size_y / 2)
             labels = grid_clusters(pts, d, corner)
         else:
-            labels = distance_clusters(pts, config.metrics.link_distance * d)
+            labels = distance_clusters(pts, link_length(config))
         sizes = np.bincount(labels) if len(labels) else np.zeros(0, dtype=np.int64)
         out.append(np.sort(sizes[sizes > 0])[::-1])
     return out
@@ -131,3 +152,29 @@ def time_to(steps: np.ndarray, completion: np.ndarray, level: float) -> int | No
     """First logged step at which completion >= ``level`` percent, or None if never."""
     hit = np.flatnonzero(np.asarray(completion) >= level)
     return int(np.asarray(steps)[hit[0]]) if len(hit) else None
+
+
+def time_weighted_completion(steps: np.ndarray, completion: np.ndarray) -> float:
+    """The authors' time-weighted completion of one trial, a fraction in [0, 1].
+
+    As ``timeWeightedCompletion`` in ``computeEnsembleData`` of the authors' code
+    (BOTSlab/PuckSwarm, src/analysis/Analyze.java): the sum over the logged rows of
+    ``step * completion / 100``, divided by the sum of the logged steps. Late rows weigh
+    more, so a trial scores high by being sorted at the end and by having got there early;
+    it is 1 only if completion is 100 % at every logged step after step 0. (The code's
+    fork for robot aggregation, AnalyzeAggregate.java, uses an unweighted time average
+    instead; Analyze.java is the one for pucks.)
+
+    Args:
+        steps: the logged steps (step 0 weighs nothing).
+        completion: completion in percent at those steps.
+
+    Returns:
+        The weighted mean completion as a fraction; nan when the steps sum to 0 (a series
+        of step 0 alone, where the code would divide by zero).
+    """
+    s = np.asarray(steps, dtype=float)
+    total = float(s.sum())
+    if total == 0.0:
+        return float("nan")
+    return float((s * np.asarray(completion, dtype=float) / 100.0).sum() / total)

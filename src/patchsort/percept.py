@@ -7,15 +7,28 @@ could drive a real robot whose camera pipeline produced the same summary.
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, field, fields
+from dataclasses import dataclass, field, fields, is_dataclass
 
 import numpy as np
 
+from patchsort.localmap import LocalMap
+
 
 def _same(a: object, b: object) -> bool:
-    """Equal values, NaN equal to NaN (a blob without a ground point has a NaN bearing)."""
-    return bool(a == b) or (isinstance(a, float) and isinstance(b, float)
-                            and math.isnan(a) and math.isnan(b))
+    """Equal values, NaN equal to NaN (a blob without a ground point has a NaN bearing);
+    arrays, tuples and dataclasses (a local map) compared element by element."""
+    if a is b:
+        return True
+    if isinstance(a, np.ndarray) or isinstance(b, np.ndarray):
+        return (isinstance(a, np.ndarray) and isinstance(b, np.ndarray)
+                and np.array_equal(a, b, equal_nan=a.dtype.kind in "fc"))
+    if isinstance(a, tuple) and isinstance(b, tuple):
+        return len(a) == len(b) and all(_same(x, y) for x, y in zip(a, b, strict=True))
+    if is_dataclass(a) and type(a) is type(b) and not isinstance(a, type):
+        return all(_same(getattr(a, f.name), getattr(b, f.name)) for f in fields(a))
+    if isinstance(a, float) and isinstance(b, float) and math.isnan(a) and math.isnan(b):
+        return True
+    return bool(a == b)
 
 
 @dataclass(frozen=True)
@@ -68,6 +81,8 @@ class Percept:
         robot_fraction: p_r, the fraction of active (unmasked) pixels labelled ROBOT.
         carrying: colour code seen at the gripper centre, or None.
         blobs: the puck blobs of the frame.
+        local_map: the frame's obstacle grid (``patchsort.localmap``), built only when a
+            controller asks for it (``needs_local_map``); None otherwise.
     """
 
     bz: np.ndarray
@@ -78,14 +93,13 @@ class Percept:
     robot_fraction: float = 0.0
     carrying: int | None = None
     blobs: tuple[Blob, ...] = field(default_factory=tuple)
+    local_map: LocalMap | None = None
 
     # Value equality (the generated one compares ``bz`` arrays and raises); unhashable, as
-    # it holds an array.
+    # it holds arrays.
     def __eq__(self, other: object) -> bool:
         if not isinstance(other, Percept):
             return NotImplemented
-        return (np.array_equal(self.bz, other.bz, equal_nan=True)
-                and all(_same(getattr(self, f.name), getattr(other, f.name))
-                        for f in fields(self) if f.name != "bz"))
+        return all(_same(getattr(self, f.name), getattr(other, f.name)) for f in fields(self))
 
     __hash__ = None  # type: ignore[assignment]

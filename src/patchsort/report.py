@@ -17,9 +17,8 @@ backend switch.
 
 from __future__ import annotations
 
+import io
 import math
-import os
-import tempfile
 from collections.abc import Sequence
 from pathlib import Path
 from typing import Any
@@ -49,17 +48,12 @@ Series = dict[str, dict[str, list[float]]]
 FIGURES = ("fig5.png", "fig6.png", "fig7a.png", "fig7b.png", "completion.png")
 
 
-def _save(fig: Figure, path: Path) -> None:
-    """Write a PNG atomically (temporary name in the same folder, then rename)."""
+def save_figure(fig: Figure, path: Path) -> None:
+    """Write a figure as a PNG, atomically (``outputs.atomic_write``)."""
     FigureCanvasAgg(fig)
-    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
-    try:
-        with os.fdopen(fd, "wb") as fh:
-            fig.savefig(fh, format="png", dpi=110, metadata={"Software": None})
-        os.replace(tmp, path)
-    except BaseException:
-        Path(tmp).unlink(missing_ok=True)
-        raise
+    buf = io.BytesIO()
+    fig.savefig(buf, format="png", dpi=110, metadata={"Software": None})
+    atomic_write(path, buf.getvalue())
 
 
 def _series(cell_list: list[Cell], names: Sequence[str]
@@ -74,6 +68,14 @@ def _series(cell_list: list[Cell], names: Sequence[str]
 
 def _col(name: str) -> int:
     return SUMMARY_STATS.index(name)
+
+
+def _shape_note(config: Config) -> str:
+    """The table's shape where it is not the paper's stadium."""
+    t = config.table
+    if t.shape == "stadium":
+        return ""
+    return f" ({t.shape.replace('_', ' ')}, corner radius {t.corner_radius:g} cm)"
 
 
 def _robot_axes(ax: Any, robots: Sequence[int], ylabel: str) -> None:
@@ -100,7 +102,7 @@ def plot_fig5(cell_list: list[Cell], names: Sequence[str], path: Path) -> Series
     ax.set_title("Fig. 5: completion at the end (mean ± std)")
     ax.set_ylim(0, 105)
     _robot_axes(ax, [int(r) for d in data.values() for r in d["robots"]], "completion (%)")
-    _save(fig, path)
+    save_figure(fig, path)
     return data
 
 
@@ -122,7 +124,7 @@ def plot_fig7a(cell_list: list[Cell], names: Sequence[str], path: Path) -> Serie
     ax.set_ylim(0, 105)
     _robot_axes(ax, [int(r) for d in data.values() for r in d["robots"]],
                 "peak completion, min over trials (%)")
-    _save(fig, path)
+    save_figure(fig, path)
     return data
 
 
@@ -150,7 +152,7 @@ def plot_fig7b(cell_list: list[Cell], names: Sequence[str], path: Path) -> Serie
     ax.set_title(f"Fig. 7b: time to {LEVEL:.0f} % completion")
     ax.set_ylim(bottom=0)
     _robot_axes(ax, [int(r) for d in data.values() for r in d["robots"]], "control steps")
-    _save(fig, path)
+    save_figure(fig, path)
     return data
 
 
@@ -183,36 +185,20 @@ def plot_completion(cell_list: list[Cell], names: Sequence[str], path: Path
         ax.grid(alpha=0.3)
     axes[-1].legend(loc="lower right", fontsize=8)
     fig.tight_layout()
-    _save(fig, path)
+    save_figure(fig, path)
     return data
 
 
-def _layout_image(trial: StoredTrial, which: int, config: Config) -> np.ndarray | None:
-    """The table with the stored pucks and no robots (``draw_world`` if it is available)."""
-    try:
-        from patchsort.draw.world import draw_world
-    except ImportError:
-        return None
+def _layout_image(trial: StoredTrial, which: int, config: Config) -> np.ndarray:
+    """The table with the stored pucks and no robots."""
+    from patchsort.draw.world import draw_world
+
     lay = trial.result.layouts[which]
     state = WorldState(step=lay.step, puck_xy=np.array(lay.puck_xy, dtype=float).reshape(-1, 2),
                        puck_colour=np.array(lay.puck_colour, dtype=np.int64),
                        robot_xy=np.zeros((0, 2)), robot_heading=np.zeros(0),
                        colours=tuple(trial.result.colours))
     return draw_world(state, config, scale=2.0, label_robots=False)
-
-
-def _scatter_layout(ax: Any, trial: StoredTrial, which: int, config: Config) -> None:
-    from patchsort.world.arena import rim_polyline
-
-    rim = rim_polyline(config.table)
-    ax.plot(rim[:, 0], rim[:, 1], color="black", linewidth=0.8)
-    lay = trial.result.layouts[which]
-    xy = np.array(lay.puck_xy).reshape(-1, 2)
-    names = trial.result.colours
-    cols = [names[k] if names[k] in ("red", "green", "pink") else f"C{k}"
-            for k in lay.puck_colour]
-    ax.scatter(xy[:, 0], xy[:, 1], c=cols, s=6)
-    ax.set_aspect("equal")
 
 
 def plot_fig6(trials: list[StoredTrial], names: Sequence[str], path: Path,
@@ -252,17 +238,13 @@ def plot_fig6(trials: list[StoredTrial], names: Sequence[str], path: Path,
                     row.append(None)
                     continue
                 config = Config.from_toml(found.result.config_toml)
-                img = _layout_image(found, w, config)
-                if img is not None:
-                    ax.imshow(img, interpolation="nearest")
-                else:
-                    _scatter_layout(ax, found, w, config)
+                ax.imshow(_layout_image(found, w, config), interpolation="nearest")
                 row.append(f"{found.key}@{found.result.layouts[w].step}")
         axes[i][0].set_ylabel(f"seed {seed}", fontsize=7)
         panels.append(row)
     fig.suptitle(f"Fig. 6: puck layouts, {r} robots", fontsize=9)
     fig.tight_layout()
-    _save(fig, path)
+    save_figure(fig, path)
     return {"robots": r, "columns": columns, "seeds": seeds, "panels": panels}
 
 
@@ -277,7 +259,9 @@ def _pm(mean: float, std: float, digits: int = 1) -> str:
     return _num(mean, digits) if math.isnan(std) else f"{_num(mean, digits)} ± {_num(std, digits)}"
 
 
-def _setup_lines(spec: ExperimentSpec, n_stored: int) -> list[str]:
+def setup_lines(spec: ExperimentSpec, n_stored: int) -> list[str]:
+    """The report's setup: grid, seeds, steps, pucks, table and any departure from the
+    paper's config (also the comparison report's)."""
     base = spec.base
     tasks = spec.tasks()
     lines = ["- grid: " + "; ".join(f"`{a.name}` = " + ", ".join(value_text(v) for v in a.values)
@@ -288,8 +272,9 @@ def _setup_lines(spec: ExperimentSpec, n_stored: int) -> list[str]:
              f"every {base.metrics.log_every} steps; half-time = step "
              f"{base.experiment.steps // 2}",
              f"- {base.pucks.count} pucks ({base.pucks.per_colour} each of "
-             f"{', '.join(base.pucks.colours)}), table {base.table.length:g} x "
-             f"{base.table.width:g} cm, cluster rule `{base.metrics.rule}`",
+             f"{', '.join(base.pucks.colours)}), table {base.table.size_x:g} x "
+             f"{base.table.size_y:g} cm{_shape_note(base)}, cluster rule "
+             f"`{base.metrics.rule}`",
              f"- trials stored: {n_stored} of {len(tasks)}"]
     paper = Config.paper().model_dump(mode="json")
     mine = base.model_dump(mode="json")
@@ -322,7 +307,7 @@ def report_markdown(spec: ExperimentSpec, cell_list: list[Cell], names: Sequence
     if mixed:
         out += ["> **This store is mixed:** " + mixed[0].removeprefix("- **mixed**: ")
                 + " (see Provenance).", ""]
-    out += ["## Setup", "", *_setup_lines(spec, n_stored), ""]
+    out += ["## Setup", "", *setup_lines(spec, n_stored), ""]
     if versions:
         out += ["## Provenance", "", "The software that computed the stored trials (each trial "
                 "file's provenance block; `patchsort verify` checks the files):", "",
@@ -343,8 +328,9 @@ def report_markdown(spec: ExperimentSpec, cell_list: list[Cell], names: Sequence
             "", "## Results per cell", "",
             "| " + " | ".join(names) + " | trials | end (mean ± std) | end min | end max | "
             "end 95 % CI | half-time (mean ± std) | peak min | time to 40 % (mean ± std) | "
-            "reached 40 % | reached 100 % |",
-            "|" + "---|" * (len(names) + 10)]
+            "reached 40 % | reached 100 % | time to 50 % (mean ± std) | reached 50 % | "
+            "time-weighted completion (mean ± std) |",
+            "|" + "---|" * (len(names) + 13)]
     for c in cell_list:
         row = cell_row(c)
         v = dict(zip(SUMMARY_STATS, row, strict=True))
@@ -354,11 +340,14 @@ def report_markdown(spec: ExperimentSpec, cell_list: list[Cell], names: Sequence
                    f"[{_num(v['final_ci_low'])}, {_num(v['final_ci_high'])}] | "
                    f"{_pm(v['half_mean'], v['half_std'])} | {_num(v['peak_min'])} | "
                    f"{_pm(v['t40_mean'], v['t40_std'], 0)} | {int(v['t40_reached'])} | "
-                   f"{int(v['reached_100'])} |")
+                   f"{int(v['reached_100'])} | {_pm(v['t50_mean'], v['t50_std'], 0)} | "
+                   f"{int(v['t50_reached'])} | {_pm(v['twc_mean'], v['twc_std'], 3)} |")
     out += ["", "Completion in %; std is the sample standard deviation over trials; \"end\" is "
             "completion at the last step; \"peak min\" is the lowest over the trials of each "
             "trial's highest logged completion (Fig. 7a); times in "
-            "control steps, over the trials that reached the level. Full numbers: "
+            "control steps, over the trials that reached the level (50 % is the level the "
+            "authors' code times, Analyze.java); time-weighted completion is that code's "
+            "sum of step x completion over the sum of steps, a fraction. Full numbers: "
             "`summary.csv`; every logged row: `trials.csv`.", "", "## Figures", "",
             "![Fig. 5](fig5.png)", "", "![Fig. 6](fig6.png)", "",
             "![Fig. 7a: minimum over trials of peak completion](fig7a.png)", "",
@@ -367,11 +356,14 @@ def report_markdown(spec: ExperimentSpec, cell_list: list[Cell], names: Sequence
 
 
 def build_report(folder: str | Path) -> dict[str, Any]:
-    """Rewrite every table, figure and the report of a store folder from its trials.
+    """Rewrite every table, figure and the report of a store folder from its trials (a
+    comparison's store, whose manifest says ``report = "compare"``, gets the comparison
+    report of ``patchsort.compare_report`` instead of the paper's figures and claims).
 
     Returns:
         The plotted data per figure (``fig5``, ``fig6``, ``fig7a``, ``fig7b``,
-        ``completion``) and the computed ``claims``.
+        ``completion``) and the computed ``claims``; for a comparison, what
+        ``compare_report.write_comparison`` returns.
 
     Raises:
         OutputError: the folder is not a results folder or holds no finished trial.
@@ -388,6 +380,11 @@ def build_report(folder: str | Path) -> dict[str, Any]:
     cell_list = cells(trials, names)
     atomic_write(root / "trials.csv", trials_csv_text(trials, names))
     atomic_write(root / "summary.csv", summary_csv_text(cell_list, names))
+    versions = version_lines(t.provenance for t in trials)
+    if spec.report == "compare":
+        from patchsort.compare_report import write_comparison
+
+        return write_comparison(root, spec, cell_list, len(trials), versions)
     data: dict[str, Any] = {
         "fig5": plot_fig5(cell_list, names, root / "fig5.png"),
         "fig6": plot_fig6(trials, names, root / "fig6.png"),
@@ -396,7 +393,6 @@ def build_report(folder: str | Path) -> dict[str, Any]:
         "completion": plot_completion(cell_list, names, root / "completion.png"),
     }
     claims = paper_claims(cell_list, names)
-    versions = version_lines(t.provenance for t in trials)
     atomic_write(root / "report.md",
                  report_markdown(spec, cell_list, names, claims, len(trials), versions))
     data["claims"] = claims

@@ -30,7 +30,13 @@ from typing import Any, cast
 import numpy as np
 
 from patchsort.config import Config
-from patchsort.control.base import Command, Controller, controller_factory, make_controller
+from patchsort.control.base import (
+    Command,
+    Controller,
+    controller_factory,
+    make_controller,
+    wants_local_map,
+)
 from patchsort.metrics import metric_columns, metric_row, sorting_metrics
 from patchsort.percept import Percept
 from patchsort.world.arena import initial_layout
@@ -128,7 +134,7 @@ def controller_config(config: Config) -> Config:
     return config.model_copy(update={"controller": controller})
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, slots=True)
 class Sensed:
     """What ``Simulation.sense`` saw of one state.
 
@@ -174,6 +180,7 @@ class Simulation:
         self._sensor: Any = None
         self._seen: dict[int, Percept] = {}  # percepts of the current state, by robot
         self._needs_percepts = any(c.needs_percept for c in self.controllers)
+        self._needs_local_maps = any(wants_local_map(c) for c in self.controllers)
         #: set to a ``SectionClock`` to split the time of each step into its parts
         self.clock: SectionClock | None = None
         #: skip the frames of robots whose controller will not read them this step (the
@@ -288,7 +295,7 @@ class Simulation:
         if self._sensor is None:
             from patchsort.vision import Sensor
 
-            self._sensor = Sensor(self.config)
+            self._sensor = Sensor(self.config, local_map=self._needs_local_maps)
         return self._sensor
 
     def percepts(self) -> list[Percept]:

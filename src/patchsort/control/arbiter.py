@@ -37,6 +37,8 @@ class Behaviour:
     name: str = "behaviour"
     #: the blob the behaviour steers to, if it has one (colour_seek; views draw it)
     target: Blob | None = None
+    #: whether the behaviour reads ``Percept.local_map`` (VFH+ steering)
+    needs_local_map: bool = False
 
     @property
     def busy(self) -> bool:
@@ -71,6 +73,7 @@ class Subsumption(Controller):
         self.layers: tuple[Behaviour, ...] = tuple(layers)
         self.default = default
         self._current: Behaviour | None = None
+        self.needs_local_map = any(b.needs_local_map for b in (*self.layers, default))
 
     @property
     def behaviour(self) -> str:

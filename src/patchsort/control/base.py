@@ -29,7 +29,7 @@ from functools import partial
 import numpy as np
 
 from patchsort.config import Config, ConfigError
-from patchsort.percept import Percept
+from patchsort.percept import Blob, Percept
 
 Command = tuple[float, float]
 
@@ -49,6 +49,8 @@ class Controller(ABC):
 
     #: whether ``act`` ever reads the percept (if no controller does, no camera is rendered)
     needs_percept: bool = True
+    #: whether ``act`` reads ``Percept.local_map`` (vision builds maps only if one does)
+    needs_local_map: bool = False
 
     @property
     @abstractmethod
@@ -64,6 +66,18 @@ class Controller(ABC):
         """Whether the next ``act`` reads its percept; False lets the simulation skip this
         robot's frame. The default: whenever the controller reads percepts at all."""
         return self.needs_percept
+
+    @property
+    def target(self) -> Blob | None:
+        """The blob the robot steers to now, if any (views draw it); None by default."""
+        return None
+
+
+def wants_local_map(controller: Controller) -> bool:
+    """Whether ``controller`` reads ``Percept.local_map`` (its ``needs_local_map``; a
+    subsumption controller sets it from its layers). Vision builds local maps only when
+    some controller does, so the paper's runs are unchanged and no slower."""
+    return controller.needs_local_map
 
 
 ControllerFactory = Callable[[Config, np.random.Generator], Controller]

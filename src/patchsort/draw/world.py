@@ -36,8 +36,8 @@ class TableView:
 
     def __init__(self, config: Config, scale: float) -> None:
         self.scale = scale
-        self.half_l = config.table.length / 2 + MARGIN
-        self.half_w = config.table.width / 2 + MARGIN
+        self.half_l = config.table.size_x / 2 + MARGIN
+        self.half_w = config.table.size_y / 2 + MARGIN
         self.size = (int(round(2 * self.half_l * scale)) + 1,
                      int(round(2 * self.half_w * scale)) + 1)
 
@@ -104,8 +104,3 @@ def draw_world(state: WorldState, config: Config, *, scale: float = 4.0,
         if label_robots:
             d.text((cx - 3, cy - 6), str(i), fill=(255, 255, 255))
     return np.asarray(img, dtype=np.uint8)
-
-
-def save_png(rgb: np.ndarray, path: str) -> None:
-    """Write an RGB array as a PNG."""
-    Image.fromarray(rgb).save(path)
