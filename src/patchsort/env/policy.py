@@ -28,7 +28,7 @@ from typing import Any
 import numpy as np
 
 from patchsort.config import Config
-from patchsort.control.base import Controller, make_controller
+from patchsort.control.base import Controller, make_controller, wants_local_map
 from patchsort.simulation import controller_config, trial_generators
 
 
@@ -59,7 +59,12 @@ class ControllerPolicy:
 
     def act(self, agent: str, info: Mapping[str, Any]) -> np.ndarray:
         """The action of ``agent`` from its step's info (``info["percept"]``)."""
-        forward, turn = self.controllers[agent].act(info["percept"])
+        controller, percept = self.controllers[agent], info["percept"]
+        if wants_local_map(controller) and percept.local_map is None:
+            # the env's sensor makes local maps only when its own controllers read them
+            raise ValueError(f"ControllerPolicy({self.name!r}) reads local maps: build the "
+                             f"env with controller={self.name!r}")
+        forward, turn = controller.act(percept)
         return np.array([forward, turn], dtype=np.float64)
 
     def actions(self, observations: Mapping[str, Any], infos: Mapping[str, Mapping[str, Any]]
