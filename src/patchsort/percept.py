@@ -6,11 +6,29 @@ could drive a real robot whose camera pipeline produced the same summary.
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
+import math
+from dataclasses import dataclass, field, fields, is_dataclass
 
 import numpy as np
 
 from patchsort.localmap import LocalMap
+
+
+def _same(a: object, b: object) -> bool:
+    """Equal values, NaN equal to NaN (a blob without a ground point has a NaN bearing);
+    arrays, tuples and dataclasses (a local map) compared element by element."""
+    if a is b:
+        return True
+    if isinstance(a, np.ndarray) or isinstance(b, np.ndarray):
+        return (isinstance(a, np.ndarray) and isinstance(b, np.ndarray)
+                and np.array_equal(a, b, equal_nan=a.dtype.kind in "fc"))
+    if isinstance(a, tuple) and isinstance(b, tuple):
+        return len(a) == len(b) and all(_same(x, y) for x, y in zip(a, b, strict=True))
+    if is_dataclass(a) and type(a) is type(b) and not isinstance(a, type):
+        return all(_same(getattr(a, f.name), getattr(b, f.name)) for f in fields(a))
+    if isinstance(a, float) and isinstance(b, float) and math.isnan(a) and math.isnan(b):
+        return True
+    return bool(a == b)
 
 
 @dataclass(frozen=True)
@@ -40,6 +58,17 @@ class Blob:
     near_robot: bool
     touches_gripper: bool
 
+    # Value equality with NaN equal to NaN, so two renders of one frame compare equal
+    # (the environment's seed checks compare the percepts it hands out in ``info``).
+    def __eq__(self, other: object) -> bool:
+        if other.__class__ is not self.__class__:
+            return NotImplemented
+        return all(_same(getattr(self, f.name), getattr(other, f.name)) for f in fields(self))
+
+    def __hash__(self) -> int:
+        return hash(tuple(None if isinstance(v, float) and math.isnan(v) else v
+                          for v in (getattr(self, f.name) for f in fields(self))))
+
 
 @dataclass(frozen=True)
 class Percept:
@@ -65,3 +94,12 @@ class Percept:
     carrying: int | None = None
     blobs: tuple[Blob, ...] = field(default_factory=tuple)
     local_map: LocalMap | None = None
+
+    # Value equality (the generated one compares ``bz`` arrays and raises); unhashable, as
+    # it holds arrays.
+    def __eq__(self, other: object) -> bool:
+        if not isinstance(other, Percept):
+            return NotImplemented
+        return all(_same(getattr(self, f.name), getattr(other, f.name)) for f in fields(self))
+
+    __hash__ = None  # type: ignore[assignment]
