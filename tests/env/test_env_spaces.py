@@ -17,7 +17,7 @@ import gymnasium  # noqa: E402
 
 from patchsort.camera.calibration import calibration_for  # noqa: E402
 from patchsort.config import ConfigError  # noqa: E402
-from patchsort.draw.camera import label_palette  # noqa: E402
+from patchsort.draw.palette import label_palette  # noqa: E402
 from patchsort.draw.world import draw_world  # noqa: E402
 from patchsort.env import ENV_ID, parallel_env  # noqa: E402
 from patchsort.env.observations import percept_slots  # noqa: E402
@@ -141,7 +141,7 @@ def test_state_is_the_top_view_of_the_table() -> None:
 
 
 def test_rgb_array_is_the_viewers_frame() -> None:
-    from patchsort.video import compose_frame
+    from patchsort.draw.frame import compose_frame
 
     env = parallel_env(config=light_config(), render_mode="rgb_array", max_cycles=1000)
     env.reset(seed=0)

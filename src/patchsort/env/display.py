@@ -33,7 +33,7 @@ def top_view(state: WorldState, config: Config, scale: float) -> np.ndarray:
 
 def frame(sim: Simulation) -> np.ndarray:
     """The viewer's picture of the simulation now, (H, W, 3) uint8."""
-    from patchsort.video import compose_frame
+    from patchsort.draw.frame import compose_frame
 
     return compose_frame(sim, 0)
 

@@ -160,7 +160,7 @@ class Observer:
 
     def __init__(self, modes: tuple[str, ...], calibration: Calibration, n_blobs: int,
                  config: Config) -> None:
-        from patchsort.draw.camera import label_palette
+        from patchsort.draw.palette import label_palette
 
         self.modes = modes
         self.vector = PerceptVector(calibration, n_blobs, config)
