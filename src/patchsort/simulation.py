@@ -143,7 +143,8 @@ def controller_config(config: Config) -> Config:
     cl = config.controller.clusters
     factory = controller_factory(config.controller.name)
     if cl.area_of_one is not None or cl.area_by_range is not None \
-            or not getattr(factory, "needs_puck_area", False):
+            or not (isinstance(factory, type) and issubclass(factory, Controller)
+                    and factory.needs_puck_area):
         return config
     from patchsort.camera.puck_area import single_puck_area
 

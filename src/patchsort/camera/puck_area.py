@@ -12,8 +12,6 @@ the areas are averaged per range.
 
 from __future__ import annotations
 
-import math
-
 import numpy as np
 
 from patchsort.camera.calibration import calibration_for, calibration_key
@@ -35,13 +33,6 @@ def single_puck_area(config: Config) -> tuple[np.ndarray, np.ndarray]:
         _CACHE[key] = _measure(config)
     return _CACHE[key]
 
-
-def area_at(table: tuple[np.ndarray, np.ndarray], distance: float) -> float:
-    """The lone-puck area at ``distance`` (interpolated; the ends held beyond the table)."""
-    ranges, areas = table
-    if not math.isfinite(distance):
-        return float(areas[-1])
-    return float(np.interp(distance, ranges, areas))
 
 
 def _measure(config: Config) -> tuple[np.ndarray, np.ndarray]:

@@ -65,6 +65,9 @@ class Controller(ABC):
 
     #: set True to be given ``Percept.local_map`` (see ``wants_local_map``)
     needs_local_map: bool = False
+    #: whether it counts pucks in blobs: the simulation then fills in
+    #: ``controller.clusters.area_by_range`` (the lone-puck blob area by range)
+    needs_puck_area: bool = False
 
     def wants_percept(self) -> bool:
         """Whether the next ``act`` reads its percept; False lets the simulation skip this

@@ -47,12 +47,9 @@ class BHDController(Controller):
     """
 
     name = "bhd"
-    needs_percept = True
     needs_local_map = True
     #: count pucks in blobs: the simulation resolves ``controller.clusters.area_by_range``
     needs_puck_area = True
-    #: no seek-target blob for the views (``goal`` is a cluster, camera frame)
-    target = None
 
     def __init__(self, config: Config, rng: np.random.Generator) -> None:
         self.params = config.controller.bhd

@@ -1,6 +1,6 @@
 """Pictures of an environment: the ``state()`` top view and the two render modes.
 
-``"rgb_array"`` returns the viewer's frame (``patchsort.video.compose_frame``: the table,
+``"rgb_array"`` returns the viewer's frame (``patchsort.draw.frame.compose_frame``: the table,
 robot 0's camera panel, the status line) as an array; ``"human"`` shows that frame in a
 pygame window opened on the first render. Where no window can open (no display, no
 pygame) the human mode warns once and shows nothing, so building and stepping such an env
