@@ -60,3 +60,13 @@ def config_from_args(args: argparse.Namespace) -> Config:
         if value is not None:
             overrides[field] = value
     return config.with_overrides(overrides) if overrides else config
+
+
+def with_sets(config: Config, overrides: dict[str, Any]) -> Config:
+    """``config`` with the ``--set`` overrides applied; a bad one is one ``--set`` line."""
+    if not overrides:
+        return config
+    try:
+        return config.with_overrides(overrides)
+    except ConfigError as err:
+        raise ConfigError("--set " + str(err).removeprefix("flags: ")) from None

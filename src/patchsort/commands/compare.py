@@ -17,7 +17,7 @@ from __future__ import annotations
 import argparse
 from pathlib import Path
 
-from patchsort.commands.common import load_config, parse_sets
+from patchsort.commands.common import load_config, parse_sets, with_sets
 from patchsort.config import Config, ConfigError
 from patchsort.control.base import controller_names
 from patchsort.experiments.comparison import ROBOTS, SEEDS, STEPS, compare_spec
@@ -55,12 +55,7 @@ def base_config(args: argparse.Namespace) -> Config:
     for field, flag in OWN.items():
         if field in overrides:
             raise ConfigError(f"--set {field}: set by {flag} in a comparison; use {flag}")
-    if not overrides:
-        return config
-    try:
-        return config.with_overrides(overrides)
-    except ConfigError as err:
-        raise ConfigError("--set " + str(err).removeprefix("flags: ")) from None
+    return with_sets(config, overrides)
 
 
 def controllers(text: str | None) -> tuple[str, ...]:

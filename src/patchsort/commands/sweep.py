@@ -11,8 +11,8 @@ from __future__ import annotations
 import argparse
 from pathlib import Path
 
-from patchsort.commands.common import load_config, parse_sets
-from patchsort.config import Config, ConfigError
+from patchsort.commands.common import load_config, parse_sets, with_sets
+from patchsort.config import Config
 from patchsort.experiments.flags import add_run_flags, run_options, whole
 from patchsort.experiments.grid import ExperimentSpec, check_axes, parse_grid
 from patchsort.experiments.runner import run_experiment
@@ -40,12 +40,7 @@ def base_config(args: argparse.Namespace) -> Config:
     steps = whole(args.steps, "--steps", 1)
     if steps is not None:
         overrides["experiment.steps"] = steps
-    if not overrides:
-        return config
-    try:
-        return config.with_overrides(overrides)
-    except ConfigError as err:
-        raise ConfigError("--set " + str(err).removeprefix("flags: ")) from None
+    return with_sets(config, overrides)
 
 
 def run(args: argparse.Namespace) -> int:

@@ -85,11 +85,22 @@ class HumanWindow:
 
 
 class Rendering:
-    """The render modes of both environments (a mixin over ``self.core``, the ``Core``)."""
+    """What both environments share over ``self.core`` (the ``Core``): the resolved
+    config, the episode's simulation and the render modes (a mixin)."""
 
     core: Any
     render_mode: str | None
     _window: HumanWindow | None = None
+
+    @property
+    def config(self) -> Config:
+        """The resolved config of every episode."""
+        return self.core.config
+
+    @property
+    def simulation(self) -> Simulation | None:
+        """The episode's ``Simulation`` (read it; stepping it directly desynchronises)."""
+        return self.core.sim
 
     def render(self) -> np.ndarray | None:
         """The viewer's frame: an array in "rgb_array" mode, a window in "human" mode."""

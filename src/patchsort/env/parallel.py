@@ -28,8 +28,7 @@ from gymnasium import spaces
 from pettingzoo import AECEnv, ParallelEnv
 from pettingzoo.utils import conversions
 
-from patchsort.config import Config
-from patchsort.env.core import ACTION_SPACE_ARGS, Core, Simulation, command, next_trial_seed
+from patchsort.env.core import ACTION_SPACE_ARGS, Core, command, next_trial_seed
 from patchsort.env.display import Rendering
 from patchsort.env.options import RENDER_MODES, resolve
 
@@ -59,16 +58,6 @@ class PatchSortParallelEnv(Rendering, ParallelEnv):
         self._seeds: np.random.Generator | None = None
         #: the trial seed of the current episode
         self.trial_seed: int | None = None
-
-    @property
-    def config(self) -> Config:
-        """The resolved config of every episode."""
-        return self.core.config
-
-    @property
-    def simulation(self) -> Simulation | None:
-        """The episode's ``Simulation`` (read it; stepping it directly desynchronises)."""
-        return self.core.sim
 
     def observation_space(self, agent: str) -> spaces.Space:
         return self._obs_spaces[agent]

@@ -21,8 +21,7 @@ from typing import Any
 import gymnasium
 from gymnasium import spaces
 
-from patchsort.config import Config
-from patchsort.env.core import ACTION_SPACE_ARGS, Core, Simulation, command, next_trial_seed
+from patchsort.env.core import ACTION_SPACE_ARGS, Core, command, next_trial_seed
 from patchsort.env.display import Rendering
 from patchsort.env.options import RENDER_MODES, resolve
 
@@ -51,16 +50,6 @@ class PatchSortEnv(Rendering, gymnasium.Env):
         self.observation_space = self.core.observer.space
         self.action_space = spaces.Box(**ACTION_SPACE_ARGS)
         self.trial_seed: int | None = None
-
-    @property
-    def config(self) -> Config:
-        """The resolved config of every episode."""
-        return self.core.config
-
-    @property
-    def simulation(self) -> Simulation | None:
-        """The episode's ``Simulation`` (read it; stepping it directly desynchronises)."""
-        return self.core.sim
 
     def reset(self, *, seed: int | None = None, options: dict[str, Any] | None = None
               ) -> tuple[Any, dict[str, Any]]:
