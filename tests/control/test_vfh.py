@@ -281,3 +281,11 @@ def test_steer_turns_away_from_a_wall_and_when_blocked_toward_the_freer_side() -
     assert 0.25 <= forward <= 1.0 and turn > 0
     boxed = local_map(arc(10.0, gap_deg=0.0) + wall(5.0, -30.5, -19.5))
     assert vfh.steer(boxed, 0.0) == steer_to(None, 1)
+
+
+def test_the_plain_parameters_are_the_configs_defaults() -> None:
+    """``VFHParams()`` (what these tests steer with) is ``controller.vfh`` of the paper's
+    config, so the two lists of the code's constants cannot drift apart."""
+    from patchsort.config import Config
+
+    assert VFHParams() == VFHParams.from_config(Config.paper())
