@@ -17,6 +17,7 @@ robot does.
 
 from __future__ import annotations
 
+from abc import ABC, abstractmethod
 from collections.abc import Sequence
 from typing import cast
 
@@ -24,7 +25,7 @@ from patchsort.control.base import Command, Controller
 from patchsort.percept import Blob, Percept
 
 
-class Behaviour:
+class Behaviour(ABC):
     """One layer of a subsumption controller: the base every behaviour subclasses.
 
     A behaviour is built per robot as ``cls(config, rng)`` and reads only the percepts it is
@@ -52,13 +53,13 @@ class Behaviour:
         None. A subclass whose ``act`` reads the percept while busy leaves it False."""
         return False
 
+    @abstractmethod
     def ready(self, percept: Percept) -> bool:
         """Whether the behaviour takes control now (may draw from the generator)."""
-        raise NotImplementedError
 
+    @abstractmethod
     def act(self, percept: Percept) -> Command:
         """The command of this step; called only on the behaviour in control."""
-        raise NotImplementedError
 
 
 class Subsumption(Controller):
