@@ -2,10 +2,19 @@
 
 An environment step is the simulation's own tick with the policy in the middle:
 ``advance(commands)`` with the agents' actions, then ``sense`` for the next observations
-(every robot: a policy may read any frame). Rendering and vision are pure functions of the
-world, so rendering a frame the robot's controller would have skipped changes nothing in
-the trial; the physics and every robot's random stream are those of
-``Simulation(config, seed)``.
+(every agent, and the scripted robots whose controllers read a frame). Rendering and vision
+are pure functions of the world, so rendering a frame the robot's controller would have
+skipped changes nothing in the trial; the physics and every robot's random stream are those
+of ``Simulation(config, seed)``.
+
+DESIGN: an environment is copied (pickle, cloudpickle, ``copy.deepcopy``: what SuperSuit,
+Gymnasium's vector envs, RLlib and multiprocessing do) as its episode's *record*: the trial
+seed and the agents' commands since the reset. Unpickling rebuilds the trial and replays
+the record, so a copy continues bit for bit as the original would. Copying the physics
+engine's state instead would not: pymunk copies a space without Chipmunk's cached contact
+impulses, so a copied world drifts from the original within a few steps. A replay costs
+what the steps cost (about a second per thousand steps); a copy made right after ``reset``,
+as SuperSuit's, replays nothing.
 """
 
 from __future__ import annotations
@@ -62,14 +71,19 @@ def next_trial_seed(seed: int | None, stream: np.random.Generator | None
 class Core:
     """One environment's trial and what is read from it.
 
+    Robots ``0 .. agents-1`` are driven by the policy; the others by their own controllers
+    (``controller.name``), exactly as in ``Simulation``.
+
     Args:
         options: the resolved keyword arguments.
+        agents: how many robots the policy drives (default: all of them).
     """
 
-    def __init__(self, options: EnvOptions) -> None:
+    def __init__(self, options: EnvOptions, agents: int | None = None) -> None:
         self.options = options
         self.config = options.config
         self.n = options.config.robots.count
+        self.agents = self.n if agents is None else agents
         self.calibration = calibration_for(self.config)
         self.observer = Observer(options.obs, self.calibration, options.n_blobs, self.config)
         self.reward = Reward(options.reward, self.config, self.n)
@@ -77,20 +91,27 @@ class Core:
                                       dtype=np.uint8)
         self.sim: Simulation | None = None
         self.sensed: Sensed | None = None
+        #: the episode's record: its trial seed and the agents' commands of every step
+        self.seed: int | None = None
+        self.history: list[list[tuple[float, float]]] = []
 
     def start(self, seed: int) -> None:
-        """A new trial, exactly ``Simulation(config, seed)``."""
+        """A new trial, exactly ``Simulation(config, seed)``, and its first ``sense``."""
         self.sim = Simulation(self.config, seed)
+        self.seed, self.history = seed, []
         self.reward.reset(self.sim.state())
-        self.sensed = None
+        self.sense()
 
     @property
     def steps(self) -> int:
         return 0 if self.sim is None else self.sim.steps_done
 
-    def sense(self, which: Sequence[int] | None = None) -> Sensed:
-        """Percepts (and label images if the observation needs them) of robots ``which``."""
+    def sense(self) -> Sensed:
+        """Percepts (and label images if the observation needs them) of every agent and of
+        the scripted robots whose controllers read this step's frame."""
         assert self.sim is not None, "reset first"
+        which = None if self.agents == self.n else [
+            *range(self.agents), *(i for i in self.sim.wanted() if i >= self.agents)]
         self.sensed = self.sim.sense(which, labels=self.observer.needs_labels)
         return self.sensed
 
@@ -107,10 +128,35 @@ class Core:
         return {"percept": self.sensed.percepts[i], "step": self.sensed.step}
 
     def advance(self, commands: Sequence[tuple[float, float]]) -> list[float]:
-        """Drive and step the world; the rewards of this step, per robot."""
-        assert self.sim is not None, "reset first"
-        self.sim.advance(commands)
-        return self.reward(self.sim.state())
+        """Drive the agents with ``commands`` (one per agent) and the other robots with their
+        controllers' commands, step the world and sense it; the rewards, per robot."""
+        sim, sensed = self.sim, self.sensed
+        assert sim is not None and sensed is not None, "reset first"
+        if len(commands) != self.agents:
+            raise ValueError(f"commands: expected {self.agents}, got {len(commands)}")
+        own = [sim.controllers[i].act(sensed.percepts[i]) for i in range(self.agents, self.n)]
+        self.history.append(list(commands))
+        sim.advance([*commands, *own])
+        rewards = self.reward(sim.state())
+        self.sense()
+        return rewards
+
+    def __getstate__(self) -> dict[str, Any]:
+        """The episode's record instead of the trial (the physics engine holds C memory,
+        and a copied engine would drift: see the module's DESIGN)."""
+        state = self.__dict__.copy()
+        state["sim"] = state["sensed"] = None
+        return state
+
+    def __setstate__(self, state: dict[str, Any]) -> None:
+        """Rebuild the trial and replay the record: the copy is where the original is."""
+        self.__dict__.update(state)
+        if self.seed is None:
+            return
+        history = self.history
+        self.start(self.seed)
+        for commands in history:
+            self.advance(commands)
 
     def state(self) -> np.ndarray:
         """The global top view of the table now."""

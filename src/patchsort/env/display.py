@@ -123,3 +123,9 @@ class Rendering:
         if self._window is not None:
             self._window.close()
             self._window = None
+
+    def __getstate__(self) -> dict[str, Any]:
+        """Everything but the window: a copy opens its own when it renders."""
+        state = self.__dict__.copy()
+        state.pop("_window", None)
+        return state

@@ -77,7 +77,6 @@ class PatchSortParallelEnv(Rendering, ParallelEnv):
         self.trial_seed, self._seeds = next_trial_seed(seed, self._seeds)
         self.core.start(self.trial_seed)
         self.agents = list(self.possible_agents)
-        self.core.sense()
         out = self._observe()
         self._show()
         return out
@@ -92,7 +91,6 @@ class PatchSortParallelEnv(Rendering, ParallelEnv):
         if missing:
             raise ValueError(f"actions: no action for {', '.join(missing)}")
         rewards = self.core.advance([command(actions[a]) for a in self.possible_agents])
-        self.core.sense()
         obs, infos = self._observe()
         done = self.core.steps >= self.max_cycles
         names = self.agents

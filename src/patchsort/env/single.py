@@ -44,7 +44,7 @@ class PatchSortEnv(Rendering, gymnasium.Env):
                 raise TypeError("give others= or controller=, not both")
             kwargs["controller"] = others
         opts = resolve(**kwargs)
-        self.core = Core(opts)
+        self.core = Core(opts, agents=1)
         self.render_mode = opts.render_mode
         self.max_cycles = opts.max_cycles
         self.observation_space = self.core.observer.space
@@ -58,28 +58,17 @@ class PatchSortEnv(Rendering, gymnasium.Env):
         super().reset(seed=seed)
         self.trial_seed, _ = next_trial_seed(seed, self.np_random)
         self.core.start(self.trial_seed)
-        self._sense()
         self._show()
         return self.core.observation(0), self.core.info(0)
 
     def step(self, action: Any) -> tuple[Any, float, bool, bool, dict[str, Any]]:
         core = self.core
-        sim, sensed = core.sim, core.sensed
-        if sim is None or sensed is None:
+        if core.sim is None:
             raise RuntimeError("call reset() before step()")
-        commands = [command(action)]
-        commands += [sim.controllers[i].act(sensed.percepts[i]) for i in range(1, core.n)]
-        reward = core.advance(commands)[0]
-        self._sense()
+        reward = core.advance([command(action)])[0]
         self._show()
         truncated = core.steps >= self.max_cycles
         return core.observation(0), reward, False, truncated, core.info(0)
-
-    def _sense(self) -> None:
-        """Robot 0's frame and the frames the other robots' controllers will read."""
-        sim = self.core.sim
-        assert sim is not None
-        self.core.sense([0, *(i for i in sim.wanted() if i != 0)])
 
 
 def register_envs() -> None:
