@@ -128,7 +128,8 @@ def test_config_files_run_clean_or_are_refused_many(data: st.DataObject) -> None
 def grid_flags(draw: st.DrawFn) -> list[str]:
     """One or two ``--grid`` flags with their specs."""
     data = draw(st.data())
-    return [g for _ in range(draw(st.integers(1, 2), label="axes"))
+    # a label is public only on ``st.data()``'s draw, not on the composite's ``draw``
+    return [g for _ in range(data.draw(st.integers(1, 2), label="axes"))
             for g in ("--grid", grid_spec(FIELDS, data))]
 
 
