@@ -12,7 +12,8 @@ def test_bench_quick_prints_the_whole_table(capsys: pytest.CaptureFixture[str]) 
     assert main(["bench", "--quick"]) == 0
     out = capsys.readouterr().out
     for needle in ("physics only", "full SEEKER trial", "sleeping bodies", "Enki peer",
-                   "one numba thread", "sleeping off / on",
+                   "all threads (PATCHSORT_THREADS=all)", "sleeping off / on",
+                   "under load (", "under load / quiet, default threads",
                    "cost per step", "| physics |",
                    "| render |", "| vision |", "| behaviours |", "| metrics |",
                    "full SEEKER / physics-only ceiling", "start-up"):

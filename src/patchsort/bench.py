@@ -10,16 +10,18 @@ it) and the ratios between them. Scaling with robots and pucks, and the start-up
 
 from __future__ import annotations
 
+import contextlib
 import os
 import platform
 import statistics
 import subprocess
 import sys
 import time
-from collections.abc import Callable
+from collections.abc import Callable, Iterator
 from dataclasses import dataclass, field
 from pathlib import Path
 
+from patchsort.camera.threads import THREADS_ENV
 from patchsort.config import Config
 from patchsort.peer import find_peer, run_peer
 from patchsort.simulation import SectionClock, Simulation
@@ -122,11 +124,12 @@ class BenchPlan:
     robot_counts: tuple[int, ...] = (1, 2, 4, 8, 16)
     puck_counts: tuple[int, ...] = (10, 100)  # per colour: 30 and 300 pucks
     scaling_steps: int = 500
+    load_steps: int = 1000  # per repetition under load (steps are slower there)
 
     @classmethod
     def quick(cls) -> BenchPlan:
         return cls(steps=200, repeats=3, enki_steps=3000, robot_counts=(1, 4),
-                   puck_counts=(10, 30), scaling_steps=100)
+                   puck_counts=(10, 30), scaling_steps=100, load_steps=100)
 
 
 def _repeat(fig: Figure, repeats: int, fn: Callable[[], float | None]) -> Figure:
@@ -166,9 +169,13 @@ def run_bench(plan: BenchPlan, progress: Callable[[str], None] = lambda s: None
     enki = Figure("Enki peer (3 robots, 60-pixel line cameras)", "steps/s")
     enki_missing = enki_figure(enki, 3, plan.enki_steps, plan.repeats)
     figures = [phys, phys1, full, slept, enki]
-    progress("one thread")
-    figures.append(_repeat(Figure("full SEEKER, one numba thread (a sweep worker)", "steps/s"),
-                           plan.repeats, lambda: _one_thread(seeker, plan.steps)))
+    progress("all threads")
+    every = _repeat(Figure("full SEEKER, camera kernels on all threads (PATCHSORT_THREADS=all)",
+                           "steps/s"), plan.repeats, lambda: _all_threads(seeker, plan.steps))
+    figures.append(every)
+    progress("under load")
+    loaded, loaded_all = under_load_figures(seeker, plan)
+    figures += [loaded, loaded_all]
     progress("scaling")
     scaled = [(f"SEEKER, {n} robots", _config("seeker", robots=n)) for n in plan.robot_counts]
     scaled += [(f"SEEKER, {3 * per} pucks", _config("seeker", pucks_per_colour=per))
@@ -189,7 +196,10 @@ def run_bench(plan: BenchPlan, progress: Callable[[str], None] = lambda s: None
     figures.append(_repeat(Figure("`patchsort run --steps 0` start-up (cached)", "s"),
                            min(plan.repeats, 3), startup_seconds))
     ratios = [f"full SEEKER / physics-only ceiling: {full.median / phys.median:.2f}",
-              f"full SEEKER, sleeping off / on: {full.median / slept.median:.2f}"]
+              f"full SEEKER, sleeping off / on: {full.median / slept.median:.2f}",
+              f"full SEEKER, all threads / default (one): {every.median / full.median:.2f}",
+              f"under load / quiet, default threads: {loaded.median / full.median:.2f}; "
+              f"all threads: {loaded_all.median / every.median:.2f}"]
     if enki.values:
         ratios.append(f"full SEEKER / Enki peer: {full.median / enki.median:.2f}")
     else:
@@ -198,16 +208,58 @@ def run_bench(plan: BenchPlan, progress: Callable[[str], None] = lambda s: None
     return figures, split, ratios
 
 
-def _one_thread(config: Config, steps: int) -> float:
-    """``steps_per_second`` with the renderer's parallel loops on one thread."""
+def _all_threads(config: Config, steps: int) -> float:
+    """``steps_per_second`` with the camera kernels on every thread of numba's pool."""
+    with _threads_env("all"):
+        return steps_per_second(config, steps)
+
+
+@contextlib.contextmanager
+def _threads_env(value: str) -> Iterator[None]:
+    """``PATCHSORT_THREADS=value`` for the trials made inside (restored after)."""
     import numba
 
-    before = numba.get_num_threads()
-    numba.set_num_threads(1)
+    before, threads = os.environ.get(THREADS_ENV), numba.get_num_threads()
+    os.environ[THREADS_ENV] = value
     try:
-        return steps_per_second(config, steps)
+        yield
     finally:
-        numba.set_num_threads(before)
+        if before is None:
+            del os.environ[THREADS_ENV]
+        else:
+            os.environ[THREADS_ENV] = before
+        numba.set_num_threads(threads)
+
+
+@contextlib.contextmanager
+def competitors(n: int | None = None) -> Iterator[int]:
+    """``n`` CPU-bound processes (default one per core) running while inside: the busy
+    machine a user meets on a laptop doing anything else or on a shared node. Started and
+    stopped here; yields how many run."""
+    count = (os.cpu_count() or 1) if n is None else n
+    procs = [subprocess.Popen([sys.executable, "-c", "while True: pass"])
+             for _ in range(count)]
+    try:
+        time.sleep(0.5)  # let them take their cores
+        yield count
+    finally:
+        for proc in procs:
+            proc.kill()
+        for proc in procs:
+            proc.wait()
+
+
+def under_load_figures(config: Config, plan: BenchPlan) -> list[Figure]:
+    """Full SEEKER on the default thread count and on all threads, with a CPU-bound
+    competitor per core."""
+    with competitors() as n:
+        default = _repeat(Figure(f"full SEEKER under load ({n} busy processes), default "
+                                 "threads", "steps/s"), plan.repeats,
+                          lambda: steps_per_second(config, plan.load_steps))
+        every = _repeat(Figure(f"full SEEKER under load ({n} busy processes), all threads",
+                               "steps/s"), plan.repeats,
+                        lambda: _all_threads(config, plan.load_steps))
+    return [default, every]
 
 
 def scaling_lines(costs: dict[str, dict[str, float]], plan: BenchPlan) -> list[str]:

@@ -311,10 +311,14 @@ class Simulation:
 
     @property
     def sensor(self) -> Any:
-        """The robots' cameras and vision, built on first use (compiles kernels once)."""
+        """The robots' cameras and vision, built on first use (compiles kernels once). Their
+        kernels run on one thread unless ``PATCHSORT_THREADS`` asks for more
+        (``camera.threads``: threads oversubscribe a busy machine)."""
         if self._sensor is None:
+            from patchsort.camera.threads import use_threads
             from patchsort.vision import Sensor
 
+            use_threads()
             self._sensor = Sensor(self.config, local_map=self._needs_local_maps)
         return self._sensor
 

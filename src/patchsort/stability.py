@@ -32,6 +32,7 @@ from typing import Any
 
 import numpy as np
 
+from patchsort.camera.threads import one_thread_per_trial
 from patchsort.config import Config, ConfigError
 from patchsort.damage import KindTally, tally
 from patchsort.experiments.flags import name_list, whole
@@ -157,14 +158,6 @@ def _completion(sim: Any) -> float:
     return float(sorting_metrics(st.puck_xy, st.puck_colour, sim.config).completion)
 
 
-def _init_worker() -> None:
-    """One numba thread per worker process, so N workers use N cores."""
-    try:
-        import numba
-
-        numba.set_num_threads(1)
-    except Exception:  # noqa: BLE001 - numba missing or without threading layer: harmless
-        pass
 
 
 def run_plan(plan: StabilityPlan, workers: int = 1,
@@ -181,7 +174,8 @@ def run_plan(plan: StabilityPlan, workers: int = 1,
             if progress:
                 progress(results[-1], time.perf_counter() - t0)
     else:
-        with ProcessPoolExecutor(max_workers=min(workers, len(jobs)), initializer=_init_worker,
+        with ProcessPoolExecutor(max_workers=min(workers, len(jobs)),
+                                 initializer=one_thread_per_trial,
                                  mp_context=mp.get_context("spawn")) as pool:
             for fut in as_completed([pool.submit(run_seed, *job) for job in jobs]):
                 results.append(fut.result())

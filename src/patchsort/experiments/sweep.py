@@ -61,6 +61,7 @@ from typing import Any
 
 from tqdm import tqdm
 
+from patchsort.camera.threads import one_thread_per_trial
 from patchsort.config import ConfigError
 from patchsort.experiments.grid import Task
 from patchsort.experiments.provenance import trial_provenance, version_of
@@ -113,7 +114,7 @@ def execute_task(task: Task, channel: str = "none") -> TaskOutput:
             worker.log_event(PROGRESS_TOPIC, {"key": task.key, "frac": done / max(total, 1)})
 
     t0, c0 = time.perf_counter(), time.process_time()
-    _one_numba_thread()  # a worker runs one trial per core (pool and Dask workers alike)
+    one_thread_per_trial()  # a worker runs one trial per core (pool and Dask workers alike)
     result = run_trial(task.config(), task.seed, report)
     seconds = time.perf_counter() - t0
     return TaskOutput(task.key, result, seconds, f"{socket.gethostname()}:{os.getpid()}",
@@ -124,17 +125,9 @@ def _init_pool_worker(queue: Any) -> None:
     """Pool initializer: keep the progress queue; one numba thread per worker process."""
     global _QUEUE
     _QUEUE = queue
-    _one_numba_thread()
+    one_thread_per_trial()
 
 
-def _one_numba_thread() -> None:
-    """Let this thread's numba parallel regions (the renderer's) run on one thread."""
-    try:
-        import numba
-
-        numba.set_num_threads(1)
-    except Exception:  # noqa: BLE001 - numba missing or without threading layer: harmless
-        pass
 
 
 class Progress:
