@@ -83,7 +83,7 @@ def _frame_cost_ms(args: argparse.Namespace, n: int = 30) -> float:
 
 
 def bench_viewer(args: argparse.Namespace) -> None:
-    from patchsort.viewer import Viewer
+    from patchsort.draw.viewer import Viewer
 
     cfg = Config.paper().with_overrides({"controller.name": args.controller,
                                          "robots.count": args.robots})

@@ -10,8 +10,8 @@ import pytest
 from patchsort import Config, Simulation
 from patchsort.cli import main
 from patchsort.draw.frame import ViewOptions, compose_frame
+from patchsort.draw.video import GifWriter, PngFrames, Recorder, Threaded, open_video
 from patchsort.outputs import OutputError
-from patchsort.video import GifWriter, PngFrames, Recorder, Threaded, open_video
 
 iio = pytest.importorskip("imageio.v3")
 RUN = ["run", "--controller", "wander", "--robots", "3", "--seed", "2", "--quiet"]

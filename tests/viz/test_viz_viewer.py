@@ -13,7 +13,7 @@ import pytest
 from patchsort import Config
 from patchsort.cli import main
 from patchsort.draw.frame import ViewOptions
-from patchsort.viewer import Viewer, ViewerError, check_can_view, display_problem
+from patchsort.draw.viewer import Viewer, ViewerError, check_can_view, display_problem
 
 os.environ.setdefault("SDL_VIDEODRIVER", "dummy")
 pygame = pytest.importorskip("pygame")

@@ -19,7 +19,7 @@ from patchsort.outputs import OutputError, atomic_write, csv_text, json_text, pr
 from patchsort.simulation import Simulation
 
 if TYPE_CHECKING:  # the recording modules are imported only when recording
-    from patchsort.video import FrameSink, Recorder
+    from patchsort.draw.video import FrameSink, Recorder
 
 HELP = "run one seeded trial and write config.toml, metrics.csv and final_state.json"
 
@@ -97,7 +97,7 @@ def make_recorder(args: argparse.Namespace, sim: Simulation) -> Recorder | None:
     if not (getattr(args, "video", None) or getattr(args, "frames", None)):
         return None
     from patchsort.draw.frame import ViewOptions
-    from patchsort.video import PngFrames, Recorder, Threaded, open_video
+    from patchsort.draw.video import PngFrames, Recorder, Threaded, open_video
 
     if args.every < 1:
         raise OutputError(f"--every: must be >= 1, got {args.every}")

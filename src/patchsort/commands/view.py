@@ -34,7 +34,7 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
 
 def run(args: argparse.Namespace) -> int:
     from patchsort.draw.frame import ViewOptions
-    from patchsort.viewer import Viewer, ViewerError
+    from patchsort.draw.viewer import Viewer, ViewerError
 
     config = config_from_args(args)
     if not 0.5 <= args.scale <= 20:

@@ -59,7 +59,7 @@ class HumanWindow:
         pg.display.flip()
 
     def _open(self, width: int, height: int) -> bool:
-        from patchsort.viewer import DISPLAY_HINT, ViewerError, display_problem, load_pygame
+        from patchsort.draw.viewer import DISPLAY_HINT, ViewerError, display_problem, load_pygame
 
         try:
             if display_problem():
