@@ -12,7 +12,6 @@ from exp_helpers import trial_bytes
 from scipy import stats as sps
 
 from patchsort.cli import main
-from patchsort.compare_report import FIGURES, TABLES
 from patchsort.control.base import controller_names
 from patchsort.experiments.comparison import (
     CellStat,
@@ -27,7 +26,8 @@ from patchsort.experiments.store import LEGACY_FORMAT, Store
 from patchsort.experiments.summary import Cell, cells, read_summary_csv, summary_csv_text
 from patchsort.experiments.trial import PuckSnapshot, TrialResult
 from patchsort.outputs import OutputError
-from patchsort.report import build_report
+from patchsort.reports.build import build_report
+from patchsort.reports.compare import FIGURES, TABLES
 
 STEPS = 1000
 SEEDS = 6

@@ -18,7 +18,8 @@ from patchsort.experiments.runner import run_experiment
 from patchsort.experiments.store import Store
 from patchsort.experiments.summary import read_summary_csv
 from patchsort.experiments.trial import PuckSnapshot, TrialResult
-from patchsort.report import FIGURES, build_report
+from patchsort.reports.build import build_report
+from patchsort.reports.paper import FIGURES
 
 PNG = b"\x89PNG\r\n\x1a\n"
 STEPS = 1000

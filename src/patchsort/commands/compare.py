@@ -5,7 +5,7 @@ report.
 (``controller_names()``: the built-in ones and any plugin) with 2, 3, 4 and 5 robots, 10
 seeds of 20,000 steps each, into the same resumable store as ``sweep`` and ``reproduce``
 (on the local pool, or on Dask with ``--scheduler``), then writes the comparison report
-(``patchsort.compare_report``): completion over time with 95 % bands, the four metrics with
+(``patchsort.reports.compare``): completion over time with 95 % bands, the four metrics with
 95 % intervals, Holm-corrected one-sided Mann-Whitney tests and a ranking. A command of its
 own rather than a ``sweep`` preset, because its store is written up with another report,
 and the manifest records that (``report = "compare"``), so ``patchsort report`` rebuilds the

@@ -5,7 +5,7 @@ from __future__ import annotations
 import argparse
 from pathlib import Path
 
-from patchsort.report import build_report
+from patchsort.reports.build import build_report
 
 HELP = "rebuild trials.csv, summary.csv, the figures and report.md of a results folder"
 

@@ -94,7 +94,7 @@ def run_experiment(spec: ExperimentSpec, out: Path, *, workers: int | None = Non
                 client.close()
                 client = None
             if report:
-                from patchsort.report import build_report
+                from patchsort.reports.build import build_report
 
                 build_report(out)
     finally:

@@ -1,6 +1,6 @@
 """The comparison report: figures, tables and ``report.md`` of a ``patchsort compare`` store.
 
-``write_comparison`` is what ``report.build_report`` calls for a store whose manifest says
+``write_comparison`` is what ``reports.build.build_report`` calls for a store whose manifest says
 ``report = "compare"`` (after it has written ``trials.csv`` and ``summary.csv``). It reads
 nothing but the stored trials' cells and writes:
 
@@ -41,7 +41,7 @@ from patchsort.experiments.grid import ExperimentSpec
 from patchsort.experiments.stats import ALPHA, mean_band
 from patchsort.experiments.summary import Cell
 from patchsort.outputs import atomic_write
-from patchsort.report import save_figure, setup_lines
+from patchsort.reports.common import mixed_note, num, save_figure, setup_lines
 
 FIGURES = ("compare_completion.png", "compare_metrics.png")
 #: y limits of the bounded metrics' panels (completion in %, time-weighted as a fraction)
@@ -151,9 +151,9 @@ def _interval(comp: Comparison, ctrl: str, r: int, metric: str) -> str:
     if BY_NAME[metric].timed and s.reached == 0:
         return f"never (0/{s.trials})"
     d = _digits(metric)
-    text = f"{s.mean:.{d}f}"
+    text = num(s.mean, d)
     if not math.isnan(s.ci_low):
-        text += f" [{s.ci_low:.{d}f}, {s.ci_high:.{d}f}]"
+        text += f" [{num(s.ci_low, d)}, {num(s.ci_high, d)}]"
     if BY_NAME[metric].timed:
         text = ("≥ " if s.reached < s.trials else "") + text + f" ({s.reached}/{s.trials})"
     return text
@@ -234,13 +234,9 @@ def _method(comp: Comparison) -> list[str]:
 def comparison_markdown(spec: ExperimentSpec, comp: Comparison, n_stored: int,
                         versions: Sequence[str] = ()) -> str:
     """The text of a comparison's ``report.md`` (deterministic: no times, no hosts)."""
-    mixed = [v for v in versions if v.startswith("- **mixed**")]
     out = ["# Controller comparison", "",
            "Computed by `patchsort report` from the trial files in `trials/` alone: "
-           + ", ".join(f"`{c}`" for c in comp.controllers) + ".", ""]
-    if mixed:
-        out += ["> **This store is mixed:** " + mixed[0].removeprefix("- **mixed**: ")
-                + " (see Provenance).", ""]
+           + ", ".join(f"`{c}`" for c in comp.controllers) + ".", "", *mixed_note(versions)]
     out += ["## Setup", "", *setup_lines(spec, n_stored), ""]
     if versions:
         out += ["## Provenance", "", *versions, ""]

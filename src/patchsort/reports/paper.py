@@ -1,15 +1,16 @@
-"""Figures 5-7, a completion plot, tables and ``report.md``, from a store folder alone.
+"""The reproduction's report: figures 5-7, a completion plot and ``report.md``, from stored
+trials alone.
 
-``build_report(folder)`` reads ``experiment.json`` and ``trials/*.json`` and (re)writes
-``trials.csv``, ``summary.csv``, ``fig5.png`` (mean +- std completion at the end vs robots),
+``write_paper`` is what ``reports.build.build_report`` calls for a store of the paper's
+kind (``reproduce`` and ``sweep``), after it has written ``trials.csv`` and ``summary.csv``.
+It (re)writes ``fig5.png`` (mean +- std completion at the end vs robots),
 ``fig6.png`` (puck layouts at 3 robots: initial, half-time, end, every trial, each
 controller), ``fig7a.png`` (minimum over the trials of each trial's peak completion vs
 robots: the level every trial reached, as the paper's Fig. 7a), ``fig7b.png`` (time to
 40 % vs robots), ``completion.png`` (completion over time, mean +- std band) and ``report.md``
 (setup, the versions that computed the trials, claims computed from the trials, table,
 figures). Every plotting function returns the numbers it drew, so tests can check them
-against ``summary.csv`` rather than pixels. A trial file that does not parse or check is
-quarantined as the store is read (``Store.load``), and left out.
+against ``summary.csv`` rather than pixels.
 
 Matplotlib is used through ``Figure`` and the Agg canvas directly: no pyplot, no global
 backend switch.
@@ -17,43 +18,25 @@ backend switch.
 
 from __future__ import annotations
 
-import io
 import math
 from collections.abc import Sequence
 from pathlib import Path
 from typing import Any
 
 import numpy as np
-from matplotlib.backends.backend_agg import FigureCanvasAgg
 from matplotlib.figure import Figure
 
 from patchsort.config import Config
 from patchsort.experiments.claims import Claim, paper_claims
 from patchsort.experiments.grid import ExperimentSpec, value_text
-from patchsort.experiments.provenance import version_lines
-from patchsort.experiments.store import Store, StoredTrial
-from patchsort.experiments.summary import (
-    LEVEL,
-    SUMMARY_STATS,
-    Cell,
-    cell_row,
-    cells,
-    summary_csv_text,
-    trials_csv_text,
-)
-from patchsort.outputs import OutputError, atomic_write
+from patchsort.experiments.store import StoredTrial
+from patchsort.experiments.summary import LEVEL, SUMMARY_STATS, Cell, cell_row
+from patchsort.outputs import atomic_write
+from patchsort.reports.common import mixed_note, num, plus_minus, save_figure, setup_lines
 from patchsort.world.state import WorldState
 
 Series = dict[str, dict[str, list[float]]]
 FIGURES = ("fig5.png", "fig6.png", "fig7a.png", "fig7b.png", "completion.png")
-
-
-def save_figure(fig: Figure, path: Path) -> None:
-    """Write a figure as a PNG, atomically (``outputs.atomic_write``)."""
-    FigureCanvasAgg(fig)
-    buf = io.BytesIO()
-    fig.savefig(buf, format="png", dpi=110, metadata={"Software": None})
-    atomic_write(path, buf.getvalue())
 
 
 def _series(cell_list: list[Cell], names: Sequence[str]
@@ -68,14 +51,6 @@ def _series(cell_list: list[Cell], names: Sequence[str]
 
 def _col(name: str) -> int:
     return SUMMARY_STATS.index(name)
-
-
-def _shape_note(config: Config) -> str:
-    """The table's shape where it is not the paper's stadium."""
-    t = config.table
-    if t.shape == "stadium":
-        return ""
-    return f" ({t.shape.replace('_', ' ')}, corner radius {t.corner_radius:g} cm)"
 
 
 def _robot_axes(ax: Any, robots: Sequence[int], ylabel: str) -> None:
@@ -249,51 +224,6 @@ def plot_fig6(trials: list[StoredTrial], names: Sequence[str], path: Path,
 
 
 # ---- report.md -------------------------------------------------------------------------
-def _num(v: float, digits: int = 1) -> str:
-    return "–" if math.isnan(v) else f"{v:.{digits}f}"
-
-
-def _pm(mean: float, std: float, digits: int = 1) -> str:
-    if math.isnan(mean):
-        return "–"
-    return _num(mean, digits) if math.isnan(std) else f"{_num(mean, digits)} ± {_num(std, digits)}"
-
-
-def setup_lines(spec: ExperimentSpec, n_stored: int) -> list[str]:
-    """The report's setup: grid, seeds, steps, pucks, table and any departure from the
-    paper's config (also the comparison report's)."""
-    base = spec.base
-    tasks = spec.tasks()
-    lines = ["- grid: " + "; ".join(f"`{a.name}` = " + ", ".join(value_text(v) for v in a.values)
-                                     for a in spec.axes) if spec.axes else "- grid: none",
-             f"- {spec.trials} trials per cell, seeds {spec.seed_base}..."
-             f"{spec.seed_base + spec.trials - 1} (the same seeds in every cell)",
-             f"- {base.experiment.steps} control steps per trial (paper: 60000); metrics "
-             f"every {base.metrics.log_every} steps; half-time = step "
-             f"{base.experiment.steps // 2}",
-             f"- {base.pucks.count} pucks ({base.pucks.per_colour} each of "
-             f"{', '.join(base.pucks.colours)}), table {base.table.size_x:g} x "
-             f"{base.table.size_y:g} cm{_shape_note(base)}, cluster rule "
-             f"`{base.metrics.rule}`",
-             f"- trials stored: {n_stored} of {len(tasks)}"]
-    paper = Config.paper().model_dump(mode="json")
-    mine = base.model_dump(mode="json")
-    diffs = _diff(paper, mine, "")
-    diffs = [d for d in diffs if not d.startswith(("experiment.", "controller.name"))]
-    if diffs:
-        lines.append("- differences from the paper's config: " + "; ".join(diffs))
-    return lines
-
-
-def _diff(a: Any, b: Any, prefix: str) -> list[str]:
-    if isinstance(a, dict) and isinstance(b, dict):
-        out = []
-        for k in sorted(set(a) | set(b)):
-            out += _diff(a.get(k), b.get(k), f"{prefix}{k}.")
-        return out
-    return [] if a == b else [f"`{prefix.rstrip('.')}` = {b} (paper: {a})"]
-
-
 def report_markdown(spec: ExperimentSpec, cell_list: list[Cell], names: Sequence[str],
                     claims: list[Claim], n_stored: int,
                     versions: Sequence[str] = ()) -> str:
@@ -301,12 +231,9 @@ def report_markdown(spec: ExperimentSpec, cell_list: list[Cell], names: Sequence
 
     ``versions`` are the provenance lines (``provenance.version_lines``): which patchsort
     versions and environments computed the trials; a mixed store is said so at the top."""
-    mixed = [v for v in versions if v.startswith("- **mixed**")]
     out = ["# Accelerated patch sorting: reproduction report", "",
-           "Computed by `patchsort report` from the trial files in `trials/` alone.", ""]
-    if mixed:
-        out += ["> **This store is mixed:** " + mixed[0].removeprefix("- **mixed**: ")
-                + " (see Provenance).", ""]
+           "Computed by `patchsort report` from the trial files in `trials/` alone.", "",
+           *mixed_note(versions)]
     out += ["## Setup", "", *setup_lines(spec, n_stored), ""]
     if versions:
         out += ["## Provenance", "", "The software that computed the stored trials (each trial "
@@ -335,13 +262,13 @@ def report_markdown(spec: ExperimentSpec, cell_list: list[Cell], names: Sequence
         row = cell_row(c)
         v = dict(zip(SUMMARY_STATS, row, strict=True))
         out.append("| " + " | ".join(value_text(g) for g in c.group)
-                   + f" | {int(v['trials'])} | {_pm(v['final_mean'], v['final_std'])} | "
-                   f"{_num(v['final_min'])} | {_num(v['final_max'])} | "
-                   f"[{_num(v['final_ci_low'])}, {_num(v['final_ci_high'])}] | "
-                   f"{_pm(v['half_mean'], v['half_std'])} | {_num(v['peak_min'])} | "
-                   f"{_pm(v['t40_mean'], v['t40_std'], 0)} | {int(v['t40_reached'])} | "
-                   f"{int(v['reached_100'])} | {_pm(v['t50_mean'], v['t50_std'], 0)} | "
-                   f"{int(v['t50_reached'])} | {_pm(v['twc_mean'], v['twc_std'], 3)} |")
+                   + f" | {int(v['trials'])} | {plus_minus(v['final_mean'], v['final_std'])} | "
+                   f"{num(v['final_min'])} | {num(v['final_max'])} | "
+                   f"[{num(v['final_ci_low'])}, {num(v['final_ci_high'])}] | "
+                   f"{plus_minus(v['half_mean'], v['half_std'])} | {num(v['peak_min'])} | "
+                   f"{plus_minus(v['t40_mean'], v['t40_std'], 0)} | {int(v['t40_reached'])} | "
+                   f"{int(v['reached_100'])} | {plus_minus(v['t50_mean'], v['t50_std'], 0)} | "
+                   f"{int(v['t50_reached'])} | {plus_minus(v['twc_mean'], v['twc_std'], 3)} |")
     out += ["", "Completion in %; std is the sample standard deviation over trials; \"end\" is "
             "completion at the last step; \"peak min\" is the lowest over the trials of each "
             "trial's highest logged completion (Fig. 7a); times in "
@@ -355,36 +282,15 @@ def report_markdown(spec: ExperimentSpec, cell_list: list[Cell], names: Sequence
     return "\n".join(out)
 
 
-def build_report(folder: str | Path) -> dict[str, Any]:
-    """Rewrite every table, figure and the report of a store folder from its trials (a
-    comparison's store, whose manifest says ``report = "compare"``, gets the comparison
-    report of ``patchsort.compare_report`` instead of the paper's figures and claims).
+def write_paper(root: Path, spec: ExperimentSpec, trials: list[StoredTrial],
+                cell_list: list[Cell], versions: Sequence[str] = ()) -> dict[str, Any]:
+    """Write figures 5-7, the completion plot and ``report.md`` of a paper-kind store.
 
     Returns:
         The plotted data per figure (``fig5``, ``fig6``, ``fig7a``, ``fig7b``,
-        ``completion``) and the computed ``claims``; for a comparison, what
-        ``compare_report.write_comparison`` returns.
-
-    Raises:
-        OutputError: the folder is not a results folder or holds no finished trial.
+        ``completion``) and the computed ``claims``.
     """
-    root = Path(folder)
-    if not root.is_dir():
-        raise OutputError(f"{root}: no such results folder")
-    store = Store(root)
-    spec = store.spec()
-    trials = store.load()
-    if not trials:
-        raise OutputError(f"{root}: no finished trials yet; run the experiment first")
     names = spec.group_names
-    cell_list = cells(trials, names)
-    atomic_write(root / "trials.csv", trials_csv_text(trials, names))
-    atomic_write(root / "summary.csv", summary_csv_text(cell_list, names))
-    versions = version_lines(t.provenance for t in trials)
-    if spec.report == "compare":
-        from patchsort.compare_report import write_comparison
-
-        return write_comparison(root, spec, cell_list, len(trials), versions)
     data: dict[str, Any] = {
         "fig5": plot_fig5(cell_list, names, root / "fig5.png"),
         "fig6": plot_fig6(trials, names, root / "fig6.png"),
