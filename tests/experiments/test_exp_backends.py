@@ -24,14 +24,14 @@ def test_serial_pool_and_dask_give_identical_trial_files(
                         lambda self, k, f: (seen.append((k, f)), partial(self, k, f)))
     spec = tiny_spec(steps=1000, trials=2, robots=(2, 3))
     progress = {}
-    run_experiment(spec, tmp_path / "serial", workers=1, progress=False, report=False)
+    run_experiment(spec, tmp_path / "serial", workers=1, progress=False)
     progress["serial"], seen[:] = set(seen), []
-    run_experiment(spec, tmp_path / "pool", workers=2, progress=False, report=False)
+    run_experiment(spec, tmp_path / "pool", workers=2, progress=False)
     progress["pool"], seen[:] = set(seen), []
     with distributed.LocalCluster(n_workers=2, threads_per_worker=1, processes=True,
                                   host="127.0.0.1", dashboard_address=None) as cluster:
         counts = run_experiment(spec, tmp_path / "dask", scheduler=cluster.scheduler_address,
-                                progress=False, report=False)
+                                progress=False)
     progress["dask"] = set(seen)
     assert counts == {"total": 4, "stored": 0, "ran": 4}
     # per-trial progress reaches the bar from every backend (every 500 steps of each trial;
@@ -53,7 +53,7 @@ def test_serial_pool_and_dask_give_identical_trial_files(
 def test_pool_workers_live_for_the_whole_run(tmp_path: Path) -> None:
     """Kernels compile once per worker process: 6 trials on 2 workers use 2 processes."""
     spec = tiny_spec(steps=300, trials=3, robots=(2, 3))
-    run_experiment(spec, tmp_path / "pool", workers=2, progress=False, report=False)
+    run_experiment(spec, tmp_path / "pool", workers=2, progress=False)
     log = (tmp_path / "pool" / "run.log").read_text()
     hosts = set(re.findall(r"^trial \S+ .+ on (\S+)$", log, re.M))
     assert len(re.findall(r"^trial ", log, re.M)) == 6
@@ -87,6 +87,6 @@ def test_longest_trials_are_sent_first() -> None:
 
 def test_a_run_starts_with_its_biggest_swarms(tmp_path: Path) -> None:
     run_experiment(tiny_spec(steps=50, trials=1, robots=(2, 5)), tmp_path, workers=1,
-                   progress=False, report=False)
+                   progress=False)
     ran = re.findall(r"^trial (\S+) ", (tmp_path / "run.log").read_text(), flags=re.M)
     assert [k.split("_")[1] for k in ran] == ["r5", "r2"]

@@ -11,6 +11,7 @@ from exp_helpers import tiny_spec
 
 from patchsort.cli import main
 from patchsort.experiments.runner import run_experiment
+from patchsort.reports.build import build_report
 
 SAME = ["--controllers", "wander", "--robots", "2,3", "--trials", "2", "--steps", "200"]
 
@@ -19,6 +20,7 @@ SAME = ["--controllers", "wander", "--robots", "2,3", "--trials", "2", "--steps"
 def stored(tmp_path_factory: pytest.TempPathFactory) -> Path:
     out = tmp_path_factory.mktemp("stored") / "r"
     run_experiment(tiny_spec(steps=200), out, workers=1, progress=False)
+    build_report(out)
     return out
 
 

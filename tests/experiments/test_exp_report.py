@@ -124,6 +124,7 @@ def test_fig7a_and_claim2_take_the_minimum_of_peaks_not_of_end_values(tmp_path: 
 
 def test_claims_not_tested_without_both_controllers(tmp_path: Path) -> None:
     run_experiment(tiny_spec(steps=200), tmp_path, workers=1, progress=False)
+    build_report(tmp_path)
     assert verdicts((tmp_path / "report.md").read_text()) == ["not tested"] * 6
 
 
@@ -172,6 +173,7 @@ def test_figures_plot_the_summary(tmp_path: Path) -> None:
 def test_report_command_rebuilds_from_trials_alone(tmp_path: Path) -> None:
     out = tmp_path / "r"
     run_experiment(tiny_spec(steps=300), out, workers=1, progress=False)
+    build_report(out)
     before = {n: (out / n).read_bytes() for n in ("trials.csv", "summary.csv", "report.md")}
     for name in (*before, *FIGURES):
         (out / name).unlink()

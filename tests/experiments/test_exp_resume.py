@@ -17,6 +17,7 @@ from exp_helpers import tiny_spec, trial_bytes
 
 from patchsort.experiments.runner import run_experiment
 from patchsort.outputs import OutputError
+from patchsort.reports.build import build_report
 
 ARGS = ["reproduce", "--controllers", "wander", "--robots", "2,3", "--trials", "6",
         "--steps", "2000", "--quiet"]
@@ -51,7 +52,8 @@ def test_sigkill_then_resume_gives_every_trial_once(tmp_path: Path) -> None:
 
     reference = tmp_path / "reference"
     run_experiment(tiny_spec(steps=2000, trials=6, robots=(2, 3)), reference, workers=1,
-                   progress=False, report=True)
+                   progress=False)
+    build_report(reference)
     final = trial_bytes(out)
     assert sorted(final) == sorted(trial_bytes(reference)) and len(final) == 12
     assert final == trial_bytes(reference)
@@ -88,7 +90,7 @@ def test_a_different_experiment_is_refused(tmp_path: Path) -> None:
 
 def test_a_foreign_trial_file_is_never_overwritten(tmp_path: Path) -> None:
     spec = tiny_spec(steps=200)
-    run_experiment(spec, tmp_path / "r", workers=1, progress=False, report=False)
+    run_experiment(spec, tmp_path / "r", workers=1, progress=False)
     first, second = sorted((tmp_path / "r" / "trials").iterdir())[:2]
     second.write_bytes(first.read_bytes())  # a file holding some other trial
     with pytest.raises(OutputError, match="does not match this experiment"):

@@ -50,7 +50,7 @@ def wait_for(predicate: Any, proc: subprocess.Popen[str] | None = None,
 def serial_reference(tmp_path: Path) -> dict[str, bytes]:
     """The trial files of ``SPEC`` run serially (deterministic part)."""
     ref = tmp_path / "serial"
-    run_experiment(SPEC, ref, workers=1, progress=False, report=False)
+    run_experiment(SPEC, ref, workers=1, progress=False)
     return trial_bytes(ref)
 
 
@@ -91,7 +91,7 @@ def test_dask_worker_killed_mid_trial_gives_identical_files(
         killed = kill_once(monkeypatch, kill)
         out = tmp_path / "dask"
         counts = run_experiment(SPEC, out, scheduler=cluster.scheduler_address,
-                                progress=False, report=False)
+                                progress=False)
     assert killed and pids, "no worker was killed mid-trial"
     assert counts == {"total": TRIALS, "stored": 0, "ran": TRIALS}
     assert trial_bytes(out) == serial_reference(tmp_path)
@@ -113,7 +113,7 @@ def test_sigint_during_reproduce_leaves_whole_files_and_a_rerun_finishes(
     assert found.clean and found.checked == len(files)  # every file left is whole and checks
     kept = trial_bytes(out)
 
-    counts = run_experiment(SPEC, out, workers=1, progress=False, report=False)
+    counts = run_experiment(SPEC, out, workers=1, progress=False)
     assert counts == {"total": TRIALS, "stored": len(files), "ran": TRIALS - len(files)}
     assert trial_bytes(out) == serial_reference(tmp_path)
     assert all(trial_bytes(out)[name] == data for name, data in kept.items())
@@ -148,7 +148,7 @@ def test_a_killed_pool_worker_is_reported_and_its_trial_rerun(
         os.kill(children[0].pid or 0, signal.SIGKILL)
     killed = kill_once(monkeypatch, kill)
     out = tmp_path / "pool"
-    counts = run_experiment(SPEC, out, workers=2, progress=False, report=False)
+    counts = run_experiment(SPEC, out, workers=2, progress=False)
     assert killed
     assert counts == {"total": TRIALS, "stored": 0, "ran": TRIALS}
     lines = capsys.readouterr().err.strip().splitlines()
@@ -177,5 +177,5 @@ def test_pool_restarts_are_bounded(tmp_path: Path, monkeypatch: pytest.MonkeyPat
     with pytest.raises(RunError, match=r"^pool worker processes died 2 times; 2 trials not "
                        r"run \(finished trials are saved; rerun to resume\)$"):
         run_experiment(tiny_spec(steps=STEPS, trials=1, robots=(1, 2)), tmp_path / "p",
-                       workers=2, progress=False, report=False)
+                       workers=2, progress=False)
     assert capsys.readouterr().err.count("warning: a pool worker process died") == 1

@@ -35,6 +35,7 @@ from patchsort.experiments.store import (
 )
 from patchsort.experiments.trial import run_trial
 from patchsort.outputs import OutputError
+from patchsort.reports.build import build_report
 
 ROOT = Path(__file__).resolve().parents[2]
 #: three trials of 300 steps, 2 robots; the CLI form of it
@@ -47,7 +48,7 @@ KEYS = [t.key for t in SPEC.tasks()]
 @pytest.fixture(scope="module")
 def pristine(tmp_path_factory: pytest.TempPathFactory) -> Path:
     out = tmp_path_factory.mktemp("pristine") / "store"
-    run_experiment(SPEC, out, workers=1, progress=False, report=False)
+    run_experiment(SPEC, out, workers=1, progress=False)
     return out
 
 
@@ -159,7 +160,7 @@ def test_bad_files_are_quarantined_with_one_line_each_and_their_trials_rerun(
     quarantine.mkdir()
     (quarantine / truncated.name).write_text("an earlier quarantined file\n")
     capsys.readouterr()
-    counts = run_experiment(SPEC, store, workers=1, progress=False, report=False)
+    counts = run_experiment(SPEC, store, workers=1, progress=False)
     assert counts == {"total": 3, "stored": 1, "ran": 2}
     lines = capsys.readouterr().err.splitlines()
     assert len(lines) == 2
@@ -297,10 +298,11 @@ def test_legacy_files_are_read_verified_with_a_note_and_reported_as_unknown(
     trial(store, 2).unlink()
     with pytest.raises(OutputError, match=r"holds trials of another patchsort version \(2 of "
                        r"an unknown version \(legacy files\)\)"):
-        run_experiment(SPEC, store, workers=1, progress=False, report=False)
+        run_experiment(SPEC, store, workers=1, progress=False)
     assert not trial(store, 2).exists()
     # ... unless allowed; the report reads the legacy files and says the store is mixed
     run_experiment(SPEC, store, workers=1, progress=False, allow_mixed_versions=True)
+    build_report(store)
     report = (store / "report.md").read_text()
     assert "- trials stored: 3 of 3" in report
     assert "- an unknown patchsort version (legacy trial files: no provenance): 2 trials" \
@@ -323,15 +325,14 @@ def test_resuming_into_another_version_is_refused_unless_allowed(
                           "--allow-mixed-versions to add trials anyway, or use another "
                           "folder\n")
     assert not trial(store, 2).exists()
-    counts = run_experiment(SPEC, store, workers=1, progress=False, report=False,
-                            allow_mixed_versions=True)
+    counts = run_experiment(SPEC, store, workers=1, progress=False, allow_mixed_versions=True)
     assert counts["ran"] == 1
     code, out, _ = verify(store, capsys)  # mixed is not damage: a note
     assert code == 0 and out[0] == ("note: the trials come from 2 patchsort versions (0.0.1: "
                                     f"1, {patchsort.__version__}: 2); report.md says the "
                                     "store is mixed")
     # nothing left to run: nothing is refused
-    assert run_experiment(SPEC, store, workers=1, progress=False, report=False)["ran"] == 0
+    assert run_experiment(SPEC, store, workers=1, progress=False)["ran"] == 0
 
 
 def test_a_worker_of_another_version_is_refused(
@@ -340,7 +341,7 @@ def test_a_worker_of_another_version_is_refused(
     with pytest.raises(OutputError, match=r"^a worker \(local\) runs patchsort 0.0.1, this is "
                        r"patchsort .*; install the same version there, or pass "
                        r"--allow-mixed-versions to store its trials anyway$"):
-        run_experiment(SPEC, tmp_path / "r", workers=1, progress=False, report=False)
+        run_experiment(SPEC, tmp_path / "r", workers=1, progress=False)
     assert not list((tmp_path / "r" / "trials").glob("*.json"))
 
 

@@ -18,12 +18,12 @@ import argparse
 from pathlib import Path
 
 from patchsort.commands.common import load_config, parse_sets, with_sets
+from patchsort.commands.experiment import run_and_report
 from patchsort.config import Config, ConfigError
 from patchsort.control.base import controller_names
 from patchsort.experiments.comparison import ROBOTS, SEEDS, STEPS, compare_spec
 from patchsort.experiments.flags import add_run_flags, int_list, name_list, run_options, whole
 from patchsort.experiments.grid import check_axes
-from patchsort.experiments.runner import run_experiment
 
 HELP = ("run every registered controller over robot counts with seeds and write a "
         "comparison report (intervals, pairwise tests, ranking); resumable")
@@ -80,7 +80,5 @@ def run(args: argparse.Namespace) -> int:
                {"controller.name": "--controllers", "robots.count": "--robots"})
     options = run_options(args)
     out = Path(args.out)
-    counts = run_experiment(spec, out, **options)  # type: ignore[arg-type]
-    print(f"{counts['ran']} trials run, {counts['stored']} already stored, "
-          f"{counts['total']} in all -> {out / 'report.md'}")
+    run_and_report(spec, out, options)
     return 0

@@ -12,10 +12,10 @@ import argparse
 import dataclasses
 from pathlib import Path
 
+from patchsort.commands.experiment import run_and_report
 from patchsort.experiments.flags import add_run_flags, int_list, name_list, run_options, whole
 from patchsort.experiments.grid import check_axes
 from patchsort.experiments.paper import PAPER, QUICK, paper_spec
-from patchsort.experiments.runner import run_experiment
 
 HELP = ("run the paper's experiment (PROXIMAL vs SEEKER, 2-5 robots) and write figures 5-7 "
         "and a report")
@@ -48,7 +48,5 @@ def run(args: argparse.Namespace) -> int:
     check_axes(spec.base, list(spec.axes),
                {"controller.name": "--controllers", "robots.count": "--robots"})
     out = Path(args.out or ("results/quick" if args.quick else "results/paper"))
-    counts = run_experiment(spec, out, **options)  # type: ignore[arg-type]
-    print(f"{counts['ran']} trials run, {counts['stored']} already stored, "
-          f"{counts['total']} in all -> {out / 'report.md'}")
+    run_and_report(spec, out, options)
     return 0

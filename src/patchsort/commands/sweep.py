@@ -12,10 +12,10 @@ import argparse
 from pathlib import Path
 
 from patchsort.commands.common import load_config, parse_sets, with_sets
+from patchsort.commands.experiment import run_and_report
 from patchsort.config import Config
 from patchsort.experiments.flags import add_run_flags, run_options, whole
 from patchsort.experiments.grid import ExperimentSpec, check_axes, parse_grid
-from patchsort.experiments.runner import run_experiment
 
 HELP = "run a base config over a grid of values (--grid FIELD=V1,V2) with seeds; resumable"
 
@@ -53,7 +53,5 @@ def run(args: argparse.Namespace) -> int:
     spec = ExperimentSpec(base_toml=base.to_toml(), axes=tuple(axes), trials=trials,
                           seed_base=seed_base)
     out = Path(args.out)
-    counts = run_experiment(spec, out, **options)  # type: ignore[arg-type]
-    print(f"{counts['ran']} trials run, {counts['stored']} already stored, "
-          f"{counts['total']} in all -> {out / 'report.md'}")
+    run_and_report(spec, out, options)
     return 0

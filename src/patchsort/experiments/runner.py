@@ -1,7 +1,9 @@
-"""Run an experiment into a store folder, then rebuild its report: what the commands call.
+"""Run an experiment's missing trials into a store folder: what the commands call.
 
-The order matters for "nothing stored is touched by bad input": the folder and its
-manifest are checked (read-only) and the scheduler is reached before anything is written.
+Only the trials: the commands rebuild the report afterwards (``reports.build``), so nothing
+in ``experiments`` depends on the reports that read its stores. The order matters for
+"nothing stored is touched by bad input": the folder and its manifest are checked
+(read-only) and the scheduler is reached before anything is written.
 """
 
 from __future__ import annotations
@@ -50,8 +52,8 @@ def mixed_versions_problem(versions: Mapping[str, int], mine: str) -> str | None
 
 def run_experiment(spec: ExperimentSpec, out: Path, *, workers: int | None = None,
                    scheduler: str | None = None, progress: bool = True,
-                   report: bool = True, allow_mixed_versions: bool = False) -> dict[str, int]:
-    """Run the experiment's missing trials into ``out`` and rebuild the report.
+                   allow_mixed_versions: bool = False) -> dict[str, int]:
+    """Run the experiment's missing trials into ``out``.
 
     Args:
         spec: the experiment.
@@ -59,7 +61,6 @@ def run_experiment(spec: ExperimentSpec, out: Path, *, workers: int | None = Non
         workers: local worker processes (default: all cores); unused with ``scheduler``.
         scheduler: address of a running Dask scheduler to run the trials on.
         progress: show a progress bar.
-        report: rebuild tables, figures and ``report.md`` afterwards.
         allow_mixed_versions: add trials to a store that holds trials of another patchsort
             version (refused by default: results of two versions of the physics would mix
             in one report).
@@ -90,13 +91,6 @@ def run_experiment(spec: ExperimentSpec, out: Path, *, workers: int | None = Non
                       file=sys.stderr)
             ran = run_tasks(todo, store, workers=workers or default_workers(), client=client,
                             progress=progress, allow_mixed_versions=allow_mixed_versions)
-            if client is not None:
-                client.close()
-                client = None
-            if report:
-                from patchsort.reports.build import build_report
-
-                build_report(out)
     finally:
         if client is not None:
             client.close()
