@@ -24,8 +24,8 @@ from concurrent.futures import ProcessPoolExecutor
 import numpy as np
 
 from patchsort import Config, Simulation
+from patchsort.experiments.stability import trial_config
 from patchsort.layouts import layout_overrides
-from patchsort.stability import trial_config
 from patchsort.world.arena import wall_distance
 
 #: name -> physics overrides; "reference" is the previous default

@@ -6,8 +6,8 @@ spelled out), and is measured two ways, 3 robots, both controllers:
 
 - completion from a random start, with ``patchsort sweep`` (one resumable store per cell
   under ``--out``; ``--trials`` seeds, ``--steps`` control steps);
-- the stability benchmark (``patchsort.stability``): completion after 4,000 steps from the
-  sorted layout, ``--stability-seeds`` seeds.
+- the stability benchmark (``patchsort.experiments.stability``): completion after 4,000
+  steps from the sorted layout, ``--stability-seeds`` seeds.
 
 The cells: the control period and robot speed (how far a robot moves between two looks at
 BZ), the escape duration (the paper's 60 steps against the code's 6 with k = 0.5), the
@@ -98,7 +98,7 @@ def run_stability(cell: Cell, out: Path, seeds: int, workers: int) -> None:
     path = out / f"{cell.name}_stability.json"
     if path.is_file():
         return
-    from patchsort.stability import StabilityPlan, run_plan, summarise
+    from patchsort.experiments.stability import StabilityPlan, run_plan, summarise
 
     plan = StabilityPlan(controllers=CONTROLLERS, seeds=seeds, sets=dict(cell.sets))
     summary = summarise(plan, run_plan(plan, workers))

@@ -12,7 +12,13 @@ import numpy as np
 import pytest
 
 from patchsort.config import Config
-from patchsort.damage import DamageTracker, EpisodeTagger, puck_cluster_sizes, pucks_taken, tally
+from patchsort.experiments.damage import (
+    DamageTracker,
+    EpisodeTagger,
+    puck_cluster_sizes,
+    pucks_taken,
+    tally,
+)
 from patchsort.metrics import cluster_sizes
 from patchsort.world.bodies import RobotGeometry
 from patchsort.world.physics import held_pucks

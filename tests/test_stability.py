@@ -11,8 +11,8 @@ import numpy as np
 import pytest
 
 from patchsort.cli import main
-from patchsort.damage import KINDS
-from patchsort.stability import (
+from patchsort.experiments.damage import KINDS
+from patchsort.experiments.stability import (
     StabilityPlan,
     clear_robot_poses,
     format_tables,
@@ -22,7 +22,7 @@ from patchsort.stability import (
     summarise,
     trial_config,
 )
-from patchsort.stability import main as stability_main
+from patchsort.experiments.stability import main as stability_main
 from patchsort.world.arena import wall_distance
 from patchsort.world.bodies import RobotGeometry
 

@@ -12,7 +12,7 @@ from patchsort.config import ConfigError
 HELP = ("measure simulator speed against the physics ceiling and the Enki peer; with "
         "--stability, how well a sorted table stays sorted")
 
-#: flags of the stability benchmark (``patchsort.stability``), by attribute name
+#: flags of the stability benchmark (``patchsort.experiments.stability``), by attribute name
 STABILITY_FLAGS = ("seeds", "robots", "controllers", "layout", "robot_placement", "set",
                    "workers", "out")
 
@@ -30,7 +30,7 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
                    help="the stability benchmark instead (benchmarks/stability.py): "
                    "completion after --steps from the sorted layout, and the behaviours "
                    "that take pucks out of clusters")
-    from patchsort.stability import add_arguments as add_stability
+    from patchsort.experiments.stability import add_arguments as add_stability
 
     add_stability(p.add_argument_group("with --stability"), steps=False)
 
@@ -93,6 +93,6 @@ def _run_stability(args: argparse.Namespace) -> int:
     for flag, value in (("--quick", args.quick), ("--repeats", args.repeats)):
         if value:
             raise ConfigError(f"{flag}: not used with --stability")
-    from patchsort.stability import run_from_args
+    from patchsort.experiments.stability import run_from_args
 
     return run_from_args(args)

@@ -2,9 +2,10 @@
 
 Every trial starts from a layout (default: the shipped ``sorted`` one, 100 % complete) and
 runs ``steps`` control steps of one controller; the benchmark reports the completion at the
-end (mean, min and max over seeds) and, from ``patchsort.damage``, per behaviour kind how
-many episodes ran and how many took a puck out of a cluster. Seeds run in a process pool;
-each trial is a pure function of its config and seed, so results do not depend on workers.
+end (mean, min and max over seeds) and, from ``patchsort.experiments.damage``, per
+behaviour kind how many episodes ran and how many took a puck out of a cluster. Seeds run
+in a process pool; each trial is a pure function of its config and seed, so results do not
+depend on workers.
 
 Robots are placed clear of the pucks by default (``placement="clear"``: seeded rejection
 sampling, every robot's circumscribed circle at least ``CLEARANCE`` cm from every puck),
@@ -34,7 +35,7 @@ import numpy as np
 
 from patchsort.camera.threads import one_thread_per_trial
 from patchsort.config import Config, ConfigError
-from patchsort.damage import KindTally, tally
+from patchsort.experiments.damage import KindTally, tally
 from patchsort.experiments.flags import name_list, whole
 from patchsort.layouts import layout_overrides
 from patchsort.metrics import sorting_metrics
@@ -130,7 +131,7 @@ def trial_config(config: Config, seed: int, placement: str) -> Config:
 # ---- one trial -----------------------------------------------------------------------------
 def run_seed(config: Config, controller: str, seed: int, placement: str) -> SeedResult:
     """Run one trial with a ``DamageTracker`` attached; pure in (config, seed, placement)."""
-    from patchsort.damage import DamageTracker
+    from patchsort.experiments.damage import DamageTracker
     from patchsort.simulation import Simulation
 
     sim = Simulation(trial_config(config, seed, placement), seed)
