@@ -24,7 +24,7 @@ from concurrent.futures import ProcessPoolExecutor
 import numpy as np
 
 from patchsort import Config, Simulation
-from patchsort.experiments.stability import trial_config
+from patchsort.experiments.placement import placed
 from patchsort.layouts import layout_overrides
 from patchsort.world.arena import wall_distance
 
@@ -68,8 +68,9 @@ def run(name: str, scene: str, seed: int, steps: int) -> tuple[str, str, list[fl
     over: dict[str, object] = {**SETTINGS[name], **SCENES[scene]}
     config = Config.paper().with_overrides(over)
     if "sorted" in scene:
-        config = trial_config(config.with_overrides(layout_overrides("sorted")), seed,
-                              "clear")
+        sorted_start = config.with_overrides({**layout_overrides("sorted"),
+                                              "experiment.seed": seed})
+        config = placed(sorted_start, seed, "clear")
     sim = Simulation(config, seed=seed)
     pp, pw = [], []
     physics = 0.0

@@ -16,8 +16,8 @@ colour-back-up thresholds (derived, against the code's 0.25 / 0.5) and sleeping 
     python benchmarks/sensitivity.py [--trials 10] [--steps 20000] [--stability-seeds 10]
         [--cells a,b] [--out results/sensitivity] [--docs docs/sensitivity]
 
-Rerunning resumes every store. The report (``--docs``/report.md, with sensitivity.png) is
-rebuilt from the stores and the stability JSON files alone.
+Rerunning resumes every store (the sweeps' and the stability benchmark's). The table
+(``--docs``/table.md, with sensitivity.png) is rebuilt from the stores alone.
 """
 
 from __future__ import annotations
@@ -76,9 +76,9 @@ CELLS = (
 CONTROLLERS = ("seeker", "proximal")
 
 
-def _sets(cell: Cell) -> list[str]:
+def _sets(sets: dict[str, Any]) -> list[str]:
     out = []
-    for k, v in {"robots.count": 3, **cell.sets}.items():
+    for k, v in sets.items():
         out += ["--set", f"{k}={v!r}" if isinstance(v, float) else f"{k}={v}"]
     return out
 
@@ -86,7 +86,8 @@ def _sets(cell: Cell) -> list[str]:
 def run_sweep(cell: Cell, out: Path, trials: int, steps: int, workers: int) -> None:
     """The cell's random-start trials through ``patchsort sweep`` (resumable)."""
     cmd = [sys.executable, "-m", "patchsort", "sweep", "--grid",
-           f"controller={','.join(CONTROLLERS)}", *_sets(cell), "--trials", str(trials),
+           f"controller={','.join(CONTROLLERS)}", *_sets({"robots.count": 3, **cell.sets}),
+           "--trials", str(trials),
            "--steps", str(steps), "--workers", str(workers), "--out", str(out / cell.name),
            "--quiet"]
     print(" ".join(cmd[2:]), file=sys.stderr, flush=True)
@@ -94,15 +95,13 @@ def run_sweep(cell: Cell, out: Path, trials: int, steps: int, workers: int) -> N
 
 
 def run_stability(cell: Cell, out: Path, seeds: int, workers: int) -> None:
-    """The cell's sorted-start trials (the stability benchmark) into a JSON file."""
-    path = out / f"{cell.name}_stability.json"
-    if path.is_file():
-        return
-    from patchsort.experiments.stability import StabilityPlan, run_plan, summarise
-
-    plan = StabilityPlan(controllers=CONTROLLERS, seeds=seeds, sets=dict(cell.sets))
-    summary = summarise(plan, run_plan(plan, workers))
-    path.write_text(json.dumps(summary, indent=1) + "\n")
+    """The cell's sorted-start trials through ``patchsort bench --stability`` (3 robots, 4,000
+    steps; a resumable store whose ``stability.json`` the report reads)."""
+    cmd = [sys.executable, "-m", "patchsort", "bench", "--stability", "--controllers",
+           ",".join(CONTROLLERS), *_sets(cell.sets), "--seeds", str(seeds), "--workers",
+           str(workers), "--out", str(out / f"{cell.name}_stability"), "--quiet"]
+    print(" ".join(cmd[2:]), file=sys.stderr, flush=True)
+    subprocess.run(cmd, check=True, stdout=subprocess.DEVNULL)
 
 
 def read_cell(cell: Cell, out: Path) -> dict[str, dict[str, float]]:
@@ -116,7 +115,7 @@ def read_cell(cell: Cell, out: Path) -> dict[str, dict[str, float]]:
                                          ("final_mean", "final_std", "final_ci_low",
                                           "final_ci_high", "reached_100", "trials",
                                           "half_mean")}
-    stab = out / f"{cell.name}_stability.json"
+    stab = out / f"{cell.name}_stability" / "stability.json"
     if stab.is_file():
         data = json.loads(stab.read_text())
         for c, s in data["controllers"].items():

@@ -12,10 +12,6 @@ from patchsort.config import ConfigError
 HELP = ("measure simulator speed against the physics ceiling and the Enki peer; with "
         "--stability, how well a sorted table stays sorted")
 
-#: flags of the stability benchmark (``patchsort.experiments.stability``), by attribute name
-STABILITY_FLAGS = ("seeds", "robots", "controllers", "layout", "robot_placement", "set",
-                   "workers", "out")
-
 
 def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--quick", action="store_true", help="a small plan (under a minute)")
@@ -27,12 +23,12 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
                    "against Simulation.step, PettingZoo's performance_benchmark, vector envs "
                    "of 1, 8 and 32 copies")
     p.add_argument("--stability", action="store_true",
-                   help="the stability benchmark instead (benchmarks/stability.py): "
-                   "completion after --steps from the sorted layout, and the behaviours "
-                   "that take pucks out of clusters")
-    from patchsort.experiments.stability import add_arguments as add_stability
+                   help="the stability benchmark instead, a resumable experiment "
+                   "(commands/stability.py): completion after --steps from the sorted "
+                   "layout, and the behaviours that take pucks out of clusters")
+    from patchsort.commands.stability import add_arguments as add_stability
 
-    add_stability(p.add_argument_group("with --stability"), steps=False)
+    add_stability(p.add_argument_group("with --stability"))
 
 
 def run(args: argparse.Namespace) -> int:
@@ -40,9 +36,10 @@ def run(args: argparse.Namespace) -> int:
         return _run_stability(args)
     if args.env:
         return _run_env(args)
-    given = [f for f in STABILITY_FLAGS if getattr(args, f) not in (None, [])]
-    if given:
-        flag = "--" + given[0].replace("_", "-")
+    from patchsort.commands.stability import given_flag
+
+    flag = given_flag(args)
+    if flag is not None:
         raise ConfigError(f"{flag}: only with --stability")
     plan = BenchPlan.quick() if args.quick else BenchPlan()
     if args.repeats is not None:
@@ -93,6 +90,6 @@ def _run_stability(args: argparse.Namespace) -> int:
     for flag, value in (("--quick", args.quick), ("--repeats", args.repeats)):
         if value:
             raise ConfigError(f"{flag}: not used with --stability")
-    from patchsort.experiments.stability import run_from_args
+    from patchsort.commands.stability import run as run_stability
 
-    return run_from_args(args)
+    return run_stability(args)

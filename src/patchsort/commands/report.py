@@ -11,12 +11,19 @@ HELP = "rebuild trials.csv, summary.csv, the figures and report.md of a results 
 
 
 def add_arguments(p: argparse.ArgumentParser) -> None:
-    p.add_argument("folder", metavar="DIR", help="a folder written by reproduce, sweep or compare")
+    p.add_argument("folder", metavar="DIR", help="a folder written by reproduce, sweep, "
+                   "compare or bench --stability")
 
 
 def run(args: argparse.Namespace) -> int:
     out = Path(args.folder)
     data = build_report(out)
+    if "stability" in data:
+        kept = data["stability"]["controllers"]
+        print(f"report: {out / 'report.md'} (stability of "
+              + ", ".join(f"{c} {s['completion']['mean']:.1f} %" for c, s in kept.items())
+              + ")")
+        return 0
     if "comparison" in data:
         comp = data["comparison"]
         print(f"report: {out / 'report.md'} ({len(comp.controllers)} controllers compared, "

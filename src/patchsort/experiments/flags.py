@@ -60,9 +60,10 @@ def name_list(text: str | None, flag: str) -> tuple[str, ...] | None:
     return items
 
 
-def add_run_flags(p: argparse.ArgumentParser) -> None:
+def add_run_flags(p: argparse.ArgumentParser | argparse._ArgumentGroup) -> None:
     """Flags every experiment command shares: seeds, workers, scheduler, progress, and
-    whether trials of another patchsort version may join a folder."""
+    whether trials of another patchsort version may join a folder (on a parser, or on a
+    group of one: ``bench --stability``)."""
     p.add_argument("--seed-base", metavar="N", help="seed of the first trial of every cell; "
                    "trial i uses seed N + i (default 0)")
     p.add_argument("--workers", metavar="N", help="local worker processes (default: all cores; "

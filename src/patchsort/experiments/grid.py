@@ -6,7 +6,13 @@ axes; every combination of their values runs ``trials`` times with seeds ``seed_
 ``robots`` is short for ``robots.count`` and ``controller`` for ``controller.name``.
 The experiment's manifest (``ExperimentSpec.manifest``) identifies it in a store folder;
 its ``report`` member (written only when it is not the default ``"paper"``) says which
-report ``patchsort report`` rebuilds: ``"compare"`` for ``patchsort compare``'s stores.
+report ``patchsort report`` rebuilds: ``"compare"`` for ``patchsort compare``'s stores,
+``"stability"`` for the stability benchmark's. Two more members, written only when they
+leave their defaults, say how the trials run: ``placement`` (``"clear"``: robots placed
+clear of the pucks, per seed, into each task's config; ``experiments.placement``) and
+``damage`` (``true``: each trial also tallies the behaviour episodes that took pucks out
+of clusters; ``experiments.damage``). Left out at their defaults, the manifests of
+reproduce, sweep and compare stores stay byte for byte what they were.
 """
 
 from __future__ import annotations
@@ -18,14 +24,16 @@ from typing import Any
 
 from patchsort.config import Config, ConfigError, parse_value
 from patchsort.control.base import controller_names
+from patchsort.experiments.placement import PLACEMENTS, placed
 from patchsort.outputs import fmt
 
 #: short names accepted in --grid, and the group columns every table starts with
 ALIASES = {"controller": "controller.name", "robots": "robots.count"}
 SHORT = {v: k for k, v in ALIASES.items()}
 MANIFEST_FORMAT = "patchsort-experiment/1"
-#: the report kinds a store may ask for: the reproduction's and the comparison's
-REPORTS = ("paper", "compare")
+#: the report kinds a store may ask for: the reproduction's, the comparison's, the stability
+#: benchmark's
+REPORTS = ("paper", "compare", "stability")
 #: longest grid value, as text: values name the trial files (a file name has 255 bytes)
 MAX_VALUE_TEXT = 40
 
@@ -54,12 +62,14 @@ class Axis:
 
 @dataclass(frozen=True)
 class Task:
-    """One trial to run: its grid values, seed and resolved config (TOML, picklable)."""
+    """One trial to run: its grid values, seed and resolved config (TOML, picklable), and
+    whether the trial tallies damage (``experiments.damage``) besides its metrics."""
 
     key: str
     params: tuple[tuple[str, Any], ...]
     seed: int
     config_toml: str
+    damage: bool = False
 
     def config(self) -> Config:
         return Config.from_toml(self.config_toml, source=f"task {self.key}")
@@ -121,14 +131,17 @@ def _slug(text: str) -> str:
 
 @dataclass(frozen=True)
 class ExperimentSpec:
-    """A base config (TOML), grid axes, trials per cell, the first seed, and the report
-    kind (one of ``REPORTS``) that its store is written up with."""
+    """A base config (TOML), grid axes, trials per cell, the first seed, the report kind
+    (one of ``REPORTS``) that its store is written up with, where the robots start (one of
+    ``placement.PLACEMENTS``) and whether every trial tallies damage."""
 
     base_toml: str
     axes: tuple[Axis, ...]
     trials: int
     seed_base: int = 0
     report: str = "paper"
+    placement: str = "random"
+    damage: bool = False
 
     @property
     def base(self) -> Config:
@@ -154,15 +167,17 @@ class ExperimentSpec:
                 f"_{k}={value_text(v)}" for k, v in params.items() if k not in ALIASES)
             for i in range(self.trials):
                 seed = self.seed_base + i
-                config = cell.with_overrides({"experiment.seed": seed})
+                config = placed(cell.with_overrides({"experiment.seed": seed}), seed,
+                                self.placement)
                 out.append(Task(key=_slug(f"{stem}_s{seed}"), params=tuple(params.items()),
-                                seed=seed, config_toml=config.to_toml()))
+                                seed=seed, config_toml=config.to_toml(), damage=self.damage))
         return out
 
     def manifest(self) -> dict[str, Any]:
         """What identifies this experiment in a store folder (no times, no hosts). The
-        ``report`` kind is written only when it is not ``"paper"``, so the manifests of
-        reproduce and sweep stores are what they were before comparisons existed."""
+        ``report`` kind, ``placement`` and ``damage`` are written only when they leave their
+        defaults, so the manifests of reproduce and sweep stores are what they were before
+        comparisons and the stability benchmark joined the engine."""
         data: dict[str, Any] = {
             "format": MANIFEST_FORMAT,
             "base_config": self.base_toml,
@@ -172,6 +187,10 @@ class ExperimentSpec:
             "tasks": [t.key for t in self.tasks()]}
         if self.report != "paper":
             data["report"] = self.report
+        if self.placement != "random":
+            data["placement"] = self.placement
+        if self.damage:
+            data["damage"] = True
         return data
 
     @classmethod
@@ -179,7 +198,13 @@ class ExperimentSpec:
         report = str(data.get("report", "paper"))
         if report not in REPORTS:
             raise ValueError(f"report is {report!r}, not one of {', '.join(REPORTS)}")
+        placement = str(data.get("placement", "random"))
+        if placement not in PLACEMENTS:
+            raise ValueError(f"placement is {placement!r}, not one of {', '.join(PLACEMENTS)}")
+        damage = data.get("damage", False)
+        if not isinstance(damage, bool):
+            raise ValueError(f"damage is {damage!r}, not true or false")
         return cls(base_toml=data["base_config"],
                    axes=tuple(Axis(g["field"], tuple(g["values"])) for g in data["grid"]),
                    trials=int(data["trials"]), seed_base=int(data["seed_base"]),
-                   report=report)
+                   report=report, placement=placement, damage=damage)

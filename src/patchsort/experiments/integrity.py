@@ -3,7 +3,8 @@
 Each trial file is checked for its format and checksum, for its key, grid values and seed
 against the experiment's task of that name (task keys come from the manifest), for its
 config against the manifest's base config with the task's grid values and seed, for rows
-and layouts complete to the last step, and (new format) for its provenance block. Nothing
+and layouts complete to the last step, for a damage tally exactly when the experiment
+records one, and (new format) for its provenance block. Nothing
 is changed: a resumed run or ``patchsort report`` quarantines bad files, ``verify`` only
 reads.
 
@@ -56,8 +57,9 @@ class Findings:
 def config_problem(stored_toml: str, task: Task, spec: ExperimentSpec,
                    base: dict[str, Any]) -> str | None:
     """How a trial's config differs from its experiment's: the manifest's base config with
-    the task's grid values and seed (compared field by field, so a config written by
-    another version of the config schema is judged by its values); None when it agrees."""
+    the task's grid values, seed and (clear placement) robot poses, compared field by field,
+    so that a config written by another version of the config schema is judged by its
+    values; None when it agrees."""
     if stored_toml == task.config_toml:
         return None
     try:
@@ -69,6 +71,8 @@ def config_problem(stored_toml: str, task: Task, spec: ExperimentSpec,
     for axis in spec.axes:
         want[axis.field] = combo.get(axis.name, combo.get(axis.field))
     want["experiment.seed"] = task.seed
+    if spec.placement != "random":  # the poses are the seed's, in the task's config
+        want["layout.robots"] = flatten(tomllib.loads(task.config_toml)).get("layout.robots")
     for name in sorted(set(have) | set(want)):
         if have.get(name) != want.get(name):
             return (f"config differs from the experiment's ({name}: stored "
@@ -93,6 +97,10 @@ def trial_problems(stored: StoredTrial, name: str, task: Task, spec: ExperimentS
     problem = completeness_problem(stored.result)
     if problem:
         out.append(problem)
+    if task.damage and stored.result.damage is None:
+        out.append("no damage tally, though the experiment records one")
+    elif not task.damage and stored.result.damage is not None:
+        out.append("a damage tally the experiment does not record")
     if stored.format != LEGACY_FORMAT and stored.provenance is None:
         out.append("no provenance block")
     return out

@@ -15,9 +15,10 @@ naming what differs, so one experiment's trials never mix with another's.
 A trial file (format ``patchsort-trial/2``) is one JSON object in two parts:
 
 * the *content*: ``format``, ``key``, ``params`` and the ``TrialResult`` (seed, config,
-  colours, columns, rows, layouts), then ``sha256``, the SHA-256 of the content written as
-  compact JSON (``content_text``). The content is deterministic: the same seeds give the same
-  content, byte for byte, however the trial was run (serially, on a pool, on Dask).
+  colours, columns, rows, layouts, and ``damage`` in a stability trial), then ``sha256``,
+  the SHA-256 of the content written as compact JSON (``content_text``). The content is
+  deterministic: the same seeds give the same content, byte for byte, however the trial
+  was run (serially, on a pool, on Dask).
 * ``provenance``, last: the patchsort version, git commit, Python and library versions, the
   platform and the wall time (``patchsort.experiments.provenance``).
 
@@ -252,6 +253,9 @@ def manifest_difference(stored: dict[str, Any], new: dict[str, Any]) -> str | No
     if stored.get("report", "paper") != new.get("report", "paper"):
         return (f"report: stored {stored.get('report', 'paper')}, now "
                 f"{new.get('report', 'paper')} (a comparison and a sweep never share a folder)")
+    for field, default in (("placement", "random"), ("damage", False)):
+        if stored.get(field, default) != new.get(field, default):
+            return f"{field}: stored {stored.get(field, default)}, now {new.get(field, default)}"
     s_grid = {g["field"]: g["values"] for g in stored.get("grid", [])}
     n_grid = {g["field"]: g["values"] for g in new.get("grid", [])}
     if s_grid != n_grid:
@@ -355,7 +359,8 @@ class Store:
                 self.quarantine(p, err.reason, "its trial runs again")
                 continue
             if (stored.key != task.key or stored.result.config_toml != task.config_toml
-                    or stored.result.seed != task.seed):
+                    or stored.result.seed != task.seed
+                    or (stored.result.damage is not None) != task.damage):
                 raise OutputError(f"{p}: holds a trial that does not match this experiment; "
                                   "move it away to rerun it")
             done.add(task.key)

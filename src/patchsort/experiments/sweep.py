@@ -115,7 +115,7 @@ def execute_task(task: Task, channel: str = "none") -> TaskOutput:
 
     t0, c0 = time.perf_counter(), time.process_time()
     one_thread_per_trial()  # a worker runs one trial per core (pool and Dask workers alike)
-    result = run_trial(task.config(), task.seed, report)
+    result = run_trial(task.config(), task.seed, report, damage=task.damage)
     seconds = time.perf_counter() - t0
     return TaskOutput(task.key, result, seconds, f"{socket.gethostname()}:{os.getpid()}",
                       trial_provenance(seconds), time.process_time() - c0)
@@ -241,7 +241,7 @@ def run_tasks(tasks: list[Task], store: Store, *, workers: int = 1, client: Any 
                     bar.partial(key, done / max(total, 1))
                     bar.refresh()
                 t1, c1 = time.perf_counter(), time.process_time()
-                result = run_trial(task.config(), task.seed, report)
+                result = run_trial(task.config(), task.seed, report, damage=task.damage)
                 seconds = time.perf_counter() - t1
                 finished(TaskOutput(task.key, result, seconds, "local",
                                     trial_provenance(seconds), time.process_time() - c1), task)
@@ -355,7 +355,8 @@ def _run_dask(tasks: list[Task], client: Any, bar: Progress,
         pass
     by_future = {}
     for t in tasks:
-        digest = hashlib.sha1(f"{t.config_toml}{t.seed}".encode()).hexdigest()[:12]
+        what = f"{t.config_toml}{t.seed}" + (" damage" if t.damage else "")
+        digest = hashlib.sha1(what.encode()).hexdigest()[:12]
         fut = client.submit(execute_task, t, "dask", key=f"patchsort-{t.key}-{digest}")
         by_future[fut] = t
     try:

@@ -8,11 +8,12 @@ comes from the seed (the ``Simulation`` derives every generator from it). The ru
 
 from __future__ import annotations
 
-from collections.abc import Callable
-from dataclasses import dataclass
+from collections.abc import Callable, Mapping
+from dataclasses import asdict, dataclass
 from typing import Any
 
 from patchsort.config import Config
+from patchsort.experiments.damage import DamageTracker, KindTally, tally
 from patchsort.metrics import metric_row, sorting_metrics
 from patchsort.simulation import Simulation
 
@@ -56,6 +57,9 @@ class TrialResult:
         columns: metric column names, ``step`` first (``Simulation.metrics_columns``).
         rows: the metrics time series, one row per ``metrics.log_every`` steps from step 0.
         layouts: the pucks at step 0, at half-time (``steps // 2``) and at the end.
+        damage: per behaviour episode kind, the episodes and the cluster pucks they took
+            (``damage.tally``), when the trial was asked to tally them; else None (and
+            then absent from ``to_dict``, so other trials' files are as they were).
     """
 
     seed: int
@@ -64,23 +68,32 @@ class TrialResult:
     columns: tuple[str, ...]
     rows: tuple[tuple[float, ...], ...]
     layouts: tuple[PuckSnapshot, ...]
+    damage: Mapping[str, KindTally] | None = None
 
     @property
     def steps(self) -> int:
         return self.layouts[-1].step
 
     def to_dict(self) -> dict[str, Any]:
-        return {"seed": self.seed, "config_toml": self.config_toml,
-                "colours": list(self.colours), "columns": list(self.columns),
-                "rows": [list(r) for r in self.rows],
-                "layouts": [lay.to_dict() for lay in self.layouts]}
+        data: dict[str, Any] = {
+            "seed": self.seed, "config_toml": self.config_toml,
+            "colours": list(self.colours), "columns": list(self.columns),
+            "rows": [list(r) for r in self.rows],
+            "layouts": [lay.to_dict() for lay in self.layouts]}
+        if self.damage is not None:
+            data["damage"] = {kind: asdict(t) for kind, t in self.damage.items()}
+        return data
 
     @classmethod
     def from_dict(cls, data: dict[str, Any]) -> TrialResult:
+        damage = data.get("damage")
         return cls(seed=int(data["seed"]), config_toml=str(data["config_toml"]),
                    colours=tuple(data["colours"]), columns=tuple(data["columns"]),
                    rows=tuple(tuple(float(v) for v in r) for r in data["rows"]),
-                   layouts=tuple(PuckSnapshot.from_dict(d) for d in data["layouts"]))
+                   layouts=tuple(PuckSnapshot.from_dict(d) for d in data["layouts"]),
+                   damage=None if damage is None else {
+                       str(kind): KindTally(**{k: int(v) for k, v in t.items()})
+                       for kind, t in damage.items()})
 
 
 def _layout(sim: Simulation) -> PuckSnapshot:
@@ -97,7 +110,8 @@ def stops(steps: int, every: int = PROGRESS_EVERY) -> list[int]:
     return sorted({*range(every, steps, every), steps // 2, steps} - {0}) if steps else []
 
 
-def run_trial(config: Config, seed: int, progress: Progress | None = None) -> TrialResult:
+def run_trial(config: Config, seed: int, progress: Progress | None = None,
+              damage: bool = False) -> TrialResult:
     """Run one seeded trial for ``config.experiment.steps`` control steps.
 
     Args:
@@ -105,10 +119,15 @@ def run_trial(config: Config, seed: int, progress: Progress | None = None) -> Tr
             stored config so that it repeats the trial on its own.
         seed: the trial seed (drives placement and every behaviour's random draws).
         progress: optional ``progress(done, total)``, called every few hundred steps.
+        damage: also tally the behaviour episodes and the cluster pucks they took
+            (``damage.DamageTracker``: it only reads the states, so the trial is the same).
     """
     config = config.with_overrides({"experiment.seed": int(seed)})
     steps = config.experiment.steps
     sim = Simulation(config, seed)
+    tracker = DamageTracker(sim) if damage else None
+    if tracker is not None:
+        sim.observers.append(tracker.observe)
     layouts = [_layout(sim)]
     done = 0
     for stop in stops(steps):
@@ -128,4 +147,5 @@ def run_trial(config: Config, seed: int, progress: Progress | None = None) -> Tr
                        colours=tuple(config.pucks.colours),
                        columns=tuple(sim.metrics_columns()),
                        rows=tuple(tuple(float(v) for v in r) for r in sim.log),
-                       layouts=tuple(layouts))
+                       layouts=tuple(layouts),
+                       damage=None if tracker is None else tally(tracker.finish()))

@@ -2,6 +2,7 @@
 
 ``build.build_report(folder)`` reads a store and writes the report its manifest asks for:
 ``paper`` (the reproduction's figures 5-7 and claims), ``compare`` (the controller
-comparison). ``common`` holds what they share: writing a figure, the setup lines, number
-formatting. Nothing here runs a trial; nothing in ``experiments`` imports this package.
+comparison), ``stability`` (the stability benchmark's tables). ``common`` holds what they
+share: writing a figure, the setup lines, number formatting. Nothing here runs a trial;
+nothing in ``experiments`` imports this package.
 """

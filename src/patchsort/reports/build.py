@@ -3,10 +3,10 @@ experiment commands call after a run.
 
 ``build_report(folder)`` reads ``experiment.json`` and ``trials/*.json``, (re)writes
 ``trials.csv`` and ``summary.csv`` (every kind of store has them), then the report the
-manifest's ``report`` kind asks for: ``paper`` (``reports.paper``) or ``compare``
-(``reports.compare``). This is the one module that knows every kind, so that no report
-imports another. A trial file that does not parse or check is quarantined as the store is
-read (``Store.load``), and left out.
+manifest's ``report`` kind asks for: ``paper`` (``reports.paper``), ``compare``
+(``reports.compare``) or ``stability`` (``reports.stability``). This is the one module
+that knows every kind, so that no report imports another. A trial file that does not parse
+or check is quarantined as the store is read (``Store.load``), and left out.
 """
 
 from __future__ import annotations
@@ -20,6 +20,7 @@ from patchsort.experiments.summary import cells, summary_csv_text, trials_csv_te
 from patchsort.outputs import OutputError, atomic_write
 from patchsort.reports.compare import write_comparison
 from patchsort.reports.paper import write_paper
+from patchsort.reports.stability import write_stability
 
 
 def build_report(folder: str | Path) -> dict[str, Any]:
@@ -28,7 +29,8 @@ def build_report(folder: str | Path) -> dict[str, Any]:
     Returns:
         What the kind's writer returns: for the paper's, the plotted data per figure
         (``fig5``, ``fig6``, ``fig7a``, ``fig7b``, ``completion``) and the ``claims``; for a
-        comparison, ``comparison`` too (``reports.compare.write_comparison``).
+        comparison, ``comparison`` too (``reports.compare.write_comparison``); for the
+        stability benchmark, ``stability`` and ``tables`` (``reports.stability``).
 
     Raises:
         OutputError: the folder is not a results folder or holds no finished trial.
@@ -48,4 +50,6 @@ def build_report(folder: str | Path) -> dict[str, Any]:
     versions = version_lines(t.provenance for t in trials)
     if spec.report == "compare":
         return write_comparison(root, spec, cell_list, len(trials), versions)
+    if spec.report == "stability":
+        return write_stability(root, spec, trials, versions)
     return write_paper(root, spec, trials, cell_list, versions)
