@@ -49,7 +49,7 @@ def test_short_run_invariants() -> None:
 
 @pytest.mark.slow
 @pytest.mark.xfail(strict=True, reason=(
-    "known departure, measured 2026-12-16 (benchmarks/overlap_scan.py, every control step): "
+    "known departure, measured 2026-12-16 (studies/overlap_scan.py, every control step): "
     "puck-puck overlap exceeds OVERLAP_TOL in 5 of 66,666 control steps, at most 1.23 cm "
     "(39 % of a radius, nothing passes through), each time with a robot 13-15 cm away "
     "pushing a chain of pucks; 353 steps exceed 0.6 cm. Two Chipmunk steps per physics "

@@ -24,7 +24,7 @@ rather than the code's 10 cm on the ground. The selection rules are ``ExtremaSel
 and ``ClusterTargetSelector``
 (src/controllers/cluster/), with Deneubourg et al.'s probabilities (``Deneubourg.java``).
 How close the camera-only sizes come to the code's view (true clusters of the pucks in the
-sensed area, same link rule), ``python benchmarks/cluster_sizes.py --steps 1000`` (cachecons,
+sensed area, same link rule), ``python studies/cluster_sizes.py --steps 1000`` (cachecons,
 3 robots, seed 0, every 10th step): of 1,049 true clusters in view 91.8 % are found, 84.0 %
 sized exactly and 90.0 % within one puck; the largest cluster of a colour in view (the cache
 rule's candidate) has the true largest size in 84.9 % of 584 frames. Close enough to be the

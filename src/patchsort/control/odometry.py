@@ -4,7 +4,7 @@ Cache Consensus keeps cache points on the floor, so it needs the robot's pose. T
 reads ``SimAPS``, the simulator's true pose of the body (on the real robots an overhead
 localisation system). Ours integrates the robot's own drive commands at their settled
 speeds: robot-side and camera-free, but it drifts whenever the robot pushes against a wall
-or another robot, or a puck slows it. How far (``python benchmarks/cluster_sizes.py --steps
+or another robot, or a puck slows it. How far (``python studies/cluster_sizes.py --steps
 1000``, cachecons, 3 robots, seed 0): 30 cm and 34 degrees after 100 steps, 73 cm after
 500, 108 cm after 1,000 (means of 3 robots); a lone robot on an empty table drifts about
 5 cm and 10 degrees in 150 steps (the drive's lag of about a third of a step). Far from the

@@ -13,7 +13,7 @@ The cells: the control period and robot speed (how far a robot moves between two
 BZ), the escape duration (the paper's 60 steps against the code's 6 with k = 0.5), the
 colour-back-up thresholds (derived, against the code's 0.25 / 0.5) and sleeping bodies.
 
-    python benchmarks/sensitivity.py [--trials 10] [--steps 20000] [--stability-seeds 10]
+    python studies/sensitivity.py [--trials 10] [--steps 20000] [--stability-seeds 10]
         [--cells a,b] [--out results/sensitivity] [--docs docs/sensitivity]
 
 Rerunning resumes every store (the sweeps' and the stability benchmark's). The table
@@ -138,7 +138,7 @@ def write_report(cells: list[Cell], out: Path, docs: Path, steps: int) -> None:
              "+- std at the end, 95 % CI of the mean, and trials whose completion reached "
              "100 % at some logged step. Sorted start: completion after 4,000 steps "
              "(the stability benchmark), mean (min). Rebuild with "
-             "`python benchmarks/sensitivity.py`.", "",
+             "`python studies/sensitivity.py`.", "",
              "| cell | what | SEEKER end | SEEKER 95 % CI | SEEKER reached 100 % | PROXIMAL "
              "end | SEEKER sorted start | PROXIMAL sorted start |",
              "|---|---|---|---|---|---|---|---|"]

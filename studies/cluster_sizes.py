@@ -12,7 +12,7 @@ Runs ``cachecons`` (3 robots) and every ``--every`` steps compares, for each rob
 - drift: the distance between the odometry pose and the true pose (both in the robot's
   starting frame) after 100, 500, 1000 and 2000 steps, and the heading error.
 
-    python benchmarks/cluster_sizes.py [--steps 2000] [--every 10] [--seed 0]
+    python studies/cluster_sizes.py [--steps 2000] [--every 10] [--seed 0]
 """
 
 from __future__ import annotations

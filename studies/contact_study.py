@@ -12,7 +12,7 @@ overlap is no worse than the previous default's (2 substeps, Chipmunk's bias and
 the damping split evenly: 0.58 / 0.45 cm puck-puck, max / 99.9th percentile, in the crowded
 scene; 0.50 / 0.44 from the sorted start).
 
-    python benchmarks/contact_study.py [--steps 3000] [--seeds 2] [--out FILE.md]
+    python studies/contact_study.py [--steps 3000] [--seeds 2] [--out FILE.md]
 """
 
 from __future__ import annotations

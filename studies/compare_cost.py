@@ -15,7 +15,7 @@ loading the compiled kernels in a fresh worker) that a long one spreads thin. Wi
 ``fixed + per_step x steps`` through the two stores' means, and that line is extrapolated
 instead of the longer store's cost per step.
 
-    python benchmarks/compare_cost.py /tmp/compare_measure6k --shorter /tmp/compare_measure \\
+    python studies/compare_cost.py /tmp/compare_measure6k --shorter /tmp/compare_measure \\
         --controllers 6 --seeds 10 --steps 20000 --cores 2
 """
 

@@ -5,7 +5,7 @@ The run of ``tests/world/test_invariants.py::test_long_run_invariants_200k_physi
 largest overlap exceeds ``--above`` cm, with the distance from the overlapping puck to the
 nearest robot centre, then the counts over 0.6 cm and over the invariant tests' bound.
 
-    python benchmarks/overlap_scan.py [--physics-steps 200000] [--seed 11] [--above 0.6]
+    python studies/overlap_scan.py [--physics-steps 200000] [--seed 11] [--above 0.6]
 """
 
 from __future__ import annotations

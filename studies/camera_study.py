@@ -5,7 +5,7 @@ The real data are not part of this repository. Point the script at a directory h
 sub-directory per robot (113..116) with the authors' ``phase1_160x120.csv``,
 ``gripperHole_160x120.png`` and ``gripperBody_160x120.png``:
 
-    python benchmarks/camera_study.py /path/to/srv1_grid_calib [--out docs/fidelity]
+    python studies/camera_study.py /path/to/srv1_grid_calib [--out docs/fidelity]
 
 Frames: robot x forward, y left, z up; the camera sits at (dx, dy, height) (the code's
 GridCalibration takes the camera as the origin: dx = dy = 0). Camera (OpenCV): x image
