@@ -1,5 +1,8 @@
-"""The package's layers, checked on the source: the physics engine stays inside world/, and
-the controllers never reach for the camera (they see percepts and their config only)."""
+"""The package's layers, checked on the source: the physics engine stays inside world/, the
+controllers never reach for the camera (they see percepts and their config only), the
+experiment engine never reaches up to the commands or the reports that read its stores,
+reports read stores and import no other report, and the experiment, report, drawing and
+command modules sit on no import circle."""
 
 from __future__ import annotations
 
@@ -23,6 +26,56 @@ def imported_modules(path: Path) -> set[str]:
     return found
 
 
+def module_name(path: Path) -> str:
+    """``src/patchsort/a/b.py`` -> ``patchsort.a.b`` (a package's ``__init__`` -> its name)."""
+    parts = path.relative_to(PACKAGE.parent).with_suffix("").parts
+    return ".".join(parts[:-1] if parts[-1] == "__init__" else parts)
+
+
+def package_graph() -> dict[str, set[str]]:
+    """Every module of the package -> the package's modules it imports (at any depth)."""
+    paths = {module_name(p): p for p in PACKAGE.rglob("*.py")}
+    return {name: {m for m in imported_modules(p) if m in paths} - {name}
+            for name, p in paths.items()}
+
+
+def circles(graph: dict[str, set[str]]) -> list[list[str]]:
+    """The import circles of ``graph``: its strongly connected parts of two or more modules
+    (Tarjan's algorithm), each sorted."""
+    index: dict[str, int] = {}
+    low: dict[str, int] = {}
+    stack: list[str] = []
+    out: list[list[str]] = []
+
+    def visit(v: str) -> None:
+        index[v] = low[v] = len(index)
+        stack.append(v)
+        for w in sorted(graph[v]):
+            if w not in index:
+                visit(w)
+                low[v] = min(low[v], low[w])
+            elif w in stack:
+                low[v] = min(low[v], index[w])
+        if low[v] == index[v]:
+            part = []
+            while True:
+                w = stack.pop()
+                part.append(w)
+                if w == v:
+                    break
+            if len(part) > 1:
+                out.append(sorted(part))
+
+    for v in sorted(graph):
+        if v not in index:
+            visit(v)
+    return out
+
+
+def _in(module: str, *packages: str) -> bool:
+    return any(module == p or module.startswith(p + ".") for p in packages)
+
+
 def _imports(path: Path, package: str) -> bool:
     return any(m == package or m.startswith(package + ".") for m in imported_modules(path))
 
@@ -43,9 +96,58 @@ def test_no_module_in_control_imports_the_camera() -> None:
 
 
 def test_only_world_imports_pymunk() -> None:
-    files = [p for d in ("src", "tests", "benchmarks") for p in (ROOT / d).rglob("*.py")]
+    files = [p for d in ("src", "tests", "benchmarks", "studies", "examples")
+             for p in (ROOT / d).rglob("*.py")]
     world = PACKAGE / "world"
     offenders = [str(p.relative_to(ROOT)) for p in files
                  if world not in p.parents and _imports(p, "pymunk")]
     assert offenders == []
     assert _imports(world / "physics.py", "pymunk")  # the scan does find it where it is
+
+
+def test_the_circle_finder_finds_circles() -> None:
+    graph = {"a": {"b"}, "b": {"c"}, "c": {"a"}, "d": {"a"}, "e": set()}
+    assert circles(graph) == [["a", "b", "c"]]
+    assert circles({"a": {"b"}, "b": set()}) == []
+
+
+def test_the_experiment_engine_imports_no_command_report_or_drawing() -> None:
+    """experiments/ runs trials and keeps stores; the commands build reports from them."""
+    modules = sorted((PACKAGE / "experiments").glob("*.py"))
+    assert len(modules) >= 10
+    upward = ("patchsort.commands", "patchsort.cli", "patchsort.reports", "patchsort.draw")
+    offenders = [f"{p.name} -> {m}" for p in modules for m in sorted(imported_modules(p))
+                 if _in(m, *upward)]
+    assert offenders == []
+
+
+def test_only_commands_build_reports() -> None:
+    graph = package_graph()
+    importers = sorted(m for m, deps in graph.items() if not _in(m, "patchsort.reports")
+                       and any(_in(d, "patchsort.reports") for d in deps))
+    assert importers and all(_in(m, "patchsort.commands") for m in importers), importers
+
+
+def test_reports_read_stores_and_import_no_other_report() -> None:
+    """A report reads stored trials (no simulation, no runner) and shares only
+    reports.common; reports.build alone knows every report."""
+    graph = package_graph()
+    reports = sorted(m for m in graph if _in(m, "patchsort.reports"))
+    assert {"patchsort.reports.paper", "patchsort.reports.compare",
+            "patchsort.reports.stability", "patchsort.reports.common"} <= set(reports)
+    running = ("patchsort.simulation", "patchsort.experiments.runner",
+               "patchsort.experiments.sweep", "patchsort.commands")
+    shared = {"patchsort.reports", "patchsort.reports.common"}
+    for name in reports:
+        deps = graph[name]
+        assert not [d for d in deps if _in(d, *running)], name
+        if name != "patchsort.reports.build":
+            assert {d for d in deps if _in(d, "patchsort.reports")} <= shared, name
+
+
+def test_no_import_circle_through_experiments_reports_draw_or_commands() -> None:
+    """Counting imports inside functions too: a lazy import is still a circle."""
+    mine = ("patchsort.experiments", "patchsort.reports", "patchsort.draw",
+            "patchsort.commands", "patchsort.cli")
+    found = [c for c in circles(package_graph()) if any(_in(m, *mine) for m in c)]
+    assert found == []
