@@ -54,12 +54,10 @@ def shape_note(config: Config) -> str:
     return f" ({t.shape.replace('_', ' ')}, corner radius {t.corner_radius:g} cm)"
 
 
-def config_differences(config: Config, skip: Sequence[str] = ()) -> list[str]:
+def config_differences(config: Config) -> list[str]:
     """Every field where ``config`` differs from the paper's (``Config.paper()``), as
-    ``\\`field\\` = value (paper: value)``, in field order; fields starting with a prefix in
-    ``skip`` are left out."""
-    diffs = _diff(Config.paper().model_dump(mode="json"), config.model_dump(mode="json"), "")
-    return [d for d in diffs if not d.startswith(tuple(f"`{s}" for s in skip))]
+    ``\\`field\\` = value (paper: value)``, in field order."""
+    return _diff(Config.paper().model_dump(mode="json"), config.model_dump(mode="json"), "")
 
 
 def _diff(a: Any, b: Any, prefix: str) -> list[str]:
