@@ -1,19 +1,24 @@
-"""The Enki peer: its script found in the checkout, an interpreter with the bindings found on
-PATH or in the system, the install command named when there is none, and the real peer run
-when the bindings are installed."""
+"""The Enki peer: its script shipped inside the package and standing alone, an interpreter with
+the bindings found on PATH or in the system, the install command named when there is none, and
+the real peer run when the bindings are installed."""
 
 from __future__ import annotations
 
+import ast
 import os
 import stat
+import sys
 from pathlib import Path
 
 import pytest
 
+import patchsort
 from patchsort import peer
 from patchsort.bench import Figure, enki_figure
 
-ROOT = Path(__file__).resolve().parents[1]
+#: where the package keeps the peer script, and its name inside a wheel
+SCRIPT = Path(patchsort.__file__).resolve().parent.joinpath(*peer.SCRIPT_RESOURCE)
+WHEEL_NAME = "/".join(("patchsort", *peer.SCRIPT_RESOURCE))
 
 
 def fake_python(folder: Path, imports: bool, output: str = "steps_per_s=123.5") -> Path:
@@ -34,10 +39,34 @@ def no_system_python(monkeypatch: pytest.MonkeyPatch, tmp_path: Path) -> None:
     monkeypatch.setattr(peer, "SYSTEM_PYTHON", str(tmp_path / "no" / "python3"))
 
 
-def test_the_script_is_found_in_the_checkout(monkeypatch: pytest.MonkeyPatch) -> None:
+def test_the_script_is_found_inside_the_package(monkeypatch: pytest.MonkeyPatch) -> None:
     monkeypatch.delenv(peer.SCRIPT_ENV, raising=False)
-    assert peer.enki_script() == ROOT / "benchmarks" / "enki_peer.py"
-    assert "import pyenki" in (ROOT / "benchmarks" / "enki_peer.py").read_text()
+    script = peer.enki_script()
+    assert script is not None and script.resolve() == SCRIPT
+    assert script.resolve().is_relative_to(Path(patchsort.__file__).resolve().parent)
+    assert "import pyenki" in script.read_text()
+
+
+def test_the_script_stands_alone() -> None:
+    """It runs in the system python3, which has pyenki and not patchsort (nor numpy...)."""
+    tree = ast.parse(SCRIPT.read_text(), str(SCRIPT))
+    imported = {alias.name.split(".")[0] for node in ast.walk(tree)
+                if isinstance(node, ast.Import) for alias in node.names}
+    imported |= {node.module.split(".")[0] for node in ast.walk(tree)
+                 if isinstance(node, ast.ImportFrom) and node.module}
+    assert not any(isinstance(node, ast.ImportFrom) and node.level for node in ast.walk(tree))
+    assert peer.ENKI_MODULE in imported
+    assert imported - {peer.ENKI_MODULE} <= set(sys.stdlib_module_names)
+
+
+def test_a_package_without_the_script_says_so(monkeypatch: pytest.MonkeyPatch,
+                                              tmp_path: Path) -> None:
+    monkeypatch.delenv(peer.SCRIPT_ENV, raising=False)
+    monkeypatch.setattr(peer.resources, "files", lambda package: tmp_path)
+    assert peer.packaged_script() is None and peer.enki_script() is None
+    reason = peer.find_peer()
+    assert isinstance(reason, str) and f"({WHEEL_NAME}) not found" in reason
+    assert peer.SCRIPT_ENV in reason
 
 
 def test_the_environment_names_another_script(monkeypatch: pytest.MonkeyPatch,
@@ -104,7 +133,7 @@ def test_the_peer_runs_in_the_interpreter_found(tmp_path: Path, no_system_python
 def test_a_peer_without_a_figure_is_an_error(tmp_path: Path) -> None:
     exe = fake_python(tmp_path / "a", imports=True, output="crashed")
     with pytest.raises(RuntimeError, match="Enki peer failed"):
-        peer.run_peer(peer.Peer(ROOT / "benchmarks" / "enki_peer.py", str(exe)), 3, 10)
+        peer.run_peer(peer.Peer(SCRIPT, str(exe)), 3, 10)
 
 
 def test_the_real_peer_runs_a_few_hundred_steps(monkeypatch: pytest.MonkeyPatch) -> None:

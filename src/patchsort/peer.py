@@ -1,4 +1,4 @@
-"""Finding and running the Enki peer benchmark (``benchmarks/enki_peer.py``).
+"""Finding and running the Enki peer benchmark (``patchsort/data/enki_peer.py``).
 
 The peer is a small program of the project's that builds a world like the paper's in Enki,
 a C++ robot simulator, and prints its steps per second. Enki's Python bindings (the module
@@ -6,6 +6,10 @@ a C++ robot simulator, and prints its steps per second. Enki's Python bindings (
 virtualenv, so the peer runs in another interpreter: the first ``python3`` on ``PATH`` that
 imports ``pyenki``, else ``/usr/bin/python3``. When none does, ``patchsort bench`` says
 exactly what to install instead of measuring nothing in silence.
+
+The script ships inside the package as package data, found with ``importlib.resources``, so a
+checkout and an installed wheel both have it; it imports nothing of patchsort, since the
+interpreter that runs it has pyenki and not this package.
 """
 
 from __future__ import annotations
@@ -14,6 +18,7 @@ import os
 import re
 import subprocess
 from dataclasses import dataclass
+from importlib import resources
 from pathlib import Path
 
 #: the Enki bindings' module, as the peer script imports it
@@ -22,7 +27,10 @@ ENKI_MODULE = "pyenki"
 ENKI_PACKAGE = "python3-enki2"
 INSTALL_COMMAND = f"sudo apt-get install {ENKI_PACKAGE}"
 SYSTEM_PYTHON = "/usr/bin/python3"
-#: environment variable naming the peer script, for an installed (not checked-out) patchsort
+#: the peer script inside the package, as folders and file name under ``patchsort``
+SCRIPT_RESOURCE = ("data", "enki_peer.py")
+#: environment variable naming another peer script (a copy being edited, or for an install
+#: whose package is not files on disk)
 SCRIPT_ENV = "PATCHSORT_ENKI_PEER"
 #: seconds a probe ``python3 -c 'import pyenki'`` may take
 PROBE_TIMEOUT = 30.0
@@ -36,14 +44,20 @@ class Peer:
     python: str
 
 
+def packaged_script() -> Path | None:
+    """The peer script the package ships, if it is a file on disk (a checkout, an installed
+    wheel); None when it is missing or inside a zip, which another interpreter cannot run."""
+    script = resources.files("patchsort").joinpath(*SCRIPT_RESOURCE)
+    return script if isinstance(script, Path) and script.is_file() else None
+
+
 def enki_script() -> Path | None:
-    """The peer script: ``$PATCHSORT_ENKI_PEER`` if set, else ``benchmarks/enki_peer.py``
-    of the checkout this package runs from (``src/patchsort`` -> the checkout's root)."""
+    """The peer script: ``$PATCHSORT_ENKI_PEER`` if set, else the one the package ships
+    (``packaged_script``); None when the one chosen is not a file."""
     env = os.environ.get(SCRIPT_ENV)
     if env:
         return Path(env) if Path(env).is_file() else None
-    beside = Path(__file__).resolve().parents[2] / "benchmarks" / "enki_peer.py"
-    return beside if beside.is_file() else None
+    return packaged_script()
 
 
 def python_candidates(path: str | None = None) -> list[str]:
@@ -81,8 +95,9 @@ def find_peer(path: str | None = None) -> Peer | str:
     """The peer to run, or one line saying why there is none and what to do about it."""
     script = enki_script()
     if script is None:
-        return (f"benchmarks/enki_peer.py not found (run from a checkout, or set {SCRIPT_ENV} "
-                "to the script)")
+        env = os.environ.get(SCRIPT_ENV)
+        where = f"{SCRIPT_ENV}={env}" if env else "patchsort/" + "/".join(SCRIPT_RESOURCE)
+        return f"the Enki peer script ({where}) not found; set {SCRIPT_ENV} to a copy of it"
     python = enki_python(path)
     if python is None:
         return (f"no python3 on PATH nor {SYSTEM_PYTHON} imports {ENKI_MODULE}; install the "
