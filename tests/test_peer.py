@@ -1,13 +1,18 @@
-"""The Enki peer: its script shipped inside the package and standing alone, an interpreter with
-the bindings found on PATH or in the system, the install command named when there is none, and
-the real peer run when the bindings are installed."""
+"""The Enki peer: its script shipped inside the package and standing alone (a built wheel holds
+it; an installed wheel runs ``patchsort bench`` with it, slow), an interpreter with the
+bindings found on PATH or in the system, the install command named when there is none, and the
+real peer run when the bindings are installed."""
 
 from __future__ import annotations
 
 import ast
 import os
+import re
+import shutil
 import stat
+import subprocess
 import sys
+import zipfile
 from pathlib import Path
 
 import pytest
@@ -16,9 +21,13 @@ import patchsort
 from patchsort import peer
 from patchsort.bench import Figure, enki_figure
 
+ROOT = Path(__file__).resolve().parents[1]
 #: where the package keeps the peer script, and its name inside a wheel
 SCRIPT = Path(patchsort.__file__).resolve().parent.joinpath(*peer.SCRIPT_RESOURCE)
 WHEEL_NAME = "/".join(("patchsort", *peer.SCRIPT_RESOURCE))
+#: pins for the fresh venv's dependencies, when the project keeps them
+LOCK = ROOT / "requirements" / "lock.txt"
+INSTALL_LINE = f"install the Enki bindings with: {peer.INSTALL_COMMAND}"
 
 
 def fake_python(folder: Path, imports: bool, output: str = "steps_per_s=123.5") -> Path:
@@ -67,6 +76,66 @@ def test_a_package_without_the_script_says_so(monkeypatch: pytest.MonkeyPatch,
     reason = peer.find_peer()
     assert isinstance(reason, str) and f"({WHEEL_NAME}) not found" in reason
     assert peer.SCRIPT_ENV in reason
+
+
+@pytest.fixture(scope="module")
+def wheel(tmp_path_factory: pytest.TempPathFactory) -> Path:
+    """A wheel built from a copy of the checkout's sources with pip (build isolation: this
+    venv's setuptools is older than pyproject's and has no ``wheel``, as for scripts/test's
+    install). The copy keeps setuptools' build/ and egg-info out of the checkout, and a stale
+    build/lib there from putting files that left src/ into the wheel."""
+    src = tmp_path_factory.mktemp("source")
+    for name in ("pyproject.toml", "README.md"):
+        shutil.copy2(ROOT / name, src / name)
+    shutil.copytree(ROOT / "src", src / "src",
+                    ignore=shutil.ignore_patterns("__pycache__", "*.egg-info"))
+    out = tmp_path_factory.mktemp("wheel")
+    res = subprocess.run([sys.executable, "-m", "pip", "wheel", "--no-deps", "--quiet",
+                          "--wheel-dir", str(out), str(src)],
+                         capture_output=True, text=True, timeout=600, check=False)
+    assert res.returncode == 0, res.stderr[-2000:]
+    (found,) = out.glob("patchsort-*.whl")
+    return found
+
+
+def test_the_wheel_holds_the_script(wheel: Path) -> None:
+    with zipfile.ZipFile(wheel) as whl:
+        assert whl.read(WHEEL_NAME) == SCRIPT.read_bytes()
+
+
+@pytest.mark.slow
+def test_an_installed_wheel_runs_and_benches(wheel: Path, tmp_path: Path) -> None:
+    """The wheel in a fresh venv, run from outside the checkout: ``run --steps 10`` and
+    ``bench --quick`` exit 0, the installed package finds its own peer script, and bench
+    gives the peer's figure or the command that installs the bindings."""
+    env_dir = tmp_path / "venv"
+    subprocess.run([sys.executable, "-m", "venv", str(env_dir)], check=True, timeout=300)
+    python, bin_dir = env_dir / "bin" / "python", env_dir / "bin"
+    pins = ["-c", str(LOCK)] if LOCK.is_file() else []
+    subprocess.run([str(python), "-m", "pip", "install", "--quiet", *pins, str(wheel)],
+                   check=True, timeout=1200)
+    env = {k: v for k, v in os.environ.items() if k not in ("PYTHONPATH", peer.SCRIPT_ENV)}
+    env["PATH"] = os.pathsep.join((str(bin_dir), env.get("PATH", "")))
+    work = tmp_path / "work"
+    work.mkdir()
+
+    def run(*args: str) -> subprocess.CompletedProcess[str]:
+        res = subprocess.run(list(args), cwd=work, env=env, capture_output=True, text=True,
+                             timeout=900, check=False)
+        assert res.returncode == 0, res.stderr[-2000:]
+        return res
+
+    where = run(str(python), "-c", "import patchsort.peer as p; print(p.enki_script())")
+    script = Path(where.stdout.strip())
+    assert script.is_file() and script.is_relative_to(env_dir), script
+    run(str(bin_dir / "patchsort"), "run", "--steps", "10", "--out", str(work / "r"))
+    assert (work / "r" / "metrics.csv").is_file()
+    out = run(str(bin_dir / "patchsort"), "bench", "--quick").stdout
+    if peer.enki_python(env["PATH"]) is None:
+        assert "Enki peer: not measured (" in out and INSTALL_LINE in out, out
+    else:
+        assert re.search(r"^\| Enki peer \(.*?\| [0-9,.]+ \|", out, re.M), out
+        assert "full SEEKER / Enki peer:" in out, out
 
 
 def test_the_environment_names_another_script(monkeypatch: pytest.MonkeyPatch,
