@@ -25,7 +25,7 @@ ROOT = Path(__file__).resolve().parents[1]
 #: where the package keeps the peer script, and its name inside a wheel
 SCRIPT = Path(patchsort.__file__).resolve().parent.joinpath(*peer.SCRIPT_RESOURCE)
 WHEEL_NAME = "/".join(("patchsort", *peer.SCRIPT_RESOURCE))
-#: pins for the fresh venv's dependencies, when the project keeps them
+#: pins for the fresh venv's dependencies: the lock scripts/test installs from
 LOCK = ROOT / "requirements" / "lock.txt"
 INSTALL_LINE = f"install the Enki bindings with: {peer.INSTALL_COMMAND}"
 
@@ -111,8 +111,7 @@ def test_an_installed_wheel_runs_and_benches(wheel: Path, tmp_path: Path) -> Non
     env_dir = tmp_path / "venv"
     subprocess.run([sys.executable, "-m", "venv", str(env_dir)], check=True, timeout=300)
     python, bin_dir = env_dir / "bin" / "python", env_dir / "bin"
-    pins = ["-c", str(LOCK)] if LOCK.is_file() else []
-    subprocess.run([str(python), "-m", "pip", "install", "--quiet", *pins, str(wheel)],
+    subprocess.run([str(python), "-m", "pip", "install", "--quiet", "-c", str(LOCK), str(wheel)],
                    check=True, timeout=1200)
     env = {k: v for k, v in os.environ.items() if k not in ("PYTHONPATH", peer.SCRIPT_ENV)}
     env["PATH"] = os.pathsep.join((str(bin_dir), env.get("PATH", "")))
