@@ -715,6 +715,17 @@ def parse_value(text: str) -> Any:
         return text
 
 
+def parse_sets(items: list[str]) -> dict[str, Any]:
+    """``--set FIELD=VALUE`` flags as a dict of dotted overrides (values parsed as TOML)."""
+    overrides: dict[str, Any] = {}
+    for item in items:
+        if "=" not in item:
+            raise ConfigError(f"--set: {item!r} must look like FIELD=VALUE")
+        key, value = item.split("=", 1)
+        overrides[key.strip()] = parse_value(value.strip())
+    return overrides
+
+
 def set_dotted(data: dict[str, Any], dotted: str, value: Any) -> None:
     """Set ``data[a][b][c] = value`` for ``dotted = "a.b.c"``; unknown names are errors."""
     parts = dotted.split(".")

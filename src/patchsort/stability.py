@@ -33,7 +33,7 @@ from typing import Any
 import numpy as np
 
 from patchsort.camera.threads import one_thread_per_trial
-from patchsort.config import Config, ConfigError
+from patchsort.config import Config, ConfigError, parse_sets
 from patchsort.damage import KindTally, tally
 from patchsort.experiments.flags import name_list, whole
 from patchsort.layouts import layout_overrides
@@ -270,7 +270,6 @@ def add_arguments(p: argparse.ArgumentParser | argparse._ArgumentGroup, *,
 
 def plan_from_args(args: argparse.Namespace) -> tuple[StabilityPlan, int]:
     """(checked plan, workers) from the flags; bad values raise ``ConfigError``."""
-    from patchsort.commands.common import parse_sets
     from patchsort.control.base import controller_names
     from patchsort.experiments.runner import default_workers
 

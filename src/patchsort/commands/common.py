@@ -5,7 +5,7 @@ from __future__ import annotations
 import argparse
 from typing import Any
 
-from patchsort.config import Config, ConfigError, parse_value
+from patchsort.config import Config, ConfigError, parse_sets
 from patchsort.layouts import layout_overrides, shipped_layouts
 
 
@@ -21,17 +21,6 @@ def add_config_flags(p: argparse.ArgumentParser, *, steps: bool = True) -> None:
         p.add_argument("--steps", type=int, help="control steps (experiment.steps)")
     p.add_argument("--set", action="append", default=[], metavar="FIELD=VALUE",
                    help="override any config field, e.g. --set camera.width=320 (repeatable)")
-
-
-def parse_sets(items: list[str]) -> dict[str, Any]:
-    """``--set FIELD=VALUE`` flags as a dict of dotted overrides (values parsed as TOML)."""
-    overrides: dict[str, Any] = {}
-    for item in items:
-        if "=" not in item:
-            raise ConfigError(f"--set: {item!r} must look like FIELD=VALUE")
-        key, value = item.split("=", 1)
-        overrides[key.strip()] = parse_value(value.strip())
-    return overrides
 
 
 def load_config(path: str) -> Config:

@@ -11,8 +11,8 @@ from __future__ import annotations
 import argparse
 from pathlib import Path
 
-from patchsort.commands.common import load_config, parse_sets, with_sets
-from patchsort.config import Config
+from patchsort.commands.common import load_config, with_sets
+from patchsort.config import Config, parse_sets
 from patchsort.experiments.flags import add_run_flags, run_options, whole
 from patchsort.experiments.grid import ExperimentSpec, check_axes, parse_grid
 from patchsort.experiments.runner import run_experiment

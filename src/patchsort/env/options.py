@@ -17,7 +17,7 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
-from patchsort.config import Config, ConfigError
+from patchsort.config import Config, ConfigError, parse_sets
 from patchsort.control.base import controller_names
 from patchsort.env.observations import parse_obs
 from patchsort.env.rewards import RewardFn
@@ -60,8 +60,6 @@ def resolve(config: Config | str | Path | None = None, *, robots: int | None = N
     if isinstance(overrides, str):
         overrides = [overrides]
     if overrides is not None and not isinstance(overrides, Mapping):
-        from patchsort.commands.common import parse_sets
-
         overrides = parse_sets(list(overrides))
     changes = dict(overrides or {})
     for name, value in fields.items():
