@@ -1,27 +1,141 @@
-"""The README's training example runs (its random-policy smoke mode: no torch in CI)."""
+"""The README's training example (examples/train_ppo.py) works.
+
+The default suite runs its SuperSuit vectorisation without torch: the env copied after its
+reset, the vector env reset and stepped through an episode end. The slow test runs the SB3
+path where SB3 is installed (the ``train`` extra, see the example's docstring), e.g.
+``python -m pytest -m slow tests/env/test_env_example.py`` in that virtualenv.
+"""
 
 from __future__ import annotations
 
 import importlib.util
+from collections.abc import Iterator
 from pathlib import Path
+from types import ModuleType
 
+import numpy as np
 import pytest
 
 pytest.importorskip("pettingzoo")
+pytest.importorskip("supersuit")
+
+import cloudpickle  # noqa: E402  (SuperSuit's dependency: there when supersuit is)
+import numba  # noqa: E402
 
 EXAMPLE = Path(__file__).resolve().parents[2] / "examples" / "train_ppo.py"
 
 
-def test_training_example_runs_with_a_random_policy(capsys: pytest.CaptureFixture[str]
-                                                    ) -> None:
+@pytest.fixture(scope="module")
+def example() -> ModuleType:
     spec = importlib.util.spec_from_file_location("train_ppo", EXAMPLE)
     assert spec is not None and spec.loader is not None
     module = importlib.util.module_from_spec(spec)
     spec.loader.exec_module(module)
-    assert module.main(["--random", "--robots", "2", "--steps", "5"]) == 0
-    assert "random policy, 5 steps" in capsys.readouterr().out
+    return module
+
+
+@pytest.fixture
+def keep_threads() -> Iterator[None]:
+    """``main`` sets numba's thread count (and torch's): give the rest of the suite its own."""
+    before = numba.get_num_threads()
+    try:
+        import torch
+    except ImportError:
+        torch = None
+    torch_before = None if torch is None else torch.get_num_threads()
+    yield
+    numba.set_num_threads(before)
+    if torch is not None and torch_before is not None:
+        torch.set_num_threads(torch_before)
+
+
+def trial_seeds(venv: object) -> list[int]:
+    """The trial each copy of a SuperSuit ConcatVecEnv runs."""
+    return [v.par_env.unwrapped.trial_seed for v in venv.vec_envs]  # type: ignore[attr-defined]
+
+
+def test_vector_env_copies_the_reset_env_and_steps_through_an_episode_end(
+        example: ModuleType) -> None:
+    venv = example.make_vec_env(robots=2, max_cycles=3, copies=2, seed=5)
+    assert venv.num_envs == 4 and venv.observation_space.shape == (35,)
+    obs, infos = venv.reset(seed=5)
+    assert obs.shape == (4, 35) and obs.dtype == np.float32
+    assert np.all((obs >= 0) & (obs <= 1)), "the percept is scaled to [0, 1] by its bounds"
+    assert len(infos) == 4 and "percept" in infos[0]
+    assert trial_seeds(venv) == [5, 6]
+    rng = np.random.default_rng(0)
+    for step in range(1, 5):
+        actions = rng.uniform(-1, 1, (4, 2)).astype(np.float32)
+        obs, rewards, terms, truncs, infos = venv.step(actions)
+        assert obs.shape == (4, 35) and rewards.shape == (4,) and not terms.any()
+        assert truncs.all() == (step == 3)
+    # the episode ended at step 3: every copy restarted on a new trial of its own stream
+    after = trial_seeds(venv)
+    assert after[0] != after[1] and set(after).isdisjoint({5, 6})
+    assert [v.par_env.unwrapped.core.steps for v in venv.vec_envs] == [1, 1]
+
+
+def test_terminal_observation_is_handed_over_at_the_episode_end(example: ModuleType) -> None:
+    venv = example.make_vec_env(robots=2, max_cycles=2, copies=1, seed=1)
+    venv.reset(seed=1)
+    venv.step(np.zeros((2, 2), np.float32))
+    obs, _, _, truncs, infos = venv.step(np.zeros((2, 2), np.float32))
+    assert truncs.all() and all(i["terminal_observation"].shape == (35,) for i in infos)
+
+
+def test_a_copy_of_a_stepped_env_continues_as_the_original(example: ModuleType) -> None:
+    env = example.make_env(robots=2, max_cycles=10)
+    env.reset(seed=3)
+    rng = np.random.default_rng(1)
+    act = [{a: rng.uniform(-1, 1, 2).astype(np.float32) for a in env.possible_agents}
+           for _ in range(4)]
+    for a in act[:2]:
+        env.step(a)
+    copy = cloudpickle.loads(cloudpickle.dumps(env))
+    for a in act[2:]:
+        got, want = copy.step(a)[0], env.step(a)[0]
+        assert all(np.array_equal(got[k], want[k]) for k in want)
+    assert copy.unwrapped.core.steps == env.unwrapped.core.steps == 4
+
+
+def test_vectorising_leaves_the_original_env_alone(example: ModuleType) -> None:
+    import supersuit as ss
+
+    env = example.make_env(robots=2, max_cycles=5)
+    env.reset(seed=2)
+    venv = ss.concat_vec_envs_v1(ss.pettingzoo_env_to_vec_env_v1(env), 2, num_cpus=1,
+                                 base_class="gymnasium")
+    venv.reset(seed=8)
+    venv.step(np.zeros((4, 2), np.float32))
+    assert env.unwrapped.trial_seed == 2 and env.unwrapped.core.steps == 0
+
+
+def test_random_mode_runs_the_pipeline_without_torch(example: ModuleType, keep_threads: None,
+                                                     capsys: pytest.CaptureFixture[str]
+                                                     ) -> None:
+    argv = ["--random", "--robots", "2", "--max-cycles", "4", "--steps", "5"]
+    assert example.main(argv) == 0
+    out = capsys.readouterr().out
+    assert "random policy, 5 steps of 2 trials x 2 robots: 20 agent-steps" in out
+    assert "4 agent episodes ended" in out
+    assert "random policy drove 2 robots for 4 steps (trial 1000): completion" in out
+
+
+@pytest.mark.slow
+def test_ppo_trains_saves_and_the_reloaded_model_drives_the_robots(
+        example: ModuleType, keep_threads: None, tmp_path: Path,
+        capsys: pytest.CaptureFixture[str]) -> None:
+    pytest.importorskip("stable_baselines3")
+    out = tmp_path / "ppo.zip"
+    argv = ["--timesteps", "2048", "--out", str(out), "--episode-steps", "30"]
+    assert example.main(argv) == 0
+    text = capsys.readouterr().out
+    # 3 robots x 2 copies x 128 steps a rollout: 2,048 agent-steps take 3 rollouts
+    assert "trained 2304 agent-steps (3 rollouts and updates)" in text and out.is_file()
+    assert "reloaded model drove 3 robots for 30 steps (trial 1000): completion" in text
 
 
 def test_readme_documents_the_example_command() -> None:
     readme = (EXAMPLE.parents[1] / "README.md").read_text()
     assert "python examples/train_ppo.py" in readme and "patchsort bench --env" in readme
+    assert 'pip install -c requirements/lock.txt -e ".[train]"' in readme
