@@ -17,7 +17,7 @@ SuperSuit and torch, which the lock pins to the CPU build)::
 
 ``--random`` runs the same pipeline without torch or SB3: the SuperSuit vector env is built
 (the env copied after its reset), reset and stepped with random actions, then a random
-policy drives the episode. The test suite runs it so:
+policy drives the episode. The test suite runs it (tests/test_examples.py reads this line):
 
 Short run: python examples/train_ppo.py --random --max-cycles 8 --steps 10
 """
