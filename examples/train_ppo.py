@@ -15,6 +15,18 @@ SuperSuit and torch, which the lock pins to the CPU build)::
     pip install -c requirements/lock.txt -e ".[train]"
     python examples/train_ppo.py --timesteps 20000 --out ppo_patchsort.zip
 
+Measured 2026-12-22 on 2 cores (AMD EPYC, torch 2.13.0+cpu, SB3 2.9.2, SuperSuit 3.11.0),
+shared with other work (``uptime`` load average 3.9-4.7 during the runs, 1.3-2.8 during
+the install), defaults otherwise (3 robots, 2 trials, 128 steps a rollout, ``--threads 1``):
+
+- the install above into a new virtualenv (torch's wheel on the local disk): 2 min 9 s;
+- ``--timesteps 2048``: 2,304 agent-steps (3 rollouts and updates of 768) trained in 3.2 s,
+  711 agent-steps/s; the reloaded model's 1,000-step episode 2.6 s; 16 s wall in all
+  (about 10 s of it importing torch and SB3 and building the model);
+- ``--timesteps 20000``: 20,736 agent-steps (27 rollouts) in 49 s, 423 agent-steps/s;
+  68 s wall. Neither learns to sort yet (completion 13.3 % -> 16.7 % and 13.3 % on trial
+  1000, a random policy's 13.3 % -> 16.7 %): they show the route works, not a policy.
+
 ``--random`` runs the same pipeline without torch or SB3: the SuperSuit vector env is built
 (the env copied after its reset), reset and stepped with random actions, then a random
 policy drives the episode. The test suite runs it (tests/test_examples.py reads this line):
@@ -142,7 +154,7 @@ def drive(act: Act, robots: int, steps: int, seed: int) -> tuple[float, float]:
 def use_threads(n: int, torch_too: bool) -> None:
     """Run numba's renderer (and torch) on ``n`` threads. Both keep OpenMP pools whose
     threads spin while they wait, and at their default (a thread per core) the two pools
-    took the cores from each other: on a 2-core machine, shared
+    took the cores from each other: on the machine above, shared
     (load 5.5-6.7), training ran at 17-22 agent-steps/s with ``--threads 2`` and at
     240-476 with 1 (768 agent-steps, runs alternated). The 64 x 64 MLP and the 3 frames a
     step gain little from a second thread."""
@@ -177,7 +189,7 @@ def random_run(args: argparse.Namespace) -> None:
     def act(obs: np.ndarray) -> np.ndarray:
         return rng.uniform(-1, 1, (len(obs), 2)).astype(np.float32)
 
-    report("random policy", drive(act, args.robots, args.episode_steps, args.episode_seed), args)
+    episode("random policy", act, args)
 
 
 def train(args: argparse.Namespace) -> None:
@@ -203,14 +215,16 @@ def train(args: argparse.Namespace) -> None:
     def act(obs: np.ndarray) -> np.ndarray:
         return loaded.predict(obs, deterministic=True)[0]
 
-    report("reloaded model", drive(act, args.robots, args.episode_steps, args.episode_seed),
-           args)
+    episode("reloaded model", act, args)
 
 
-def report(who: str, completions: tuple[float, float], args: argparse.Namespace) -> None:
-    start, end = completions
+def episode(who: str, act: Act, args: argparse.Namespace) -> None:
+    """Drive the episode of ``args`` with ``act`` and print what it reached."""
+    t0 = time.perf_counter()
+    start, end = drive(act, args.robots, args.episode_steps, args.episode_seed)
     print(f"{who} drove {args.robots} robots for {args.episode_steps} steps "
-          f"(trial {args.episode_seed}): completion {start:.1f} % -> {end:.1f} %")
+          f"(trial {args.episode_seed}) in {time.perf_counter() - t0:.1f} s: "
+          f"completion {start:.1f} % -> {end:.1f} %")
 
 
 def main(argv: list[str] | None = None) -> int:

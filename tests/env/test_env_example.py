@@ -9,6 +9,7 @@ path where SB3 is installed (the ``train`` extra, see the example's docstring), 
 from __future__ import annotations
 
 import importlib.util
+import re
 from collections.abc import Iterator
 from pathlib import Path
 from types import ModuleType
@@ -118,7 +119,8 @@ def test_random_mode_runs_the_pipeline_without_torch(example: ModuleType, keep_t
     out = capsys.readouterr().out
     assert "random policy, 5 steps of 2 trials x 2 robots: 20 agent-steps" in out
     assert "4 agent episodes ended" in out
-    assert "random policy drove 2 robots for 4 steps (trial 1000): completion" in out
+    assert re.search(r"random policy drove 2 robots for 4 steps \(trial 1000\) in [\d.]+ s: "
+                     r"completion [\d.]+ % -> [\d.]+ %", out)
 
 
 @pytest.mark.slow
@@ -132,7 +134,8 @@ def test_ppo_trains_saves_and_the_reloaded_model_drives_the_robots(
     text = capsys.readouterr().out
     # 3 robots x 2 copies x 128 steps a rollout: 2,048 agent-steps take 3 rollouts
     assert "trained 2304 agent-steps (3 rollouts and updates)" in text and out.is_file()
-    assert "reloaded model drove 3 robots for 30 steps (trial 1000): completion" in text
+    assert re.search(r"reloaded model drove 3 robots for 30 steps \(trial 1000\) in [\d.]+ s: "
+                     r"completion [\d.]+ % -> [\d.]+ %", text)
 
 
 def test_readme_documents_the_example_command() -> None:
