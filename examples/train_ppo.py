@@ -15,17 +15,23 @@ SuperSuit and torch, which the lock pins to the CPU build)::
     pip install -c requirements/lock.txt -e ".[train]"
     python examples/train_ppo.py --timesteps 20000 --out ppo_patchsort.zip
 
-Measured 2026-12-22 on 2 cores (AMD EPYC, torch 2.13.0+cpu, SB3 2.9.2, SuperSuit 3.11.0),
-shared with other work (``uptime`` load average 3.9-4.7 during the runs, 1.3-2.8 during
-the install), defaults otherwise (3 robots, 2 trials, 128 steps a rollout, ``--threads 1``):
+Measured 2026-12-22 on 2 cores (AMD EPYC, torch 2.13.0+cpu, SB3 2.9.2, SuperSuit 3.11.0)
+shared with other work, with the defaults (3 robots, 2 trials, 128 steps a rollout, torch
+and the camera on one thread); two sittings, at ``uptime`` load averages 3.9-4.7 and
+5.8-6.5 (more work than 2 cores: a quiet machine runs faster):
 
-- the install above into a new virtualenv (torch's wheel on the local disk): 2 min 9 s;
-- ``--timesteps 2048``: 2,304 agent-steps (3 rollouts and updates of 768) trained in 3.2 s,
-  711 agent-steps/s; the reloaded model's 1,000-step episode 2.6 s; 16 s wall in all
-  (about 10 s of it importing torch and SB3 and building the model);
-- ``--timesteps 20000``: 20,736 agent-steps (27 rollouts) in 49 s, 423 agent-steps/s;
-  68 s wall. Neither learns to sort yet (completion 13.3 % -> 16.7 % and 13.3 % on trial
-  1000, a random policy's 13.3 % -> 16.7 %): they show the route works, not a policy.
+- the install above into a new virtualenv (torch's wheel on the local disk, load 1.3-2.8):
+  2 min 9 s;
+- ``--timesteps 2048``: 2,304 agent-steps (3 rollouts and updates of 768), trained in
+  3.2 s / 7.0 s (711 / 330 agent-steps/s); the reloaded model's 1,000-step episode
+  2.6 s / 6.1 s; 16 s / 32 s wall in all, about 10 s / 18 s of it importing torch and SB3
+  and building the model;
+- ``--timesteps 20000``: 20,736 agent-steps (27 rollouts), 49 s / 66 s (423 / 314
+  agent-steps/s); 68 s / 90 s wall.
+
+Neither learns to sort yet (completion on trial 1000: 13.3 % -> 16.7 % after 2,048,
+13.3 % -> 13.3 % after 20,000; a random policy: 13.3 % -> 16.7 %): they show that the
+route works, not a policy.
 
 ``--random`` runs the same pipeline without torch or SB3: the SuperSuit vector env is built
 (the env copied after its reset), reset and stepped with random actions, then a random
@@ -151,22 +157,6 @@ def drive(act: Act, robots: int, steps: int, seed: int) -> tuple[float, float]:
     return start, end
 
 
-def use_threads(n: int, torch_too: bool) -> None:
-    """Run numba's renderer (and torch) on ``n`` threads. Both keep OpenMP pools whose
-    threads spin while they wait, and at their default (a thread per core) the two pools
-    took the cores from each other: on the machine above, shared
-    (load 5.5-6.7), training ran at 17-22 agent-steps/s with ``--threads 2`` and at
-    240-476 with 1 (768 agent-steps, runs alternated). The 64 x 64 MLP and the 3 frames a
-    step gain little from a second thread."""
-    import numba
-
-    numba.set_num_threads(min(n, numba.config.NUMBA_NUM_THREADS))
-    if torch_too:
-        import torch
-
-        torch.set_num_threads(n)
-
-
 def random_run(args: argparse.Namespace) -> None:
     """The pipeline without torch: the vector env stepped by random actions, then a random
     policy's episode."""
@@ -194,8 +184,15 @@ def random_run(args: argparse.Namespace) -> None:
 
 def train(args: argparse.Namespace) -> None:
     """Train PPO on the vector env, save it to ``args.out``, reload it and drive an episode."""
+    import torch
     from stable_baselines3 import PPO
 
+    # torch's OpenMP threads spin while they wait: on a busy machine they starve each other
+    # and the env (the camera's kernels run on one thread unless PATCHSORT_THREADS asks for
+    # more: patchsort.camera.threads). Measured on the machine above (load 3.8-6.3, 768
+    # agent-steps, runs alternated): 15-253 agent-steps/s on 2 threads, 263-439 on 1; the
+    # 64 x 64 MLP on 6 observations a step gains nothing from a second thread.
+    torch.set_num_threads(args.torch_threads)
     venv = sb3_vec_env(make_vec_env(args.robots, args.max_cycles, args.copies, args.seed))
     # batch_size = n_steps: a rollout (n_steps * copies * robots) is a whole number of batches
     model = PPO("MlpPolicy", venv, n_steps=args.n_steps, batch_size=args.n_steps,
@@ -228,6 +225,7 @@ def episode(who: str, act: Act, args: argparse.Namespace) -> None:
 
 
 def main(argv: list[str] | None = None) -> int:
+    """The command line: train, save, reload and drive (or ``--random``); exit status 0."""
     p = argparse.ArgumentParser(description=(__doc__ or "").splitlines()[0])
     p.add_argument("--robots", type=int, default=3)
     p.add_argument("--max-cycles", type=int, default=1000, help="steps per training episode")
@@ -245,12 +243,11 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--random", action="store_true",
                    help="a random policy, no training (no torch or SB3 needed)")
     p.add_argument("--steps", type=int, default=50, help="with --random: vector env steps")
-    p.add_argument("--threads", type=int, default=1,
-                   help="threads of numba's renderer and of torch (see use_threads)")
+    p.add_argument("--torch-threads", type=int, default=1,
+                   help="torch's threads (the camera's: PATCHSORT_THREADS, default 1)")
     args = p.parse_args(argv)
     if args.episode_steps is None:
         args.episode_steps = args.max_cycles
-    use_threads(args.threads, torch_too=not args.random)
     if args.random:
         random_run(args)
     else:

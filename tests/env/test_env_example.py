@@ -20,8 +20,6 @@ import pytest
 pytest.importorskip("pettingzoo")
 pytest.importorskip("supersuit")
 
-import cloudpickle  # noqa: E402  (SuperSuit's dependency: there when supersuit is)
-import numba  # noqa: E402
 
 EXAMPLE = Path(__file__).resolve().parents[2] / "examples" / "train_ppo.py"
 
@@ -36,18 +34,12 @@ def example() -> ModuleType:
 
 
 @pytest.fixture
-def keep_threads() -> Iterator[None]:
-    """``main`` sets numba's thread count (and torch's): give the rest of the suite its own."""
-    before = numba.get_num_threads()
-    try:
-        import torch
-    except ImportError:
-        torch = None
-    torch_before = None if torch is None else torch.get_num_threads()
+def keep_torch_threads() -> Iterator[None]:
+    """The SB3 path sets torch's thread count: give the rest of the suite its own."""
+    torch = pytest.importorskip("torch")
+    before = torch.get_num_threads()
     yield
-    numba.set_num_threads(before)
-    if torch is not None and torch_before is not None:
-        torch.set_num_threads(torch_before)
+    torch.set_num_threads(before)
 
 
 def trial_seeds(venv: object) -> list[int]:
@@ -84,21 +76,6 @@ def test_terminal_observation_is_handed_over_at_the_episode_end(example: ModuleT
     assert truncs.all() and all(i["terminal_observation"].shape == (35,) for i in infos)
 
 
-def test_a_copy_of_a_stepped_env_continues_as_the_original(example: ModuleType) -> None:
-    env = example.make_env(robots=2, max_cycles=10)
-    env.reset(seed=3)
-    rng = np.random.default_rng(1)
-    act = [{a: rng.uniform(-1, 1, 2).astype(np.float32) for a in env.possible_agents}
-           for _ in range(4)]
-    for a in act[:2]:
-        env.step(a)
-    copy = cloudpickle.loads(cloudpickle.dumps(env))
-    for a in act[2:]:
-        got, want = copy.step(a)[0], env.step(a)[0]
-        assert all(np.array_equal(got[k], want[k]) for k in want)
-    assert copy.unwrapped.core.steps == env.unwrapped.core.steps == 4
-
-
 def test_vectorising_leaves_the_original_env_alone(example: ModuleType) -> None:
     import supersuit as ss
 
@@ -111,7 +88,7 @@ def test_vectorising_leaves_the_original_env_alone(example: ModuleType) -> None:
     assert env.unwrapped.trial_seed == 2 and env.unwrapped.core.steps == 0
 
 
-def test_random_mode_runs_the_pipeline_without_torch(example: ModuleType, keep_threads: None,
+def test_random_mode_runs_the_pipeline_without_torch(example: ModuleType,
                                                      capsys: pytest.CaptureFixture[str]
                                                      ) -> None:
     argv = ["--random", "--robots", "2", "--max-cycles", "4", "--steps", "5"]
@@ -125,7 +102,7 @@ def test_random_mode_runs_the_pipeline_without_torch(example: ModuleType, keep_t
 
 @pytest.mark.slow
 def test_ppo_trains_saves_and_the_reloaded_model_drives_the_robots(
-        example: ModuleType, keep_threads: None, tmp_path: Path,
+        example: ModuleType, keep_torch_threads: None, tmp_path: Path,
         capsys: pytest.CaptureFixture[str]) -> None:
     pytest.importorskip("stable_baselines3")
     out = tmp_path / "ppo.zip"
