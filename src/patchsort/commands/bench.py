@@ -6,7 +6,7 @@ import argparse
 import sys
 import time
 
-from patchsort.bench import BenchPlan, format_table, machine, run_bench
+from patchsort.bench.steps import BenchPlan, format_table, machine, run_bench
 from patchsort.config import ConfigError
 
 HELP = ("measure simulator speed against the physics ceiling and the Enki peer; with "
@@ -67,7 +67,7 @@ def run(args: argparse.Namespace) -> int:
 def _run_env(args: argparse.Namespace) -> int:
     """``patchsort bench --env``: the environment against the simulation it wraps."""
     try:
-        from patchsort.env.bench import EnvPlan, run_env_bench
+        from patchsort.bench.env import EnvPlan, run_env_bench
     except ImportError as err:
         raise ConfigError(f"--env: needs the rl extra ({err.name} is missing): "
                           "pip install 'patchsort[rl]'") from None

@@ -9,8 +9,9 @@ Needs Debian's Enki bindings (the module ``pyenki``), which live in the system P
     sudo apt-get install python3-enki2
 Run with the system interpreter (``patchsort bench`` finds one that imports pyenki):
     /usr/bin/python3 src/patchsort/data/enki_peer.py --robots 3 --steps 20000
-It ships inside the package, so an installed patchsort has it too (``patchsort.peer.enki_script``
-says where), yet stands alone: the interpreter that runs it has pyenki, not patchsort.
+It ships inside the package, so an installed patchsort has it too
+(``patchsort.bench.peer.enki_script`` says where), yet stands alone: the interpreter that
+runs it has pyenki, not patchsort.
 
 Enki's e-puck camera is a 60-pixel line scan, not a 160 x 120 fisheye image,
 so this is a floor for what a 2D simulator with a camera costs, not the same work.

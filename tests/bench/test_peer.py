@@ -18,10 +18,10 @@ from pathlib import Path
 import pytest
 
 import patchsort
-from patchsort import peer
-from patchsort.bench import Figure, enki_figure
+from patchsort.bench import peer
+from patchsort.bench.steps import Figure, enki_figure
 
-ROOT = Path(__file__).resolve().parents[1]
+ROOT = Path(__file__).resolve().parents[2]
 #: where the package keeps the peer script, and its name inside a wheel
 SCRIPT = Path(patchsort.__file__).resolve().parent.joinpath(*peer.SCRIPT_RESOURCE)
 WHEEL_NAME = "/".join(("patchsort", *peer.SCRIPT_RESOURCE))
@@ -124,7 +124,7 @@ def test_an_installed_wheel_runs_and_benches(wheel: Path, tmp_path: Path) -> Non
         assert res.returncode == 0, res.stderr[-2000:]
         return res
 
-    where = run(str(python), "-c", "import patchsort.peer as p; print(p.enki_script())")
+    where = run(str(python), "-c", "import patchsort.bench.peer as p; print(p.enki_script())")
     script = Path(where.stdout.strip())
     assert script.is_file() and script.is_relative_to(env_dir), script
     run(str(bin_dir / "patchsort"), "run", "--steps", "10", "--out", str(work / "r"))

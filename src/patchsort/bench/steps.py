@@ -3,7 +3,7 @@
 Every figure is the median of several repetitions, with the min-max range: the physics-only
 ceiling of the paper's world, a full SEEKER trial, the split of its step into physics,
 rendering, vision, behaviours, metrics and the rest, the Enki peer (a C++ simulator with
-60-pixel line cameras, when Debian's ``python3-enki2`` is present; ``patchsort.peer`` finds
+60-pixel line cameras, when Debian's ``python3-enki2`` is present; ``patchsort.bench.peer`` finds
 it) and the ratios between them. Scaling with robots and pucks, and the start-up time of
 ``patchsort run --steps 0``, complete the table. Speed is reported, never asserted.
 """
@@ -21,9 +21,9 @@ from collections.abc import Callable, Iterator
 from dataclasses import dataclass, field
 from pathlib import Path
 
+from patchsort.bench.peer import find_peer, run_peer
 from patchsort.camera.threads import THREADS_ENV
 from patchsort.config import Config
-from patchsort.peer import find_peer, run_peer
 from patchsort.simulation import SectionClock, Simulation
 
 SECTIONS = ("physics", "render", "vision", "behaviours", "metrics", "snapshot", "rest")

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import pytest
 
-from patchsort.bench import Figure, format_table
+from patchsort.bench.steps import Figure, format_table
 from patchsort.cli import main
 
 
