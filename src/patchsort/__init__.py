@@ -4,9 +4,9 @@ Reproduces "Accelerated Patch Sorting by a Robotic Swarm" (PROXIMAL vs SEEKER) o
 physics engine, with calibrated fisheye cameras, and runs seeded experiments at scale.
 """
 
+from patchsort._version import __version__
 from patchsort.config import Config, ConfigError
 from patchsort.simulation import Simulation
 from patchsort.world.state import WorldState
 
-__all__ = ["Config", "ConfigError", "Simulation", "WorldState"]
-__version__ = "0.1.0"
+__all__ = ["Config", "ConfigError", "Simulation", "WorldState", "__version__"]

@@ -103,6 +103,14 @@ def test_the_wheel_holds_the_script(wheel: Path) -> None:
         assert whl.read(WHEEL_NAME) == SCRIPT.read_bytes()
 
 
+def test_the_wheel_has_the_source_version(wheel: Path) -> None:
+    """pyproject.toml takes its version from ``patchsort/_version.py`` (checked here, on the
+    wheel this module builds anyway, so setuptools is seen to read it)."""
+    with zipfile.ZipFile(wheel) as whl:
+        meta = whl.read(f"patchsort-{patchsort.__version__}.dist-info/METADATA").decode()
+    assert f"\nVersion: {patchsort.__version__}\n" in meta
+
+
 @pytest.mark.slow
 def test_an_installed_wheel_runs_and_benches(wheel: Path, tmp_path: Path) -> None:
     """The wheel in a fresh venv, run from outside the checkout: ``run --steps 10`` and

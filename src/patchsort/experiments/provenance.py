@@ -23,6 +23,8 @@ from importlib import metadata
 from pathlib import Path
 from typing import Any
 
+from patchsort._version import __version__
+
 #: libraries whose versions can change a trial's numbers
 LIBRARIES = ("numpy", "pymunk", "numba")
 #: the version label of trial files without a provenance block (format patchsort-trial/1)
@@ -93,8 +95,6 @@ def _version(name: str) -> str | None:
 @functools.cache
 def environment() -> dict[str, str | None]:
     """This process's patchsort version, git commit, Python, library versions and platform."""
-    from patchsort import __version__
-
     env: dict[str, str | None] = {"patchsort": __version__, "git_commit": git_commit(),
                                   "python": platform.python_version()}
     env.update({name: _version(name) for name in LIBRARIES})

@@ -12,6 +12,7 @@ from collections.abc import Mapping
 from pathlib import Path
 from typing import Any
 
+from patchsort._version import __version__
 from patchsort.experiments.grid import ExperimentSpec
 from patchsort.experiments.provenance import UNKNOWN
 from patchsort.experiments.store import MANIFEST, Store, check_out_dir, manifest_difference
@@ -71,8 +72,6 @@ def run_experiment(spec: ExperimentSpec, out: Path, *, workers: int | None = Non
         OutputError: the folder cannot hold this experiment, is in use, or holds trials of
             another version (without ``allow_mixed_versions``).
     """
-    from patchsort import __version__
-
     tasks = spec.tasks()
     check_store(out, spec)
     client: Any = connect(scheduler) if scheduler else None

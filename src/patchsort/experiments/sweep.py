@@ -61,6 +61,7 @@ from typing import Any
 
 from tqdm import tqdm
 
+from patchsort._version import __version__
 from patchsort.camera.threads import one_thread_per_trial
 from patchsort.config import ConfigError
 from patchsort.experiments.grid import Task
@@ -211,8 +212,6 @@ def run_tasks(tasks: list[Task], store: Store, *, workers: int = 1, client: Any 
     tasks = longest_first(tasks)
     where = "dask " + str(client.scheduler.address) if client is not None else (
         f"pool of {workers}" if workers > 1 else "serial")
-    from patchsort import __version__
-
     store.log(f"{time.strftime('%Y-%m-%dT%H:%M:%S')} {socket.gethostname()} patchsort "
               f"{__version__}: run {len(tasks)} trials on {where}")
     bar = Progress(len(tasks), progress)
