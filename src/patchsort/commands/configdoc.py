@@ -1,7 +1,11 @@
 """The config reference as a Markdown table, generated from the models themselves.
 
-``python -m patchsort.configdoc`` prints it; the README embeds it between markers and a test
-checks that the README's copy is current, so the docs cannot drift from the code.
+``python -m patchsort.commands.configdoc`` prints it; the README embeds it between markers and
+a test checks that the README's copy is current, so the docs cannot drift from the code.
+
+DESIGN: a command-line tool over the config models, not part of them: it lives with the
+other commands (not a subcommand: only the README's maintainers need it), so the top of the
+package keeps the contracts and ``config.py`` does not grow by a Markdown writer.
 """
 
 from __future__ import annotations
