@@ -12,7 +12,6 @@ from __future__ import annotations
 
 import contextlib
 import os
-import platform
 import statistics
 import subprocess
 import sys
@@ -283,12 +282,6 @@ def scaling_lines(costs: dict[str, dict[str, float]], plan: BenchPlan) -> list[s
                  f"{cam1 / cam0:.1f}x ({cam0:,.0f} -> {cam1:,.0f} us); physics "
                  f"{ph1 / ph0:.1f}x ({ph0:,.0f} -> {ph1:,.0f} us)")
     return lines
-
-
-def machine() -> str:
-    """One line naming the machine the figures were measured on."""
-    return (f"{platform.machine()}, {os.cpu_count()} cores, Python "
-            f"{platform.python_version()}, {platform.system()} {platform.release()}")
 
 
 def format_table(figures: list[Figure], split: dict[str, Figure], ratios: list[str]) -> str:
