@@ -1,5 +1,6 @@
-"""The package's layers, checked on the source: the physics engine stays inside world/, and
-the controllers never reach for the camera (they see percepts and their config only)."""
+"""The package's layers, checked on the source: the physics engine stays inside world/, the
+controllers never reach for the camera (they see percepts and their config only), and the
+controller registry sits above the interface it names controllers by."""
 
 from __future__ import annotations
 
@@ -40,6 +41,31 @@ def test_no_module_in_control_imports_the_camera() -> None:
     assert len(modules) >= 5
     offenders = [p.name for p in modules if _imports(p, "patchsort.camera")]
     assert offenders == []
+
+
+def test_the_interface_and_the_paper_controllers_never_import_the_registry() -> None:
+    """``base.py`` (the interface) and ``controllers.py`` (the paper's behaviour lists) sit
+    below ``registry.py``: the registry imports them, so they import no registry (that was
+    the import circle ``base.py`` once broke with a lazy import)."""
+    control = PACKAGE / "control"
+    below = [control / "base.py", control / "controllers.py", control / "arbiter.py",
+             control / "behaviours.py"]
+    offenders = [p.name for p in below if _imports(p, "patchsort.control.registry")]
+    assert offenders == []
+    assert _imports(control / "registry.py", "patchsort.control.base")
+
+
+def test_the_registry_names_built_ins_only_by_module_attr_strings() -> None:
+    """Every built-in is a ``"module:attr"`` string in ``BUILTINS``, and the registry imports
+    no baseline's module: a baseline is imported when its name is looked up."""
+    from patchsort.control.registry import BUILTINS
+
+    control = PACKAGE / "control"
+    modules = {source.partition(":")[0] for source in BUILTINS.values()}
+    for module in modules:
+        assert (PACKAGE.parent / (module.replace(".", "/") + ".py")).is_file(), module
+    baselines = modules - {"patchsort.control.controllers"}
+    assert baselines and not any(_imports(control / "registry.py", m) for m in baselines)
 
 
 def test_only_world_imports_pymunk() -> None:

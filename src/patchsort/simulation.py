@@ -30,13 +30,8 @@ from typing import Any, cast
 import numpy as np
 
 from patchsort.config import Config
-from patchsort.control.base import (
-    Command,
-    Controller,
-    controller_factory,
-    make_controller,
-    wants_local_map,
-)
+from patchsort.control.base import Command, Controller, wants_local_map
+from patchsort.control.registry import controller_factory, make_controller
 from patchsort.metrics import metric_columns, metric_row, sorting_metrics
 from patchsort.percept import Percept
 from patchsort.world.arena import initial_layout

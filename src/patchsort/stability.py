@@ -270,7 +270,7 @@ def add_arguments(p: argparse.ArgumentParser | argparse._ArgumentGroup, *,
 
 def plan_from_args(args: argparse.Namespace) -> tuple[StabilityPlan, int]:
     """(checked plan, workers) from the flags; bad values raise ``ConfigError``."""
-    from patchsort.control.base import controller_names
+    from patchsort.control.registry import controller_names
     from patchsort.experiments.runner import default_workers
 
     controllers = name_list(args.controllers, "--controllers") or ("seeker", "proximal")

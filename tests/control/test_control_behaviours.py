@@ -393,7 +393,7 @@ def random_percepts(seed: int, n: int):
 
 @pytest.mark.parametrize("name", ["proximal", "seeker"])
 def test_same_seed_same_commands(name: str) -> None:
-    from patchsort.control.base import make_controller
+    from patchsort.control.registry import make_controller
 
     cfg = config(**{"controller.name": name})
     stream = random_percepts(13, 3000)

@@ -12,12 +12,12 @@ import numpy as np
 import pytest
 from control_helpers import blob, config, percept
 
-import patchsort.control.base as base
+import patchsort.control.registry as registry
 from patchsort.config import ConfigError
 from patchsort.control.arbiter import Behaviour, Subsumption
-from patchsort.control.base import controller_names, make_controller
 from patchsort.control.behaviours import ColourBackUp, Escape, SteerAway
-from patchsort.control.controllers import PROXIMAL, SEEKER, register_behaviours
+from patchsort.control.controllers import PROXIMAL, SEEKER
+from patchsort.control.registry import controller_names, make_controller, register_behaviours
 from patchsort.control.wander import Wander
 
 
@@ -75,13 +75,11 @@ def test_module_docstring_example_runs() -> None:
     """The README copies this example: it must run as written."""
     import textwrap
 
-    import patchsort.control.controllers as module
-
-    example = module.__doc__.split("::", 1)[1].split("\nFor ``patchsort run", 1)[0]
+    example = registry.__doc__.split("::", 1)[1].split("\nFor ``patchsort run", 1)[0]
     code = textwrap.dedent(example)
     code = code.replace('"timid"', '"timid-doc"')  # a name of its own in this process
     namespace: dict[str, object] = {}
-    exec(compile(code, "controllers-docstring", "exec"), namespace)
+    exec(compile(code, "registry-docstring", "exec"), namespace)
     sim = namespace["sim"]
     assert sim.steps_done == 100 and sim.config.controller.name == "timid-doc"
 
@@ -111,7 +109,7 @@ def plugins(monkeypatch: pytest.MonkeyPatch):
             return list(eps) if group == "patchsort.controllers" else []
 
         monkeypatch.setattr(importlib.metadata, "entry_points", entry_points)
-        monkeypatch.setattr(base, "_REGISTRY", None)
+        monkeypatch.setattr(registry, "_REGISTRY", None)
 
     return install
 
@@ -171,7 +169,7 @@ def test_built_ins_are_module_attr_names_imported_on_lookup(plugins, monkeypatch
     (tmp_path / "lazy_ctl_mod.py").write_text(
         "from patchsort.control.wander import Wander\n\n\nclass Lazy(Wander):\n    pass\n")
     monkeypatch.syspath_prepend(str(tmp_path))
-    monkeypatch.setitem(base.BUILTINS, "lazy", "lazy_ctl_mod:Lazy")
+    monkeypatch.setitem(registry.BUILTINS, "lazy", "lazy_ctl_mod:Lazy")
     monkeypatch.delitem(sys.modules, "lazy_ctl_mod", raising=False)
     plugins()
     assert "lazy" in controller_names()

@@ -13,7 +13,7 @@ from scipy import stats as sps
 
 from patchsort.cli import main
 from patchsort.compare_report import FIGURES, TABLES
-from patchsort.control.base import controller_names
+from patchsort.control.registry import controller_names
 from patchsort.experiments.comparison import (
     CellStat,
     Comparison,

@@ -19,7 +19,7 @@ from pathlib import Path
 
 from patchsort.commands.common import load_config, with_sets
 from patchsort.config import Config, ConfigError, parse_sets
-from patchsort.control.base import controller_names
+from patchsort.control.registry import controller_names
 from patchsort.experiments.comparison import ROBOTS, SEEDS, STEPS, compare_spec
 from patchsort.experiments.flags import add_run_flags, int_list, name_list, run_options, whole
 from patchsort.experiments.grid import check_axes

@@ -1,13 +1,14 @@
-"""Controllers: behaviours, the subsumption arbiter and the registry of controllers."""
+"""Controllers: the interface, behaviours, the subsumption arbiter, the paper's controllers,
+the baselines and the registry of controllers by name (``registry``)."""
 
-from patchsort.control.base import (
-    Command,
-    Controller,
+from patchsort.control.base import Command, Controller
+from patchsort.control.registry import (
     controller_factory,
     controller_names,
     make_controller,
+    register_behaviours,
     register_controller,
 )
 
 __all__ = ["Command", "Controller", "controller_factory", "controller_names", "make_controller",
-           "register_controller"]
+           "register_behaviours", "register_controller"]

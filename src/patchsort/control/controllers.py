@@ -1,4 +1,4 @@
-"""The paper's controllers, PROXIMAL and SEEKER, and how to register your own.
+"""The paper's controllers, PROXIMAL and SEEKER, and the factory any behaviour list builds.
 
 Both are ordered lists of behaviours in the simplified subsumption architecture of
 ``arbiter.py`` (highest priority first; straight ahead when none is ready):
@@ -6,49 +6,11 @@ Both are ordered lists of behaviours in the simplified subsumption architecture 
 - ``proximal``: escape, colour_back_up, steer_away (the proximal response only);
 - ``seeker``: the same plus colour_seek below steer_away (adds the distal response).
 
-A new controller is an ordered list of behaviour classes registered by name. A behaviour
-subclasses ``Behaviour`` (``arbiter.py``), is built per robot as ``cls(config, rng)`` and
-has a ``name``, ``ready(percept)`` and ``act(percept) -> (forward, turn)``; the base's
-defaults say it is never ``busy`` (mid-cycle: keeps control) nor ``blind`` (ignores the
-percept while busy) and has no ``target``::
-
-    from patchsort import Config, Simulation
-    from patchsort.control.arbiter import Behaviour
-    from patchsort.control.behaviours import ColourBackUp, Escape, SteerAway
-    from patchsort.control.controllers import register_behaviours
-
-
-    class Spin(Behaviour):
-        \"\"\"Turn on the spot while another robot fills a third of the image.\"\"\"
-
-        name = "spin"
-
-        def __init__(self, config, rng):
-            self.rng = rng
-
-        def ready(self, percept):
-            return percept.robot_fraction > 0.3
-
-        def act(self, percept):
-            return (0.0, 1.0)
-
-
-    register_behaviours("timid", [Escape, Spin, ColourBackUp, SteerAway])
-    config = Config.paper().with_overrides({"controller.name": "timid"})
-    sim = Simulation(config, seed=1)
-    sim.step(100)
-    print(sim.behaviours())
-
-For ``patchsort run --controller timid`` the registration must happen when patchsort starts:
-a package of your own declares an entry point in the group ``patchsort.controllers`` whose
-name is the controller's and whose value is the list of behaviour classes (or a
-``Controller`` subclass), e.g. in its ``pyproject.toml``::
-
-    [project.entry-points."patchsort.controllers"]
-    timid = "my_robots:TIMID"      # TIMID = [Escape, Spin, ColourBackUp, SteerAway]
-
-It is imported the first time its name is looked up; a plugin that fails to import, or
-names something else, fails only that lookup (a ``ConfigError`` naming it).
+A controller of your own is an ordered list of behaviour classes too: ``behaviour_factory``
+turns one into what builds a subsumption controller per robot, and
+``control.registry.register_behaviours`` makes it selectable by name (the registry's module
+docstring has a worked example). This module names no registry: the registry imports it,
+never the other way round.
 """
 
 from __future__ import annotations
@@ -59,7 +21,7 @@ import numpy as np
 
 from patchsort.config import Config
 from patchsort.control.arbiter import Behaviour, Subsumption
-from patchsort.control.base import ControllerFactory, register_controller
+from patchsort.control.base import ControllerFactory
 from patchsort.control.behaviours import ColourBackUp, ColourSeek, Escape, SteerAway, Straight
 
 BehaviourClass = Callable[[Config, np.random.Generator], Behaviour]
@@ -97,12 +59,3 @@ def behaviour_factory(layers: Sequence[BehaviourClass],
 
     return factory
 
-
-def register_behaviours(name: str, layers: Sequence[BehaviourClass], *,
-                        default: BehaviourClass = Straight, replace: bool = False) -> None:
-    """Register a controller made of ``layers`` (highest priority first) as ``name``.
-
-    It is then selectable as ``controller.name = name`` in a config, or ``--controller
-    name`` on the command line once the module that registers it is imported.
-    """
-    register_controller(name, behaviour_factory(layers, default), replace=replace)

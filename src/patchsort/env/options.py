@@ -18,7 +18,7 @@ from pathlib import Path
 from typing import Any
 
 from patchsort.config import Config, ConfigError, parse_sets
-from patchsort.control.base import controller_names
+from patchsort.control.registry import controller_names
 from patchsort.env.observations import parse_obs
 from patchsort.env.rewards import RewardFn
 

@@ -28,7 +28,8 @@ from typing import Any
 import numpy as np
 
 from patchsort.config import Config
-from patchsort.control.base import Controller, make_controller, wants_local_map
+from patchsort.control.base import Controller, wants_local_map
+from patchsort.control.registry import make_controller
 from patchsort.simulation import controller_config, trial_generators
 
 

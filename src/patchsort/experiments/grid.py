@@ -17,7 +17,7 @@ from dataclasses import dataclass
 from typing import Any
 
 from patchsort.config import Config, ConfigError, parse_value
-from patchsort.control.base import controller_names
+from patchsort.control.registry import controller_names
 from patchsort.outputs import fmt
 
 #: short names accepted in --grid, and the group columns every table starts with
