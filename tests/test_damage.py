@@ -4,7 +4,7 @@ physics: states are written by hand)."""
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
+from dataclasses import replace
 from types import SimpleNamespace
 from typing import Any
 
@@ -12,8 +12,13 @@ import numpy as np
 import pytest
 
 from patchsort.config import Config
+from patchsort.control.base import Command, Controller, Counters
+from patchsort.control.behaviours import ColourBackUp, Escape
+from patchsort.control.bhd import BHDController
+from patchsort.control.controllers import SEEKER
 from patchsort.damage import DamageTracker, EpisodeTagger, puck_cluster_sizes, pucks_taken, tally
 from patchsort.metrics import cluster_sizes
+from patchsort.percept import Percept
 from patchsort.world.bodies import RobotGeometry
 from patchsort.world.physics import held_pucks
 from patchsort.world.state import WorldState
@@ -53,30 +58,28 @@ def test_cluster_sizes_per_puck_follow_the_metric(rule: str) -> None:
 
 
 # ---- episode tags ------------------------------------------------------------------------
-@dataclass
-class FakeLayer:
-    name: str
-    triggers: int = 0
-    deposits: int = 0
-    turns: int = 0
+class FakeController(Controller):
+    """A controller whose observer contract (``behaviour``, ``counters``) the test sets step
+    by step: all the tagger may read."""
 
+    def __init__(self) -> None:
+        self._behaviour = "none"
+        self._counters = Counters()
 
-@dataclass
-class FakeController:
-    """A subsumption-like controller whose state the test sets step by step."""
+    @property
+    def behaviour(self) -> str:
+        return self._behaviour
 
-    behaviour: str = "none"
-    layers: dict[str, FakeLayer] = field(default_factory=lambda: {
-        n: FakeLayer(n) for n in ("escape", "colour_back_up")})
+    @property
+    def counters(self) -> Counters:
+        return self._counters
 
-    def layer(self, name: str) -> FakeLayer:
-        return self.layers[name]
+    def act(self, percept: Percept | None) -> Command:
+        raise AssertionError("the tagger never drives a controller")
 
     def set(self, behaviour: str, **counters: int) -> None:
-        self.behaviour = behaviour
-        for key, value in counters.items():
-            layer = self.layers["escape" if key == "triggers" else "colour_back_up"]
-            setattr(layer, key, value)
+        self._behaviour = behaviour
+        self._counters = replace(self._counters, **counters)
 
 
 def test_tags_split_cycles_and_keep_a_cycle_whole() -> None:
@@ -85,8 +88,8 @@ def test_tags_split_cycles_and_keep_a_cycle_whole() -> None:
     script: list[tuple[str, dict[str, int]]] = [
         ("straight", {}), ("colour_back_up", {"deposits": 1}), ("colour_back_up", {}),
         ("colour_back_up", {"turns": 1}),  # a turning cycle right after the deposit cycle
-        ("colour_back_up", {}), ("escape", {"triggers": 1}), ("escape", {}),
-        ("escape", {"triggers": 2}), ("steer_away", {}), ("steer_away", {})]
+        ("colour_back_up", {}), ("escape", {"escapes": 1}), ("escape", {}),
+        ("escape", {"escapes": 2}), ("steer_away", {}), ("steer_away", {})]
     tags = []
     for behaviour, counters in script:
         c.set(behaviour, **counters)
@@ -98,9 +101,40 @@ def test_tags_split_cycles_and_keep_a_cycle_whole() -> None:
     assert changes == 5  # straight | deposit | turning | escape 1 | escape 2 | steer_away
 
 
-def test_controllers_without_layers_use_their_behaviour_name() -> None:
-    c = SimpleNamespace(behaviour="turn")
+def test_controllers_without_counters_use_their_behaviour_name() -> None:
+    c = FakeController()
+    c.set("turn")
     assert EpisodeTagger(c).tag(c) == ("turn", 0)
+
+
+def test_baselines_report_their_state_and_their_counts_split_no_episode() -> None:
+    """A state machine's state is its behaviour; its deposit counter belongs to no timed
+    behaviour, so a push starts an episode by its name alone."""
+    c = FakeController()
+    tagger = EpisodeTagger(c)
+    tags = []
+    for state, deposits in [("forward", 0), ("push", 1), ("backup", 1), ("backup", 1),
+                            ("turn", 1), ("forward", 1), ("push", 2)]:
+        c.set(state, deposits=deposits)
+        tags.append(tagger.tag(c))
+    assert tags == [("forward", 0), ("push", 0), ("backup", 0), ("backup", 0), ("turn", 0),
+                    ("forward", 0), ("push", 0)]
+
+
+def test_real_controllers_expose_the_contract() -> None:
+    """The paper's controllers sum their layers' counters; the baselines name their state."""
+    from patchsort.control.controllers import build_subsumption
+
+    config = Config.paper().with_overrides({"controller.colour_back_up.tau_match": 0.1,
+                                            "controller.clusters.area_of_one": 40.0})
+    seeker = build_subsumption(SEEKER, config, np.random.default_rng(0))
+    assert seeker.behaviour == "none" and seeker.counters == Counters()
+    escape, cbu = seeker.layer("escape"), seeker.layer("colour_back_up")
+    assert isinstance(escape, Escape) and isinstance(cbu, ColourBackUp)
+    escape.triggers, cbu.deposits, cbu.turns = 2, 3, 4
+    assert seeker.counters == Counters(escapes=2, deposits=3, turns=4)
+    bhd = BHDController(config, np.random.default_rng(0))
+    assert bhd.behaviour == "forward" and bhd.counters == Counters()
 
 
 # ---- a scripted scenario -----------------------------------------------------------------
@@ -112,7 +146,7 @@ class ScriptedSim:
                  behaviours: list[str]) -> None:
         self.config = config
         self.world = SimpleNamespace(geometry=RobotGeometry.from_config(config))
-        self.controllers: list[Any] = [FakeController()]
+        self.controllers: list[FakeController] = [FakeController()]
         self._states, self._behaviours = states, behaviours
         self.t = 0
         self.observers: list[Any] = []

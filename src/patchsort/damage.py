@@ -1,10 +1,13 @@
 """Which behaviour takes pucks out of clusters: episodes of control and the pucks they take.
 
 An *episode* is a maximal run of consecutive control steps in which one behaviour kind is
-in control of one robot. The kinds are the behaviours' names, with ``colour_back_up`` split
-into its two cycles, ``deposit`` and ``turning``; a new cycle of a timed behaviour (a new
-``escape`` trigger, a new colour-back-up cycle) starts a new episode even when the same
-behaviour was in control the step before, so one episode is one cycle.
+in control of one robot. The kinds are the names controllers report as their ``behaviour``
+(the paper's behaviours; the baselines' states, such as ``push`` or ``backup``), with
+``colour_back_up`` split into its two cycles, ``deposit`` and ``turning``; a new cycle of a
+timed behaviour (a new ``escape`` trigger, a new colour-back-up cycle) starts a new episode
+even when the same behaviour was in control the step before, so one episode is one cycle.
+What a controller exposes for this is its observer contract (``Controller.behaviour`` and
+``Controller.counters``, ``control.base``), nothing else.
 
 An episode *takes a puck out of a cluster* when at its end the robot holds a puck (physics
 truth, ``held_pucks``: the puck's centre sits in the gripper pocket) that at its start it did not
@@ -19,22 +22,26 @@ computing held sets and clusters only at episode boundaries.
 
 from __future__ import annotations
 
-from collections.abc import Collection, Sequence
+from collections.abc import Callable, Collection, Sequence
 from dataclasses import dataclass, field
 from typing import Any
 
 import numpy as np
 
 from patchsort.config import Config
+from patchsort.control.base import Controller, Counters
+from patchsort.control.behaviours import ColourBackUp, Cycle, Escape
 from patchsort.metrics import distance_clusters, grid_clusters, link_length
 from patchsort.world.physics import held_pucks
 from patchsort.world.state import WorldState
 
 #: the episode kinds of the paper's controllers, in table order
 KINDS = ("escape", "deposit", "turning", "steer_away", "colour_seek", "straight")
-#: counters of timed behaviours that grow by one per new cycle (attribute names)
-CYCLE_COUNTERS: dict[str, tuple[str, ...]] = {
-    "escape": ("triggers",), "colour_back_up": ("deposits", "turns")}
+#: per timed behaviour, the counters that grow by one as a new cycle of it begins
+CYCLE_COUNTS: dict[str, Callable[[Counters], tuple[int, ...]]] = {
+    Escape.name: lambda c: (c.escapes,),
+    ColourBackUp.name: lambda c: (c.deposits, c.turns),
+}
 
 
 # ---- pure classification -----------------------------------------------------------------
@@ -122,46 +129,33 @@ def tally(episodes: Sequence[Episode]) -> dict[str, KindTally]:
     return out
 
 
-def _layer(controller: Any, name: str) -> Any:
-    """The behaviour object called ``name`` of a subsumption controller, else None."""
-    find = getattr(controller, "layer", None)
-    if find is None:
-        return None
-    try:
-        return find(name)
-    except KeyError:
-        return None
-
-
 class EpisodeTagger:
     """Names one robot's step: (kind, cycle number); a new tag means a new episode.
 
-    Reads only what the controller exposes: ``behaviour`` (the name in control after the
-    last ``act``) and, for timed behaviours, their cycle counters (``escape.triggers``,
-    ``colour_back_up.deposits`` / ``turns``, each +1 when a cycle starts). The cycle kind
-    comes from which counter grew, because ``colour_back_up.cycle`` is already None after
-    a cycle's last step.
+    Reads only the controller's observer contract: ``behaviour`` (the name in control after
+    the last ``act``) and, for timed behaviours, ``counters`` (``escapes``; ``deposits`` and
+    ``turns`` for colour_back_up; each +1 when a cycle starts). The cycle kind comes from
+    which counter grew, because ``ColourBackUp.cycle`` is already None after a cycle's last
+    step.
     """
 
-    def __init__(self, controller: Any) -> None:
-        self._counts = {name: self._read(controller, name) for name in CYCLE_COUNTERS}
-        self._cycle_kind = "colour_back_up"
+    def __init__(self, controller: Controller) -> None:
+        counters = controller.counters
+        self._counts = {name: read(counters) for name, read in CYCLE_COUNTS.items()}
+        self._cycle_kind: str = ColourBackUp.name  # a cycle's kind, once a counter grew
 
-    @staticmethod
-    def _read(controller: Any, name: str) -> tuple[int, ...]:
-        layer = _layer(controller, name)
-        return tuple(int(getattr(layer, a, 0)) for a in CYCLE_COUNTERS[name])
-
-    def tag(self, controller: Any) -> tuple[str, int]:
+    def tag(self, controller: Controller) -> tuple[str, int]:
         """The tag of the step just taken by ``controller``."""
-        name = str(controller.behaviour)
-        if name not in CYCLE_COUNTERS:
+        name = controller.behaviour
+        read = CYCLE_COUNTS.get(name)
+        if read is None:
             return name, 0
-        counts = self._read(controller, name)
+        counts = read(controller.counters)
         old, self._counts[name] = self._counts[name], counts
-        if name == "colour_back_up":
+        if name == ColourBackUp.name:
             if counts != old:
-                self._cycle_kind = "deposit" if counts[0] != old[0] else "turning"
+                kind: Cycle = "deposit" if counts[0] != old[0] else "turning"
+                self._cycle_kind = kind
             return self._cycle_kind, sum(counts)
         return name, sum(counts)
 

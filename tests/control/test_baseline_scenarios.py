@@ -64,10 +64,11 @@ def test_short_trial_runs_and_repeats_for_a_seed(name: str) -> None:
         seen: set[str] = set()
         for _ in range(200):
             sim.step()
-            seen.update(c.state.value for c in sim.controllers)  # type: ignore[attr-defined]
+            seen.update(sim.behaviours())
         runs.append((sim.log, sim.state().puck_xy.copy(), sim.state().robot_xy.copy(), seen))
     (log_a, pucks_a, robots_a, seen_a), (log_b, pucks_b, robots_b, _) = runs
     assert log_a == log_b
     assert np.array_equal(pucks_a, pucks_b) and np.array_equal(robots_a, robots_b)
     assert len(seen_a) >= 3  # the state machine moved through its states
-    assert sim.behaviours() == [name] * 3
+    # what a baseline reports as its behaviour (views, final_state.json) is its state
+    assert sim.behaviours() == [c.state.value for c in sim.controllers]  # type: ignore[attr-defined]

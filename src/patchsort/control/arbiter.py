@@ -21,7 +21,7 @@ from abc import ABC, abstractmethod
 from collections.abc import Sequence
 from typing import cast
 
-from patchsort.control.base import Command, Controller
+from patchsort.control.base import Command, Controller, Counters
 from patchsort.percept import Blob, Percept
 
 
@@ -52,6 +52,12 @@ class Behaviour(ABC):
         replaying planned commands): the robot's frame is then not rendered and ``act`` gets
         None. A subclass whose ``act`` reads the percept while busy leaves it False."""
         return False
+
+    @property
+    def counters(self) -> Counters:
+        """The cycles this behaviour has begun (``Counters``; none by default): its
+        controller reports the sum over its layers."""
+        return Counters()
 
     @abstractmethod
     def ready(self, percept: Percept) -> bool:
@@ -85,6 +91,14 @@ class Subsumption(Controller):
     def target(self) -> Blob | None:
         """The blob the robot steers to, if the behaviour in control has one (colour_seek)."""
         return None if self._current is None else self._current.target
+
+    @property
+    def counters(self) -> Counters:
+        """The cycles the layers (and the default) have begun, summed."""
+        total = self.default.counters
+        for b in self.layers:
+            total += b.counters
+        return total
 
     def layer(self, name: str) -> Behaviour:
         """The behaviour called ``name`` (``KeyError`` if the controller has none)."""

@@ -5,6 +5,13 @@ A controller maps one robot's percept to a drive command ``(forward, turn)``, bo
 counter-clockwise, to the left). Each robot has its own controller instance and its own
 random generator, derived from the trial seed.
 
+Observers (outputs, views, the damage report) read a controller through two properties and
+nothing else: ``behaviour``, the name of what is in control after the last step (the
+paper's controllers: the behaviour in control; the code's state-machine baselines: their
+state, e.g. "push", "backup", "turn"), and ``counters``, the cycles and events it has
+counted (``Counters``: escapes, deposits, turns, pickups). That is the whole of what they
+may rely on; a controller's other attributes are its own.
+
 Controllers are selected by name through ``control.registry``, which this module does not
 import: the interface comes first, the registry builds on it.
 """
@@ -13,6 +20,7 @@ from __future__ import annotations
 
 from abc import ABC, abstractmethod
 from collections.abc import Callable
+from dataclasses import dataclass
 
 import numpy as np
 
@@ -22,8 +30,40 @@ from patchsort.percept import Blob, Percept
 Command = tuple[float, float]
 
 
+@dataclass(frozen=True, slots=True)
+class Counters:
+    """What a controller has counted since it was built: cycles begun and events done.
+
+    Observers tell one cycle from the next by these (two escapes in a row are two episodes
+    of the damage report) and report them; each count only grows. A controller counts the
+    events it has and leaves the others at 0.
+
+    Attributes:
+        escapes: escape cycles begun (paper II-A-1: the trigger with probability tau_e).
+        deposits: deposit cycles begun: colour_back_up's (paper II-A-2), or the baselines'
+            pushes of a carried puck into a cluster (entries into their PUSH state).
+        turns: colour_back_up's turning cycles begun (a turn away from a cluster of another
+            colour, paper II-A-2); not the baselines' TURN state, which follows every push.
+        pickups: pucks the baselines picked up on purpose (probseek, cachecons: a target
+            state that ended laden).
+    """
+
+    escapes: int = 0
+    deposits: int = 0
+    turns: int = 0
+    pickups: int = 0
+
+    def __add__(self, other: Counters) -> Counters:
+        """Field by field: a subsumption controller's counts are its layers' sum."""
+        return Counters(self.escapes + other.escapes, self.deposits + other.deposits,
+                        self.turns + other.turns, self.pickups + other.pickups)
+
+
 class Controller(ABC):
-    """What the simulation asks of a robot's controller (subclass it)."""
+    """What the simulation asks of a robot's controller (subclass it).
+
+    A subclass defines ``act`` and ``behaviour``; ``counters`` defaults to all zeros.
+    """
 
     #: whether ``act`` ever reads the percept (if no controller does, no camera is rendered)
     needs_percept: bool = True
@@ -31,7 +71,14 @@ class Controller(ABC):
     @property
     @abstractmethod
     def behaviour(self) -> str:
-        """Name of the behaviour in control after the last ``act`` (for outputs and views)."""
+        """Name of what is in control after the last ``act``: the active behaviour of a
+        subsumption controller, a state machine's state (outputs, views and the damage
+        report show it; ``final_state.json``'s ``behaviour``)."""
+
+    @property
+    def counters(self) -> Counters:
+        """The cycles and events counted since the controller was built (none by default)."""
+        return Counters()
 
     @abstractmethod
     def act(self, percept: Percept | None) -> Command:

@@ -14,15 +14,19 @@ from __future__ import annotations
 
 import math
 from collections import deque
+from typing import Literal
 
 import numpy as np
 
 from patchsort.config import Config, ConfigError
 from patchsort.control.arbiter import Behaviour
-from patchsort.control.base import Command
+from patchsort.control.base import Command, Counters
 from patchsort.percept import Blob, Percept
 
 _UNSEEN = object()  # colour_seek: no carried state observed yet
+
+#: colour_back_up's two cycles (paper II-A-2)
+Cycle = Literal["deposit", "turning"]
 
 
 def turn_per_step(config: Config, command: float = 1.0) -> float:
@@ -71,6 +75,11 @@ class Escape(_Timed):
         self.params = config.controller.escape
         self.rng = rng
         self.triggers = 0
+
+    @property
+    def counters(self) -> Counters:
+        """Escape cycles begun (``escapes``: one per trigger)."""
+        return Counters(escapes=self.triggers)
 
     def tau_e(self, percept: Percept) -> float:
         """The trigger probability of this frame, k * p_r."""
@@ -124,9 +133,14 @@ class ColourBackUp(_Timed):
         self._turn_rate = turn_per_step(config, self.params.turn)
         self._turn_pending = False
         #: "deposit" or "turning" while a cycle runs, else None
-        self.cycle: str | None = None
+        self.cycle: Cycle | None = None
         self.deposits = 0
         self.turns = 0
+
+    @property
+    def counters(self) -> Counters:
+        """Deposit and turning cycles begun (``deposits``, ``turns``)."""
+        return Counters(deposits=self.deposits, turns=self.turns)
 
     @property
     def busy(self) -> bool:
@@ -137,7 +151,7 @@ class ColourBackUp(_Timed):
         """Replaying planned steps; the turn's side is chosen from the frame it starts on."""
         return bool(self._plan)
 
-    def classify(self, percept: Percept) -> str | None:
+    def classify(self, percept: Percept) -> Cycle | None:
         """Which cycle this frame triggers: "deposit", "turning" or None."""
         bz = np.asarray(percept.bz).tolist()  # a few colours: plain floats beat numpy here
         present = [i for i, p in enumerate(bz) if p > 0.0]

@@ -24,7 +24,7 @@ from enum import Enum
 import numpy as np
 
 from patchsort.config import Config
-from patchsort.control.base import Command, Controller
+from patchsort.control.base import Command, Controller, Counters
 from patchsort.control.clusters import ClusterView
 from patchsort.control.navigation import Navigator
 from patchsort.control.vfh import movement_command
@@ -64,8 +64,14 @@ class BHDController(Controller):
 
     @property
     def behaviour(self) -> str:
-        """The controller's name (its state is ``state``)."""
-        return self.name
+        """The current state's name ("push", "backup", ...): what views, outputs and the
+        damage report show."""
+        return self.state.value
+
+    @property
+    def counters(self) -> Counters:
+        """Pushes into a cluster begun (``deposits``; bhd gathers pucks only passively)."""
+        return Counters(deposits=self.deposits)
 
     def act(self, percept: Percept | None) -> Command:
         assert percept is not None, "these controllers read every frame"

@@ -37,7 +37,7 @@ from enum import Enum
 import numpy as np
 
 from patchsort.config import Config
-from patchsort.control.base import Command, Controller
+from patchsort.control.base import Command, Controller, Counters
 from patchsort.control.clusters import (
     Cluster,
     ClusterView,
@@ -102,8 +102,14 @@ class CacheConsController(Controller):
 
     @property
     def behaviour(self) -> str:
-        """The controller's name (its state is ``state``)."""
-        return self.name
+        """The current state's name ("push", "backup", ...): what views, outputs and the
+        damage report show."""
+        return self.state.value
+
+    @property
+    def counters(self) -> Counters:
+        """Pushes into a cluster begun (``deposits``) and purposeful pick-ups."""
+        return Counters(deposits=self.deposits, pickups=self.pickups)
 
     def act(self, percept: Percept | None) -> Command:
         assert percept is not None, "these controllers read every frame"
