@@ -43,16 +43,33 @@ def test_no_module_in_control_imports_the_camera() -> None:
     assert offenders == []
 
 
-def test_the_interface_and_the_paper_controllers_never_import_the_registry() -> None:
-    """``base.py`` (the interface) and ``controllers.py`` (the paper's behaviour lists) sit
-    below ``registry.py``: the registry imports them, so they import no registry (that was
-    the import circle ``base.py`` once broke with a lazy import)."""
+def test_nothing_in_control_below_the_registry_imports_it() -> None:
+    """``base.py`` (the interface), ``controllers.py`` (the paper's behaviour lists),
+    ``states.py`` (the baselines' state-machine base) and every other control module sit
+    below ``registry.py``: the registry imports them or names them by strings, so none
+    imports it (that was the import circle ``base.py`` once broke with a lazy import)."""
     control = PACKAGE / "control"
-    below = [control / "base.py", control / "controllers.py", control / "arbiter.py",
-             control / "behaviours.py"]
+    below = [p for p in sorted(control.glob("*.py"))
+             if p.name not in ("registry.py", "__init__.py")]
+    assert {"base.py", "controllers.py", "states.py"} <= {p.name for p in below}
     offenders = [p.name for p in below if _imports(p, "patchsort.control.registry")]
     assert offenders == []
     assert _imports(control / "registry.py", "patchsort.control.base")
+
+
+def test_the_baselines_share_the_state_machine_base() -> None:
+    """bhd, probseek and cachecons build on ``control.states`` (its ``_enter``, state timer
+    and percept check), so none keeps a copy of its own or an ``assert`` on the percept."""
+    control = PACKAGE / "control"
+    for name in ("bhd.py", "probseek.py", "cachecons.py"):
+        path = control / name
+        assert _imports(path, "patchsort.control.states"), name
+        tree = ast.parse(path.read_text(), str(path))
+        defined = {n.name for n in ast.walk(tree) if isinstance(n, ast.FunctionDef)}
+        assert not defined & {"_enter", "_start_turn", "checked"}, name
+        asserted = {n.id for a in ast.walk(tree) if isinstance(a, ast.Assert)
+                    for n in ast.walk(a.test) if isinstance(n, ast.Name)}
+        assert "percept" not in asserted, name
 
 
 def test_the_registry_names_built_ins_only_by_module_attr_strings() -> None:

@@ -27,35 +27,38 @@ nullify_old, ignore. Not rebuilt: its preset caches (a constructor flag for the 
 "informed" benchmark, with PRESET_ROW_HEIGHT, which the code reads but never uses). The
 older CacheConsensusBehaviour.java (forked from HPMBehaviour) differs: no separation rule,
 K2 = 5 (unused there too), SPIT_OUT_TIME 20, an optional decay of remembered sizes.
+
+The skeleton shared with the other baselines (state timer, the commands of DE_PUSH and
+DE_BACKUP) is ``control.states.StateMachine``; the table is here. Cache Consensus has no
+random turn: EXILE follows the back-up.
 """
 
 from __future__ import annotations
 
 import math
-from enum import Enum
+from enum import StrEnum
 
 import numpy as np
 
 from patchsort.config import Config
-from patchsort.control.base import Command, Controller, Counters
+from patchsort.control.base import Command
 from patchsort.control.clusters import (
     Cluster,
-    ClusterView,
     ExtremaSelector,
     Seen,
     deposit_prob,
     match_target,
     select_target,
 )
-from patchsort.control.navigation import Navigator
 from patchsort.control.odometry import Odometry
+from patchsort.control.states import AHEAD, REVERSE, StateMachine
 from patchsort.control.vfh import movement_command
 from patchsort.percept import Percept
 
 Point = tuple[float, float]
 
 
-class State(Enum):
+class State(StrEnum):
     PU_SCAN = "pu_scan"
     PU_TARGET = "pu_target"
     HOMING = "homing"
@@ -65,64 +68,48 @@ class State(Enum):
     SPIT_OUT = "spit_out"
 
 
-class CacheConsController(Controller):
+class CacheConsController(StateMachine[State]):
     """The whole ``cachecons`` controller: the code's state machine, one per robot.
 
     Attributes:
-        state: the current ``State``.
+        state: the current ``State`` (its value is the controller's ``behaviour``).
         caches: per colour, the cache point in the odometry frame (robot centre, cm) or None.
         remembered: per colour, the remembered size of the cache's cluster.
         odometry: the robot's dead-reckoned pose.
         goal: the puck steered at in PU_TARGET (camera frame).
+        seen: this step's clusters, those of colours without a cache removed from ``kept``.
+        pickups, deposits: entries into HOMING from PU_TARGET, and into DE_PUSH.
     """
 
     name = "cachecons"
-    needs_local_map = True
-    #: count pucks in blobs: the simulation resolves ``controller.clusters.area_by_range``
-    needs_puck_area = True
 
     def __init__(self, config: Config, rng: np.random.Generator) -> None:
+        super().__init__(config, rng, State.PU_SCAN, turn_steps=None)
         p = config.controller.cachecons
         self.params = p
-        self.rng = rng
-        self.view = ClusterView(config)
-        self.nav = Navigator(config)
         self.odometry = Odometry(config)
         self.selector = ExtremaSelector(p.k1, p.k2, rng)
         n = len(config.pucks.colours)
         self.caches: list[Point | None] = [None] * n
         self.remembered: list[float] = [0.0] * n
-        self.state = State.PU_SCAN
         self.goal: Cluster | None = None
+        self.seen = Seen([], [], None)
         self.last_carried: int | None = None
-        self.pickups = 0
-        self.deposits = 0
-        self._steps = 0
         self._last: Command = (0.0, 0.0)
 
-    @property
-    def behaviour(self) -> str:
-        """The current state's name ("push", "backup", ...): what views, outputs and the
-        damage report show."""
-        return self.state.value
-
-    @property
-    def counters(self) -> Counters:
-        """Pushes into a cluster begun (``deposits``) and purposeful pick-ups."""
-        return Counters(deposits=self.deposits, pickups=self.pickups)
-
     def act(self, percept: Percept | None) -> Command:
-        assert percept is not None, "these controllers read every frame"
+        """Dead-reckon the last command, refresh the caches from this frame, then the
+        machine's step (``StateMachine.act``); its command is kept for the next step's
+        dead reckoning."""
+        frame = self.checked(percept)
         self.odometry.advance(self._last)
         self._check_forget()
-        seen = self.view.see(percept)
+        seen = self.view.see(frame)
         self.update_caches(seen)
-        seen = seen.without({k for k, c in enumerate(self.caches) if c is None})
-        self._transition(seen)
-        self._steps += 1
-        self._last = self._movement(percept, seen)
-        if seen.carrying is not None:
-            self.last_carried = seen.carrying
+        self.seen = seen.without({k for k, c in enumerate(self.caches) if c is None})
+        self._last = super().act(frame)
+        if self.seen.carrying is not None:
+            self.last_carried = self.seen.carrying
         return self._last
 
     # ---- cache points ---------------------------------------------------------
@@ -203,12 +190,9 @@ class CacheConsController(Controller):
                 self._forget(k)
 
     # ---- the state machine ----------------------------------------------------
-    def _enter(self, state: State) -> None:
-        self.state = state
-        self._steps = 0
-
-    def _transition(self, seen: Seen) -> None:
+    def _transition(self, percept: Percept) -> None:
         p = self.params
+        seen = self.seen
         carrying = seen.carrying
         if carrying is not None and self.caches[carrying] is None:
             self._enter(State.SPIT_OUT)  # re-entered every step while it holds the puck
@@ -256,8 +240,9 @@ class CacheConsController(Controller):
         k = self.last_carried
         return None if k is None else self.caches[k]
 
-    def _movement(self, percept: Percept, seen: Seen) -> Command:
+    def _movement(self, percept: Percept) -> Command:
         p = self.params
+        seen = self.seen
         s = self.state
         if s is State.PU_SCAN:
             noise = p.wander_sd * float(self.rng.standard_normal())
@@ -270,9 +255,9 @@ class CacheConsController(Controller):
             return self.nav.steer(percept, self._angle_to(seen.carrying), p.ignore_pucks,
                                   ignore_colour=seen.carrying)
         if s is State.DE_PUSH:
-            return movement_command(1.0, 0.0)
+            return AHEAD
         if s is State.DE_BACKUP:
-            return movement_command(-1.0, 0.0)
+            return REVERSE
         if s is State.EXILE:
             assert self.last_carried is not None
             away = math.remainder(self._angle_to(self.last_carried) + math.pi, math.tau)

@@ -17,32 +17,32 @@ encounters by the sizes of the clusters in view, chosen by an ``ExtremaSelector`
 - DE_PUSH 1 step, DE_BACKUP 5, DE_TURN to the freer side for 5-10 steps, then PU_SCAN.
 
 Cluster sizes are the camera's (blob areas, ``control.clusters``), where the code counts its
-DotPucks' centre dots; both are what a camera gives, no simulator knowledge.
+DotPucks' centre dots; both are what a camera gives, no simulator knowledge. The skeleton
+shared with the other baselines (state timer, random turn, the tail's commands) is
+``control.states.StateMachine``; the table is here.
 """
 
 from __future__ import annotations
 
-import math
-from enum import Enum
+from enum import StrEnum
 
 import numpy as np
 
 from patchsort.config import Config
-from patchsort.control.base import Command, Controller, Counters
+from patchsort.control.base import Command
 from patchsort.control.clusters import (
     Cluster,
-    ClusterView,
     ExtremaSelector,
     Seen,
     match_target,
     select_target,
 )
-from patchsort.control.navigation import Navigator
+from patchsort.control.states import AHEAD, REVERSE, StateMachine
 from patchsort.control.vfh import movement_command
 from patchsort.percept import Percept
 
 
-class State(Enum):
+class State(StrEnum):
     PU_SCAN = "pu_scan"
     PU_TARGET = "pu_target"
     DE_SCAN = "de_scan"
@@ -52,60 +52,28 @@ class State(Enum):
     DE_TURN = "de_turn"
 
 
-class ProbSeekController(Controller):
+class ProbSeekController(StateMachine[State]):
     """The whole ``probseek`` controller: the code's state machine, one per robot.
 
     Attributes:
-        state: the current ``State``.
+        state: the current ``State`` (its value is the controller's ``behaviour``).
         goal: the cluster (or puck) steered at in a target state (camera frame; the
             video's seek-target mark reads ``target``, a blob, so this is not it).
         pickups, deposits: entries into DE_SCAN from PU_TARGET, and into DE_PUSH.
     """
 
     name = "probseek"
-    needs_local_map = True
-    #: count pucks in blobs: the simulation resolves ``controller.clusters.area_by_range``
-    needs_puck_area = True
 
     def __init__(self, config: Config, rng: np.random.Generator) -> None:
         p = config.controller.probseek
+        super().__init__(config, rng, State.PU_SCAN, (p.turn_min_steps, p.turn_max_steps))
         self.params = p
-        self.rng = rng
-        self.view = ClusterView(config)
-        self.nav = Navigator(config)
         self.selector = ExtremaSelector(p.k1, p.k2, rng, p.always_target_isolated)
-        self.state = State.PU_SCAN
         self.goal: Cluster | None = None
-        self.pickups = 0
-        self.deposits = 0
-        self._steps = 0
-        self._turn_steps = 0
-        self._turn_dir = 1
 
-    @property
-    def behaviour(self) -> str:
-        """The current state's name ("push", "backup", ...): what views, outputs and the
-        damage report show."""
-        return self.state.value
-
-    @property
-    def counters(self) -> Counters:
-        """Pushes into a cluster begun (``deposits``) and purposeful pick-ups."""
-        return Counters(deposits=self.deposits, pickups=self.pickups)
-
-    def act(self, percept: Percept | None) -> Command:
-        assert percept is not None, "these controllers read every frame"
-        seen = self.view.see(percept)
-        self._transition(percept, seen)
-        self._steps += 1
-        return self._movement(percept)
-
-    def _enter(self, state: State) -> None:
-        self.state = state
-        self._steps = 0
-
-    def _transition(self, percept: Percept, seen: Seen) -> None:
+    def _transition(self, percept: Percept) -> None:
         p = self.params
+        seen = self.view.see(percept)
         carrying = seen.carrying is not None
         s = self.state
         if s is State.PU_SCAN:
@@ -138,14 +106,14 @@ class ProbSeekController(Controller):
                 self._enter(State.DE_BACKUP)
         elif s is State.DE_BACKUP:
             if self._steps >= p.backup_steps:
-                self._start_turn(percept)
-        elif self._steps >= self._turn_steps:
+                self._start_turn(percept, State.DE_TURN)
+        elif self._turned():  # DE_TURN
             self._enter(State.PU_SCAN)
 
     def _acquire(self, seen: Seen, target_state: State, largest: bool) -> None:
         """A scan state's draw for a target (``selectTarget(carrying, !carrying)``)."""
         self.goal = select_target(self.selector, self.view, seen, largest,
-                                    isolate=not largest)
+                                  isolate=not largest)
         if self.goal is not None:
             self._enter(target_state)
 
@@ -153,15 +121,9 @@ class ProbSeekController(Controller):
         """Keep the target if it is found again and time remains, else back to ``scan``."""
         assert self.goal is not None
         self.goal = match_target(self.view, seen, self.goal,
-                                   self.params.prediction_distance)
+                                 self.params.prediction_distance)
         if self.goal is None or self._steps > limit:
             self._enter(scan)
-
-    def _start_turn(self, percept: Percept) -> None:
-        self._enter(State.DE_TURN)
-        self._turn_dir = self.nav.freer_side(percept)
-        p = self.params
-        self._turn_steps = int(self.rng.integers(p.turn_min_steps, p.turn_max_steps + 1))
 
     def _movement(self, percept: Percept) -> Command:
         s = self.state
@@ -172,8 +134,7 @@ class ProbSeekController(Controller):
             assert self.goal is not None
             return movement_command(1.0, self.goal.bearing)
         if s is State.DE_PUSH:
-            return movement_command(1.0, 0.0)
+            return AHEAD
         if s is State.DE_BACKUP:
-            return movement_command(-1.0, 0.0)
-        return movement_command(0.0, 0.5 * math.pi * self._turn_dir)
-
+            return REVERSE
+        return self.spin()
