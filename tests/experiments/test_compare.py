@@ -12,7 +12,7 @@ from exp_helpers import trial_bytes
 from scipy import stats as sps
 
 from patchsort.cli import main
-from patchsort.control.base import controller_names
+from patchsort.control.registry import controller_names
 from patchsort.experiments.comparison import (
     CellStat,
     Comparison,

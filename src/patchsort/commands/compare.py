@@ -17,10 +17,10 @@ from __future__ import annotations
 import argparse
 from pathlib import Path
 
-from patchsort.commands.common import load_config, parse_sets, with_sets
+from patchsort.commands.common import load_config, with_sets
 from patchsort.commands.experiment import run_and_report
-from patchsort.config import Config, ConfigError
-from patchsort.control.base import controller_names
+from patchsort.config import Config, ConfigError, parse_sets
+from patchsort.control.registry import controller_names
 from patchsort.experiments.comparison import ROBOTS, SEEDS, STEPS, compare_spec
 from patchsort.experiments.flags import add_run_flags, int_list, name_list, run_options, whole
 from patchsort.experiments.grid import check_axes

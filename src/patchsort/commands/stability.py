@@ -13,8 +13,7 @@ import argparse
 import time
 from pathlib import Path
 
-from patchsort.commands.common import parse_sets
-from patchsort.config import ConfigError
+from patchsort.config import ConfigError, parse_sets
 from patchsort.experiments.flags import add_run_flags, name_list, run_options, whole
 from patchsort.experiments.grid import ExperimentSpec, check_axes
 from patchsort.experiments.placement import PLACEMENTS

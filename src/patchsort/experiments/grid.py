@@ -23,7 +23,7 @@ from dataclasses import dataclass
 from typing import Any
 
 from patchsort.config import Config, ConfigError, parse_value
-from patchsort.control.base import controller_names
+from patchsort.control.registry import controller_names
 from patchsort.experiments.placement import PLACEMENTS, placed
 from patchsort.outputs import fmt
 
