@@ -171,3 +171,13 @@ def test_drawing_does_not_change_the_trial() -> None:
         render_frame(b)
     assert np.array_equal(a.state().robot_xy, b.state().robot_xy)
     assert np.array_equal(a.state().puck_xy, b.state().puck_xy)
+
+
+def test_every_baseline_state_has_a_tint() -> None:
+    from patchsort.control.bhd import State as Bhd
+    from patchsort.control.cachecons import State as CacheCons
+    from patchsort.control.probseek import State as ProbSeek
+    from patchsort.draw.palette import BEHAVIOUR_RGB
+
+    states = {s.value for enum in (Bhd, ProbSeek, CacheCons) for s in enum}
+    assert states - BEHAVIOUR_RGB.keys() == set()

@@ -29,6 +29,20 @@ BEHAVIOUR_RGB: dict[str, RGB] = {
     "steer_away": (140, 60, 200),
     "colour_seek": (0, 170, 170),
     "turn": (140, 60, 200),
+    # the baselines' states (bhd, probseek, cachecons), by the paper's behaviour they play
+    "forward": (50, 90, 220),
+    "pu_scan": (50, 90, 220),
+    "de_scan": (50, 90, 220),
+    "pu_target": (0, 170, 170),
+    "de_target": (0, 170, 170),
+    "homing": (0, 170, 170),
+    "push": (0, 120, 60),
+    "de_push": (0, 120, 60),
+    "backup": (240, 180, 0),
+    "de_backup": (240, 180, 0),
+    "de_turn": (140, 60, 200),
+    "exile": (230, 60, 30),
+    "spit_out": (230, 60, 30),
 }
 
 
