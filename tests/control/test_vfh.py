@@ -284,8 +284,23 @@ def test_steer_turns_away_from_a_wall_and_when_blocked_toward_the_freer_side() -
 
 
 def test_the_plain_parameters_are_the_configs_defaults() -> None:
-    """``VFHParams()`` (what these tests steer with) is ``controller.vfh`` of the paper's
-    config, so the two lists of the code's constants cannot drift apart."""
-    from patchsort.config import Config
+    """``VFHParams()`` (what these tests steer with) takes its defaults from
+    ``controller.vfh`` (``VFHConfig``), the one place the code's constants are written, and
+    ``from_config`` carries every field the two share, so they cannot drift apart."""
+    from dataclasses import fields
 
+    from patchsort.config import VFHConfig
+
+    shared = [f.name for f in fields(VFHParams) if f.name != "goal_directed"]
+    assert set(shared) <= set(VFHConfig.model_fields)
+    assert set(VFHConfig.model_fields) - set(shared) == {"cell_size", "map_forward", "map_side"}
+    for name in shared:
+        assert getattr(P, name) == VFHConfig.model_fields[name].default, name
     assert VFHParams() == VFHParams.from_config(Config.paper())
+    changed = {"sectors": 61, "magnitude_range": 50.0, "safety_gamma": 3.0, "safety_mask": 4.0,
+               "tau_lo": 0.6, "tau_hi": 0.9, "s_max": 5, "mu_target": 4.0, "mu_ahead": 1.0,
+               "mu_last": 2.5, "turn_radius": 11.0, "turn_centre_back": 3.73}
+    assert set(changed) == set(shared)
+    cfg = Config.paper().with_overrides({f"controller.vfh.{k}": v for k, v in changed.items()})
+    got = VFHParams.from_config(cfg)
+    assert {name: getattr(got, name) for name in shared} == changed

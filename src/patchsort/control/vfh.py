@@ -32,12 +32,13 @@ from __future__ import annotations
 
 import functools
 import math
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, fields
+from typing import Any
 
 import numba as nb
 import numpy as np
 
-from patchsort.config import Config
+from patchsort.config import Config, VFHConfig
 from patchsort.localmap import NOTHING, PUCK0, LocalMap, MapGrid
 
 Command = tuple[float, float]
@@ -45,13 +46,25 @@ START_ANGLE = math.pi / 2  # VFHPlus.START_ANGLE; STOP_ANGLE = -START_ANGLE
 _EPS = 1e-9
 
 
+def _code(name: str) -> Any:
+    """The default of ``controller.vfh.<name>``: the code's VFH+ constant, written once, in
+    ``VFHConfig`` (config.py), where each field cites its line of VFHPlus.java."""
+    return VFHConfig.model_fields[name].default
+
+
 @dataclass(frozen=True)
 class VFHParams:
-    """VFH+ constants (defaults: the code's, see ``controller.vfh`` in the config reference).
+    """VFH+ constants (defaults: the code's, taken from ``VFHConfig``, the config section
+    ``controller.vfh``, so the numbers live in one place; see the config reference).
+
+    A frozen dataclass rather than the config section itself: it is hashable, so the
+    per-grid tables of ``cell_tables`` are cached by it, and it carries ``goal_directed``,
+    which the config does not offer.
 
     Attributes:
         sectors: N, odd (``VFHPlus.N = 72 + 1``).
-        magnitude_range: distance where a cell's magnitude reaches 0, cm (1 / sqrt(B)).
+        magnitude_range: distance where a cell's magnitude reaches 0, cm (1 / sqrt(B),
+            ``B = 1 / MAX_SENSED_DISTANCE_SQD``).
         safety_gamma: enlargement radius, cm (``SAFETY_DISTANCE_GAMMA``).
         safety_mask: turning-circle clearance, cm (``SAFETY_DISTANCE_MASK``).
         tau_lo, tau_hi: binary thresholds (``TAU_LO``, ``TAU_HI``).
@@ -63,29 +76,27 @@ class VFHParams:
         turn_radius, turn_centre_back: turning circles, cm (``computeMasked``).
     """
 
-    sectors: int = 73
-    magnitude_range: float = math.sqrt(100.0**2 / 3.0)
-    safety_gamma: float = 2.0
-    safety_mask: float = 5.0
-    tau_lo: float = 0.7
-    tau_hi: float = 0.85
-    s_max: int = 8
-    mu_target: float = 5.0
-    mu_ahead: float = 2.0
-    mu_last: float = 3.0
-    goal_directed: bool = True
-    turn_radius: float = 12.5
-    turn_centre_back: float = 6.5
+    sectors: int = _code("sectors")  # VFHPlus.N
+    magnitude_range: float = _code("magnitude_range")  # VFHPlus.MAX_SENSED_DISTANCE_SQD
+    safety_gamma: float = _code("safety_gamma")  # VFHPlus.SAFETY_DISTANCE_GAMMA
+    safety_mask: float = _code("safety_mask")  # VFHPlus.SAFETY_DISTANCE_MASK
+    tau_lo: float = _code("tau_lo")  # VFHPlus.TAU_LO
+    tau_hi: float = _code("tau_hi")  # VFHPlus.TAU_HI
+    s_max: int = _code("s_max")  # VFHPlus.S_MAX
+    mu_target: float = _code("mu_target")  # VFHPlus.MU_1
+    mu_ahead: float = _code("mu_ahead")  # VFHPlus.MU_2
+    mu_last: float = _code("mu_last")  # VFHPlus.MU_3
+    goal_directed: bool = True  # new VFHPlus(localMap, true), in every code controller
+    turn_radius: float = _code("turn_radius")  # VFHPlus.computeMasked
+    turn_centre_back: float = _code("turn_centre_back")  # VFHPlus.computeMasked
 
     @classmethod
     def from_config(cls, config: Config) -> VFHParams:
-        """The parameters of ``config.controller.vfh``."""
+        """The parameters of ``config.controller.vfh``: every field the two share (all but
+        ``goal_directed``; the section's map extent and cell size are the local map's)."""
         v = config.controller.vfh
-        return cls(sectors=v.sectors, magnitude_range=v.magnitude_range,
-                   safety_gamma=v.safety_gamma, safety_mask=v.safety_mask, tau_lo=v.tau_lo,
-                   tau_hi=v.tau_hi, s_max=v.s_max, mu_target=v.mu_target,
-                   mu_ahead=v.mu_ahead, mu_last=v.mu_last, turn_radius=v.turn_radius,
-                   turn_centre_back=v.turn_centre_back)
+        return cls(**{f.name: getattr(v, f.name) for f in fields(cls)
+                      if f.name in VFHConfig.model_fields})
 
     @property
     def alpha(self) -> float:
