@@ -203,18 +203,68 @@ def test_the_section_clock_times_the_phases() -> None:
     assert clock.totals == {"rest": 0.0}
 
 
-def test_thresholds_are_resolved_once_before_the_controllers_are_built() -> None:
+def test_the_cameras_facts_are_derived_once_and_reach_the_controllers() -> None:
+    """tau_match and tau_no_match are derived from the camera once per camera config and
+    passed to the controllers; the config they read stays the user's (nothing derived is
+    written into it, so a stored config.toml is what was asked for)."""
     from patchsort.camera.calibration import thresholds
-    from patchsort.simulation import controller_config
+    from patchsort.percept import NO_FACTS
+    from patchsort.simulation import controller_facts
 
     seeker = _config("seeker")
-    resolved = controller_config(seeker)
-    cb = resolved.controller.colour_back_up
-    assert (cb.tau_match, cb.tau_no_match) == thresholds(seeker)
-    assert resolved.with_overrides({}).controller.colour_back_up == cb  # still a valid config
+    facts = controller_facts(seeker)
+    assert (facts.tau_match, facts.tau_no_match) == thresholds(seeker)
+    assert facts.puck_area_by_range is None, "seeker counts no pucks in blobs"
+    assert controller_facts(_config("seeker")) is facts, "derived once per camera config"
     sim = Simulation(seeker, 1)
-    assert sim.config is seeker and sim.controller_config == resolved
+    assert sim.config is seeker and sim.facts is facts
+    assert seeker.controller.colour_back_up.tau_match is None
     cbu = sim.controllers[0].layer("colour_back_up")  # type: ignore[attr-defined]
-    assert (cbu.tau_match, cbu.tau_no_match) == thresholds(seeker)
+    assert (cbu.tau_match, cbu.tau_no_match) == (facts.tau_match, facts.tau_no_match)
     wander = _config("wander")
-    assert controller_config(wander) is wander, "a camera-free controller needs no camera"
+    assert controller_facts(wander) is NO_FACTS, "a camera-free controller needs no camera"
+
+
+@pytest.mark.parametrize("overrides, expected", [
+    ({"controller.colour_back_up.tau_match": 0.3}, (0.3, 0.6)),  # tau_no_match = 2 tau_match
+    ({"controller.colour_back_up.tau_match": 0.3,
+      "controller.colour_back_up.tau_no_match": 0.5}, (0.3, 0.5)),
+    ({"controller.colour_back_up.tau_no_match": 0.45}, (None, 0.45)),  # None: the camera's
+])
+def test_a_threshold_the_config_sets_overrides_the_cameras(
+        overrides: dict[str, float], expected: tuple[float | None, float]) -> None:
+    from patchsort.camera.calibration import thresholds
+    from patchsort.percept import NO_FACTS
+    from patchsort.simulation import controller_facts
+
+    config = _config("proximal", **overrides)
+    derived = controller_facts(_config("proximal")).tau_match
+    want = (derived if expected[0] is None else expected[0], expected[1])
+    sim = Simulation(config, 2)
+    cbu = sim.controllers[0].layer("colour_back_up")  # type: ignore[attr-defined]
+    assert (cbu.tau_match, cbu.tau_no_match) == want == thresholds(config)
+    if expected[0] is not None:
+        assert sim.facts is NO_FACTS, "a set tau_match needs no camera"
+
+
+def test_the_baselines_get_the_lone_puck_areas_unless_the_config_sets_them() -> None:
+    """bhd, probseek and cachecons count pucks in blobs by the lone-puck area at the blob's
+    range: measured from the camera and passed as a fact, unless the config gives a table
+    (``area_by_range``) or a constant (``area_of_one``), which then wins."""
+    from patchsort.camera.puck_area import RANGES, single_puck_area
+    from patchsort.simulation import controller_facts
+
+    bhd = _config("bhd")
+    facts = controller_facts(bhd)
+    areas = single_puck_area(bhd)[1]
+    assert facts.puck_area_by_range == tuple(float(a) for a in areas)
+    view = Simulation(bhd, 1).controllers[0].view  # type: ignore[attr-defined]
+    assert [view._area(r) for r in RANGES] == [float(a) for a in areas]
+    table = [30.0 + i for i in range(len(RANGES))]
+    given = _config("bhd", **{"controller.clusters.area_by_range": table})
+    assert controller_facts(given).puck_area_by_range is None
+    view = Simulation(given, 1).controllers[0].view  # type: ignore[attr-defined]
+    assert view._area(8.0) == 30.0 and view._area(10.0) == 32.0
+    fixed = _config("bhd", **{"controller.clusters.area_of_one": 40.0})
+    view = Simulation(fixed, 1).controllers[0].view  # type: ignore[attr-defined]
+    assert view._area(8.0) == view._area(30.0) == 40.0

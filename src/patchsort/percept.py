@@ -103,3 +103,33 @@ class Percept:
         return all(_same(getattr(self, f.name), getattr(other, f.name)) for f in fields(self))
 
     __hash__ = None  # type: ignore[assignment]
+
+
+@dataclass(frozen=True, slots=True)
+class SensorFacts:
+    """What a robot's camera tells its controller once, before the trial: facts of the
+    camera model (its calibration), not of any frame.
+
+    The simulation derives them once per camera config (``camera.facts``) and hands them to
+    the controllers it builds, so a controller reads them without importing the camera and
+    the config stays what the user wrote. A fact is None when it was not derived: the
+    config sets the value itself (which then wins), or the controller never reads it.
+
+    Attributes:
+        tau_match: colour_back_up's deposit threshold by the paper's rule: one puck wholly
+            inside BZ exceeds it (``camera.thresholds``).
+        tau_no_match: the turning threshold, 2 * tau_match capped at 1: two pucks wholly
+            inside BZ exceed it, one does not.
+        puck_area_by_range: the ground area of a lone puck's blob at 8, 9, ..., 40 cm from
+            the camera, cm^2 (``camera.puck_area``): how the code's baselines count the
+            pucks of a blob.
+    """
+
+    tau_match: float | None = None
+    tau_no_match: float | None = None
+    puck_area_by_range: tuple[float, ...] | None = None
+
+
+#: no facts derived: what a controller built without a simulation gets (its config must then
+#: set what it reads, e.g. ``controller.colour_back_up.tau_match``)
+NO_FACTS = SensorFacts()

@@ -5,8 +5,9 @@
 controllers for their commands; ``advance`` sets the drive, runs the physics substeps and
 logs the metrics. ``step`` loops the three with the robots the controllers want, and an
 outside policy calls ``sense`` and ``advance`` around its own decision. The physics is a
-``World`` (``world/protocol.py``); the controllers are built from ``controller_config``,
-the config with the camera-derived thresholds filled in, so control/ needs no camera.
+``World`` (``world/protocol.py``); the controllers are built from the config and the facts
+the camera derives for them (``controller_facts``: tau_match, the lone-puck areas), so
+control/ needs no camera and the config stays the user's.
 
 >>> from patchsort import Config, Simulation
 >>> sim = Simulation(Config.paper().with_overrides({"controller.name": "wander"}), seed=7)
@@ -33,7 +34,7 @@ from patchsort.config import Config
 from patchsort.control.base import Command, Controller, wants_local_map
 from patchsort.control.registry import controller_factory, make_controller
 from patchsort.metrics import metric_columns, metric_row, sorting_metrics
-from patchsort.percept import Percept
+from patchsort.percept import NO_FACTS, Percept, SensorFacts
 from patchsort.world.arena import initial_layout
 from patchsort.world.physics import PhysicsWorld, held_pucks
 from patchsort.world.protocol import World
@@ -104,49 +105,34 @@ def trial_generators(seed: int, n_robots: int) -> tuple[np.random.Generator,
             [np.random.default_rng(s) for s in robots])
 
 
-def _with_thresholds(config: Config) -> Config:
-    """``config`` with the colour-back-up thresholds the camera derives filled in
-    (``tau_match``, and ``tau_no_match`` unless set).
+def controller_facts(config: Config) -> SensorFacts:
+    """What the camera tells the configured controller (``SensorFacts``), derived once per
+    camera config (``camera.facts``) and passed to every controller as it is built; the
+    config is not written to, so the controllers read the user's config and these facts.
 
-    Resolved here, once per trial and outside control/, so the behaviours read every
-    constant from their config and never import the camera. A config that sets tau_match
-    is returned as it is (the behaviours apply tau_no_match = 2 * tau_match themselves), and
-    so is one whose controller class never reads percepts (``wander``): deriving the
-    thresholds builds the camera's calibration, seconds that such a trial would not spend.
+    Derived only where the config leaves the value unset and the controller may read it:
+
+    - tau_match and tau_no_match, unless the config sets tau_match (the behaviour then
+      takes tau_no_match = 2 * tau_match itself) or the controller class never reads
+      percepts (``wander``): deriving builds the camera's calibration, seconds that such a
+      trial would not spend;
+    - the lone-puck blob areas by range, for a controller class that counts pucks in blobs
+      (``needs_puck_area``: bhd, probseek, cachecons), unless the config sets
+      ``controller.clusters.area_of_one`` or ``area_by_range``.
+
+    Resolved here, outside control/, so the controllers never import the camera.
     """
-    cb = config.controller.colour_back_up
-    if cb.tau_match is not None:
-        return config
+    cb, cl = config.controller.colour_back_up, config.controller.clusters
     factory = controller_factory(config.controller.name)
-    if isinstance(factory, type) and issubclass(factory, Controller) and not factory.needs_percept:
-        return config
-    from patchsort.camera.calibration import thresholds
+    cls = factory if isinstance(factory, type) and issubclass(factory, Controller) else None
+    thresholds = cb.tau_match is None and (cls is None or cls.needs_percept)
+    puck_area = (cls is not None and cls.needs_puck_area
+                 and cl.area_of_one is None and cl.area_by_range is None)
+    if not (thresholds or puck_area):
+        return NO_FACTS
+    from patchsort.camera.facts import sensor_facts
 
-    tau_match, tau_no_match = thresholds(config)
-    cb = cb.model_copy(update={"tau_match": float(tau_match),
-                               "tau_no_match": float(tau_no_match)})
-    controller = config.controller.model_copy(update={"colour_back_up": cb})
-    return config.model_copy(update={"controller": controller})
-
-
-def controller_config(config: Config) -> Config:
-    """The config the controllers are built from: the colour-back-up thresholds
-    (``_with_thresholds``) and, for a controller that counts pucks in blobs
-    (``needs_puck_area``: bhd, probseek, cachecons), the lone-puck blob areas by range
-    (``controller.clusters.area_by_range``, from ``camera.puck_area``) filled in."""
-    config = _with_thresholds(config)
-    cl = config.controller.clusters
-    factory = controller_factory(config.controller.name)
-    if cl.area_of_one is not None or cl.area_by_range is not None \
-            or not (isinstance(factory, type) and issubclass(factory, Controller)
-                    and factory.needs_puck_area):
-        return config
-    from patchsort.camera.puck_area import single_puck_area
-
-    _, areas = single_puck_area(config)
-    cl = cl.model_copy(update={"area_by_range": [float(a) for a in areas]})
-    controller = config.controller.model_copy(update={"clusters": cl})
-    return config.model_copy(update={"controller": controller})
+    return sensor_facts(config, thresholds=thresholds, puck_area=puck_area)
 
 
 @dataclass(frozen=True, slots=True)
@@ -184,9 +170,10 @@ class Simulation:
         self.seed = config.experiment.seed if seed is None else int(seed)
         puck_rng, pose_rng, robot_rngs = trial_generators(self.seed, config.robots.count)
         self.world: World = PhysicsWorld(config, initial_layout(config, puck_rng, pose_rng))
-        #: the config the controllers were built from (thresholds resolved)
-        self.controller_config = controller_config(config)
-        self.controllers: list[Controller] = [make_controller(self.controller_config, r)
+        #: what the camera told the controllers (``controller_facts``: derived thresholds
+        #: and lone-puck areas); they read the config itself for everything else
+        self.facts = controller_facts(config)
+        self.controllers: list[Controller] = [make_controller(config, r, self.facts)
                                               for r in robot_rngs]
         self.steps_done = 0
         self.observers: list[Observer] = []

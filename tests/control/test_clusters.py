@@ -6,7 +6,7 @@ import math
 
 import numpy as np
 import pytest
-from baseline_helpers import GREEN, RED, blob_at, config, percept
+from baseline_helpers import AREA, GREEN, RED, blob_at, config, percept
 
 from patchsort.control.clusters import (
     ClusterView,
@@ -137,3 +137,22 @@ def test_odometry_integrates_commands_at_settled_speeds() -> None:
     assert odo.heading == pytest.approx(5 * cfg.robots.max_turn_rate * step)
     wx, wy = odo.to_world(3.0, -2.0)
     assert odo.to_robot(wx, wy) == pytest.approx((3.0, -2.0))
+
+
+def test_the_lone_puck_areas_come_from_the_facts_unless_the_config_sets_them() -> None:
+    """A cluster view counts a blob's pucks by the lone-puck area at its range: the config's
+    constant or table where it sets one, else the camera's table handed over in the facts;
+    with neither it refuses, naming the way out."""
+    from patchsort.config import Config
+    from patchsort.control.clusters import FIRST_RANGE
+    from patchsort.percept import SensorFacts
+
+    facts = SensorFacts(puck_area_by_range=(20.0, 22.0, 24.0))
+    paper = Config.paper()
+    view = ClusterView(paper, facts)
+    assert view._area(FIRST_RANGE) == 20.0 and view._area(FIRST_RANGE + 1.5) == 23.0
+    table = paper.with_overrides({"controller.clusters.area_by_range": [30.0, 31.0]})
+    assert ClusterView(table, facts)._area(FIRST_RANGE + 1) == 31.0
+    assert ClusterView(config(), facts)._area(FIRST_RANGE) == AREA  # area_of_one
+    with pytest.raises(ValueError, match="area_by_range: .*controller_facts"):
+        ClusterView(paper)

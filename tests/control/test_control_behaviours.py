@@ -108,20 +108,31 @@ def test_thresholds_default_to_twice_tau_match() -> None:
 
 
 def test_colour_back_up_refuses_thresholds_nobody_resolved() -> None:
-    """The camera derives tau_match; behaviours do not import it, so an unresolved config
-    is refused with the way out, and the simulation's resolved config is accepted."""
-    from patchsort.camera.calibration import thresholds
+    """The camera derives tau_match; behaviours do not import it, so one built without the
+    camera's facts from a config that does not set it is refused with the way out."""
     from patchsort.config import Config, ConfigError
-    from patchsort.simulation import controller_config
 
     paper = Config.paper()
     assert paper.controller.colour_back_up.tau_match is None
-    with pytest.raises(ConfigError, match="controller_config"):
+    with pytest.raises(ConfigError, match="tau_match: .*controller_facts"):
         ColourBackUp(paper, rng())
-    cbu = ColourBackUp(controller_config(paper), rng())
-    assert (cbu.tau_match, cbu.tau_no_match) == thresholds(paper)
-    explicit = config()
-    assert controller_config(explicit) is explicit  # thresholds it sets are left alone
+
+
+def test_colour_back_up_takes_the_cameras_thresholds_unless_the_config_sets_them() -> None:
+    """The facts' tau_match and tau_no_match where the config leaves them unset; a tau_match
+    the config sets wins, with tau_no_match = 2 * tau_match unless that is set too."""
+    from patchsort.config import Config
+    from patchsort.percept import SensorFacts
+
+    facts = SensorFacts(tau_match=0.15, tau_no_match=0.3)
+    paper = Config.paper()
+    assert match_thresholds(paper, facts) == (0.15, 0.3)
+    cbu = ColourBackUp(paper, rng(), facts)
+    assert (cbu.tau_match, cbu.tau_no_match) == (0.15, 0.3)
+    assert T != 0.15 and match_thresholds(config(), facts) == (T, 2 * T)
+    no_match = paper.with_overrides({"controller.colour_back_up.tau_no_match": 0.7})
+    assert match_thresholds(no_match, facts) == (0.15, 0.7)
+    assert match_thresholds(paper, SensorFacts(tau_match=0.6)) == (0.6, 1.0)  # capped at 1
 
 
 def test_deposit_cycle_forward_back_up_then_turn_away_from_wall() -> None:

@@ -186,3 +186,44 @@ def test_unknown_names_and_non_behaviours_are_refused(plugins) -> None:
         register_behaviours("bad", [Escape, object])  # type: ignore[list-item]
     with pytest.raises(ValueError, match="already registered"):
         register_behaviours("seeker", SEEKER)
+
+
+def test_facts_reach_what_takes_them_and_two_argument_factories_build_as_before(plugins
+                                                                                ) -> None:
+    """The camera's facts go to a controller class or factory that declares ``facts`` and,
+    in a subsumption, to the behaviours that do (colour_back_up); a plugin of the older
+    two-argument form ``(config, rng)`` is built exactly as before."""
+    from patchsort.config import Config
+    from patchsort.control.base import takes_facts
+    from patchsort.percept import NO_FACTS, SensorFacts
+
+    class Told(Wander):
+        def __init__(self, config, rng, facts=NO_FACTS):
+            super().__init__(config, rng)
+            self.facts = facts
+
+    def two_arguments(config, rng):
+        return Wander(config, rng)
+
+    def keywords(config, rng, **kwargs):
+        assert not kwargs, "facts go only to a callable that names them"
+        return Wander(config, rng)
+
+    assert takes_facts(Told) and not takes_facts(Wander) and not takes_facts(two_arguments)
+    assert not takes_facts(keywords) and takes_facts(ColourBackUp) and not takes_facts(Spin)
+    plugins(FakeEntryPoint("told", "my_robots:Told", Told),
+            FakeEntryPoint("old", "my_robots:old", two_arguments),
+            FakeEntryPoint("kw", "my_robots:kw", keywords))
+    facts = SensorFacts(tau_match=0.15, tau_no_match=0.3)
+    ctl = make_controller(config(**{"controller.name": "told"}), np.random.default_rng(0), facts)
+    assert isinstance(ctl, Told) and ctl.facts is facts
+    for name in ("old", "kw"):
+        ctl = make_controller(config(**{"controller.name": name}), np.random.default_rng(0),
+                              facts)
+        assert type(ctl) is Wander
+    register_behaviours("told-layers", [Escape, Spin, ColourBackUp], replace=True)
+    paper = Config.paper().with_overrides({"controller.name": "told-layers"})
+    ctl = make_controller(paper, np.random.default_rng(0), facts)
+    assert isinstance(ctl, Subsumption)
+    cbu = ctl.layer("colour_back_up")
+    assert (cbu.tau_match, cbu.tau_no_match) == (0.15, 0.3)

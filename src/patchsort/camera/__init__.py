@@ -5,6 +5,7 @@
   sample, computed once per camera config (``calibration_for``), and ``thresholds``.
 - ``render_tables``: the renderer's static tables of a calibration (``render_tables_for``).
 - ``thresholds``: tau_match / tau_no_match derived by the paper's rule.
+- ``facts``: the controllers' ``SensorFacts`` (thresholds, lone-puck areas), per camera.
 - ``render``: the compiled label renderer (all robots of a step in one call).
 - ``measure``: the compiled per-frame measurements (blobs, zone and BZ counts).
 - ``labels``: the label codes.

@@ -12,20 +12,31 @@ state, e.g. "push", "backup", "turn"), and ``counters``, the cycles and events i
 counted (``Counters``: escapes, deposits, turns, pickups). That is the whole of what they
 may rely on; a controller's other attributes are its own.
 
+What a controller knows of its camera beyond the frames, the facts the simulation derives
+from the camera model once per trial (colour_back_up's tau_match, the lone-puck blob areas),
+reaches it as a ``SensorFacts`` when it is built: a controller class or factory that declares
+a parameter named ``facts`` is built as ``factory(config, rng, facts=...)``, any other as
+``factory(config, rng)`` (``build_with_facts``), so controllers written before facts existed
+are built as they always were. The config a controller reads is the user's, unchanged.
+
 Controllers are selected by name through ``control.registry``, which this module does not
 import: the interface comes first, the registry builds on it.
 """
 
 from __future__ import annotations
 
+import inspect
 from abc import ABC, abstractmethod
 from collections.abc import Callable
 from dataclasses import dataclass
+from typing import TypeVar
 
 import numpy as np
 
 from patchsort.config import Config
-from patchsort.percept import Blob, Percept
+from patchsort.percept import Blob, Percept, SensorFacts
+
+T = TypeVar("T")
 
 Command = tuple[float, float]
 
@@ -87,8 +98,8 @@ class Controller(ABC):
 
     #: set True to be given ``Percept.local_map`` (see ``wants_local_map``)
     needs_local_map: bool = False
-    #: whether it counts pucks in blobs: the simulation then fills in
-    #: ``controller.clusters.area_by_range`` (the lone-puck blob area by range)
+    #: whether it counts pucks in blobs: the simulation then measures the lone-puck blob
+    #: area by range and passes it as ``SensorFacts.puck_area_by_range``
     needs_puck_area: bool = False
 
     def wants_percept(self) -> bool:
@@ -110,5 +121,34 @@ def wants_local_map(controller: Controller) -> bool:
 
 
 #: what builds one robot's controller: ``factory(config, rng)`` (a ``Controller``
-#: subclass is one); the registry (``control.registry``) maps names to these
+#: subclass is one), given ``facts=`` too when it declares that parameter (declare it with a
+#: default, ``facts: SensorFacts = NO_FACTS``); the registry (``control.registry``) maps
+#: names to these
 ControllerFactory = Callable[[Config, np.random.Generator], Controller]
+
+
+def takes_facts(factory: Callable[..., object]) -> bool:
+    """Whether ``factory`` (a controller or behaviour class, or a factory function) declares
+    a parameter named ``facts`` that can be passed by keyword.
+
+    The name is the whole contract: a callable without it keeps the two-argument form
+    ``(config, rng)`` every controller and behaviour had before facts existed (a plugin of
+    then needs no change), and a ``**kwargs`` does not count, so nothing is passed to a
+    callable that did not ask for it.
+    """
+    try:
+        parameter = inspect.signature(factory).parameters.get("facts")
+    except (TypeError, ValueError):  # a builtin or C callable without a signature
+        return False
+    return parameter is not None and parameter.kind in (inspect.Parameter.POSITIONAL_OR_KEYWORD,
+                                                         inspect.Parameter.KEYWORD_ONLY)
+
+
+def build_with_facts(factory: Callable[..., T], config: Config, rng: np.random.Generator,
+                     facts: SensorFacts) -> T:
+    """``factory(config, rng, facts=facts)`` if it takes facts (``takes_facts``), else
+    ``factory(config, rng)``: how the registry builds controllers and a subsumption its
+    behaviours."""
+    if takes_facts(factory):
+        return factory(config, rng, facts=facts)
+    return factory(config, rng)

@@ -21,7 +21,7 @@ import numpy as np
 from patchsort.config import Config, ConfigError
 from patchsort.control.arbiter import Behaviour
 from patchsort.control.base import Command, Counters
-from patchsort.percept import Blob, Percept
+from patchsort.percept import NO_FACTS, Blob, Percept, SensorFacts
 
 _UNSEEN = object()  # colour_seek: no carried state observed yet
 
@@ -119,17 +119,18 @@ class ColourBackUp(_Timed):
     keeps a carried puck.
     tau_match (one puck wholly in BZ exceeds it) and tau_no_match = 2 * tau_match (two pucks
     exceed it, one does not) are derived from the camera unless the config sets them; the
-    simulation derives them before it builds the controllers (``controller_config``), so the
-    behaviour reads them from its config like every other constant.
+    simulation derives them before it builds the controllers and passes them in ``facts``
+    (``SensorFacts``), so the behaviour never imports the camera (``match_thresholds``).
     """
 
     name = "colour_back_up"
 
-    def __init__(self, config: Config, rng: np.random.Generator) -> None:
+    def __init__(self, config: Config, rng: np.random.Generator,
+                 facts: SensorFacts = NO_FACTS) -> None:
         super().__init__()
         self.params = config.controller.colour_back_up
         self.rng = rng
-        self.tau_match, self.tau_no_match = match_thresholds(config)
+        self.tau_match, self.tau_no_match = match_thresholds(config, facts)
         self._turn_rate = turn_per_step(config, self.params.turn)
         self._turn_pending = False
         #: "deposit" or "turning" while a cycle runs, else None
@@ -318,22 +319,29 @@ class Straight(Behaviour):
         return (self.forward, 0.0)
 
 
-def match_thresholds(config: Config) -> tuple[float, float]:
-    """(tau_match, tau_no_match) of ``config``: tau_no_match = 2 * tau_match when only
-    tau_match is set (the paper's rule).
+def match_thresholds(config: Config, facts: SensorFacts = NO_FACTS) -> tuple[float, float]:
+    """(tau_match, tau_no_match): what the config sets, else what the camera derived.
+
+    A tau_match the config sets wins, and tau_no_match is then 2 * tau_match unless set too
+    (the paper's rule); with tau_match unset both come from ``facts`` (the camera's
+    tau_no_match is 2 * tau_match capped at 1), except a tau_no_match the config sets.
 
     Raises:
-        ConfigError: tau_match is not set. The camera derives it, and behaviours do not
-            import the camera: build controllers from
-            ``patchsort.simulation.controller_config(config)`` (``Simulation`` does).
+        ConfigError: tau_match is neither set nor derived. The camera derives it, and
+            behaviours do not import the camera: build controllers with the facts of
+            ``patchsort.simulation.controller_facts(config)`` (``Simulation`` does).
     """
     p = config.controller.colour_back_up
-    if p.tau_match is None:
-        raise ConfigError("controller.colour_back_up.tau_match: not resolved; build the "
-                          "controllers from patchsort.simulation.controller_config(config), "
-                          "which derives it from the camera")
-    no_match = 2.0 * p.tau_match if p.tau_no_match is None else p.tau_no_match
-    return p.tau_match, no_match
+    if p.tau_match is not None:
+        tau, no_match = p.tau_match, 2.0 * p.tau_match
+    elif facts.tau_match is not None:
+        tau = facts.tau_match
+        no_match = facts.tau_no_match if facts.tau_no_match is not None else min(1.0, 2.0 * tau)
+    else:
+        raise ConfigError("controller.colour_back_up.tau_match: not set and not derived; "
+                          "build the controllers with patchsort.simulation.controller_facts"
+                          "(config), which derives it from the camera, or set it")
+    return tau, no_match if p.tau_no_match is None else p.tau_no_match
 
 
 def _fewer_side(left: int, right: int) -> float:

@@ -28,7 +28,7 @@ import numpy as np
 from patchsort.config import Config
 from patchsort.control.base import Command
 from patchsort.control.states import AHEAD, REVERSE, StateMachine
-from patchsort.percept import Percept
+from patchsort.percept import NO_FACTS, Percept, SensorFacts
 
 
 class State(StrEnum):
@@ -48,9 +48,11 @@ class BHDController(StateMachine[State]):
 
     name = "bhd"
 
-    def __init__(self, config: Config, rng: np.random.Generator) -> None:
+    def __init__(self, config: Config, rng: np.random.Generator,
+                 facts: SensorFacts = NO_FACTS) -> None:
         p = config.controller.bhd
-        super().__init__(config, rng, State.FORWARD, (p.turn_min_steps, p.turn_max_steps))
+        super().__init__(config, rng, State.FORWARD, (p.turn_min_steps, p.turn_max_steps),
+                         facts=facts)
         self.params = p
 
     def _transition(self, percept: Percept) -> None:

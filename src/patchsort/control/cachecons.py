@@ -53,7 +53,7 @@ from patchsort.control.clusters import (
 from patchsort.control.odometry import Odometry
 from patchsort.control.states import AHEAD, REVERSE, StateMachine
 from patchsort.control.vfh import movement_command
-from patchsort.percept import Percept
+from patchsort.percept import NO_FACTS, Percept, SensorFacts
 
 Point = tuple[float, float]
 
@@ -83,8 +83,9 @@ class CacheConsController(StateMachine[State]):
 
     name = "cachecons"
 
-    def __init__(self, config: Config, rng: np.random.Generator) -> None:
-        super().__init__(config, rng, State.PU_SCAN, turn_steps=None)
+    def __init__(self, config: Config, rng: np.random.Generator,
+                 facts: SensorFacts = NO_FACTS) -> None:
+        super().__init__(config, rng, State.PU_SCAN, turn_steps=None, facts=facts)
         p = config.controller.cachecons
         self.params = p
         self.odometry = Odometry(config)

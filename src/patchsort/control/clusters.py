@@ -7,8 +7,10 @@ build the same from the percept's blobs alone (camera-only, no simulator knowled
 
 - each blob's ground point (camera frame: x ahead of the camera, y left) comes from its
   bearing and range; its puck count is its ground area over a lone puck's at that range
-  (``controller.clusters.area_by_range``, measured by ``camera.puck_area``: touching
-  plain discs merge into one blob, where the code's DotPucks stay apart);
+  (``SensorFacts.puck_area_by_range``, measured by ``camera.puck_area`` and handed over by
+  the simulation, unless the config sets ``controller.clusters.area_by_range`` or
+  ``area_of_one``: touching plain discs merge into one blob, where the code's DotPucks stay
+  apart);
 - a blob of k pucks is taken as a disc of k pucks' area: it reaches ``link + (R - r)``
   from its centre, R its equivalent radius, r a puck's (for one puck: the code's rule);
 - blobs of one colour whose reaches overlap form a cluster (size: their pucks; centroid:
@@ -40,9 +42,10 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from patchsort.config import Config
-from patchsort.percept import Blob, Percept
+from patchsort.percept import NO_FACTS, Blob, Percept, SensorFacts
 
-#: range (cm from the camera) of the first entry of ``controller.clusters.area_by_range``
+#: range (cm from the camera) of the first entry of a lone-puck area table
+#: (``controller.clusters.area_by_range``, ``SensorFacts.puck_area_by_range``)
 FIRST_RANGE = 8.0
 
 
@@ -119,10 +122,10 @@ def _linked(a: Spot, b: Spot, link: float, radius: float) -> bool:
 class ClusterView:
     """Turns one percept into the code's raw and filtered clusters.
 
-    Built per robot as ``ClusterView(config)``; ``see(percept)`` returns a ``Seen``.
+    Built per robot as ``ClusterView(config, facts)``; ``see(percept)`` returns a ``Seen``.
     """
 
-    def __init__(self, config: Config) -> None:
+    def __init__(self, config: Config, facts: SensorFacts = NO_FACTS) -> None:
         p = config.controller.clusters
         from patchsort.world.bodies import RobotGeometry
 
@@ -134,7 +137,7 @@ class ClusterView:
         self.link = p.link_diameters * config.pucks.diameter
         self.camera_x = geom.camera_x
         self.held_x = geom.gripper_centre - geom.camera_x
-        self._area = _area_rule(config)
+        self._area = _area_rule(config, facts)
 
     def spot(self, blob: Blob) -> Spot | None:
         """The blob as a ground patch, or None when it lies outside the sensed area."""
@@ -333,18 +336,20 @@ def match_target(view: ClusterView, seen: Seen, last: Cluster, distance: float
     return found
 
 
-def _area_rule(config: Config) -> Callable[[float], float]:
-    """The lone-puck area at a range: the config's constant, or its table by range (filled
-    from the camera by ``patchsort.simulation.controller_config``; control/ never imports
-    the camera)."""
+def _area_rule(config: Config, facts: SensorFacts) -> Callable[[float], float]:
+    """The lone-puck area at a range: the config's constant (``area_of_one``), else its table
+    by range (``area_by_range``), else the camera's (``facts.puck_area_by_range``, measured
+    by the simulation; control/ never imports the camera)."""
     p = config.controller.clusters
     fixed = p.area_of_one
     if fixed is not None:
         return lambda d: fixed
-    if p.area_by_range is None:
-        raise ValueError("controller.clusters.area_by_range is not resolved: build the "
-                         "controllers from patchsort.simulation.controller_config(config)")
-    areas = np.asarray(p.area_by_range, dtype=float)
+    table = p.area_by_range if p.area_by_range is not None else facts.puck_area_by_range
+    if table is None:
+        raise ValueError("controller.clusters.area_by_range: not set and not measured; "
+                         "build the controllers with patchsort.simulation.controller_facts"
+                         "(config), which measures it from the camera")
+    areas = np.asarray(table, dtype=float)
     ranges = FIRST_RANGE + np.arange(len(areas))
 
     def area(d: float) -> float:

@@ -21,8 +21,9 @@ import numpy as np
 
 from patchsort.config import Config
 from patchsort.control.arbiter import Behaviour, Subsumption
-from patchsort.control.base import ControllerFactory
+from patchsort.control.base import ControllerFactory, build_with_facts
 from patchsort.control.behaviours import ColourBackUp, ColourSeek, Escape, SteerAway, Straight
+from patchsort.percept import NO_FACTS, SensorFacts
 
 BehaviourClass = Callable[[Config, np.random.Generator], Behaviour]
 
@@ -34,9 +35,13 @@ SEEKER: tuple[BehaviourClass, ...] = (*PROXIMAL, ColourSeek)
 
 def build_subsumption(layers: Sequence[BehaviourClass], config: Config,
                       rng: np.random.Generator,
-                      default: BehaviourClass = Straight) -> Subsumption:
-    """One robot's controller: each behaviour class built with the robot's generator."""
-    return Subsumption([cls(config, rng) for cls in layers], default(config, rng))
+                      default: BehaviourClass = Straight,
+                      facts: SensorFacts = NO_FACTS) -> Subsumption:
+    """One robot's controller: each behaviour class built with the robot's generator, and
+    with the camera's ``facts`` if it takes them (``base.build_with_facts``: colour_back_up
+    does; a behaviour of the two-argument form ``cls(config, rng)`` is built so)."""
+    return Subsumption([build_with_facts(cls, config, rng, facts) for cls in layers],
+                       build_with_facts(default, config, rng, facts))
 
 
 def behaviour_factory(layers: Sequence[BehaviourClass],
@@ -54,8 +59,8 @@ def behaviour_factory(layers: Sequence[BehaviourClass],
         raise TypeError("a controller needs a non-empty list of Behaviour subclasses "
                         f"(patchsort.control.arbiter.Behaviour), got {bad or 'none'}")
 
-    def factory(config: Config, rng: np.random.Generator) -> Subsumption:
-        return build_subsumption(layers, config, rng, default)
+    def factory(config: Config, rng: np.random.Generator,
+                facts: SensorFacts = NO_FACTS) -> Subsumption:
+        return build_subsumption(layers, config, rng, default, facts)
 
     return factory
-

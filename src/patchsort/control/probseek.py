@@ -39,7 +39,7 @@ from patchsort.control.clusters import (
 )
 from patchsort.control.states import AHEAD, REVERSE, StateMachine
 from patchsort.control.vfh import movement_command
-from patchsort.percept import Percept
+from patchsort.percept import NO_FACTS, Percept, SensorFacts
 
 
 class State(StrEnum):
@@ -64,9 +64,11 @@ class ProbSeekController(StateMachine[State]):
 
     name = "probseek"
 
-    def __init__(self, config: Config, rng: np.random.Generator) -> None:
+    def __init__(self, config: Config, rng: np.random.Generator,
+                 facts: SensorFacts = NO_FACTS) -> None:
         p = config.controller.probseek
-        super().__init__(config, rng, State.PU_SCAN, (p.turn_min_steps, p.turn_max_steps))
+        super().__init__(config, rng, State.PU_SCAN, (p.turn_min_steps, p.turn_max_steps),
+                         facts=facts)
         self.params = p
         self.selector = ExtremaSelector(p.k1, p.k2, rng, p.always_target_isolated)
         self.goal: Cluster | None = None

@@ -73,9 +73,10 @@ import numpy as np
 
 from patchsort.config import Config, ConfigError
 from patchsort.control.arbiter import Behaviour
-from patchsort.control.base import Controller, ControllerFactory
+from patchsort.control.base import Controller, ControllerFactory, build_with_facts
 from patchsort.control.behaviours import Straight
 from patchsort.control.controllers import BehaviourClass, behaviour_factory
+from patchsort.percept import NO_FACTS, SensorFacts
 
 #: the entry point group installed packages declare their controllers in
 ENTRY_POINT_GROUP = "patchsort.controllers"
@@ -130,7 +131,9 @@ def register_controller(name: str, factory: ControllerFactory, *, replace: bool 
 
     Args:
         name: the name users select it by.
-        factory: called once per robot as ``factory(config, rng)``.
+        factory: called once per robot as ``factory(config, rng)``, or as
+            ``factory(config, rng, facts=...)`` when it declares a ``facts`` parameter
+            (the camera's ``SensorFacts``).
         replace: allow replacing an existing registration.
     """
     reg = _registry()
@@ -171,14 +174,21 @@ def controller_factory(name: str) -> ControllerFactory:
     return entry
 
 
-def make_controller(config: Config, rng: np.random.Generator) -> Controller:
+def make_controller(config: Config, rng: np.random.Generator,
+                    facts: SensorFacts = NO_FACTS) -> Controller:
     """A new controller of the configured kind for one robot.
 
-    ``config`` must hold the thresholds the camera derives (``tau_match``): the simulation
-    passes ``patchsort.simulation.controller_config(config)``.
+    Args:
+        config: the trial's config, as the user gave it.
+        rng: the robot's generator.
+        facts: what the camera derives for the controllers (``SensorFacts``: tau_match,
+            the lone-puck areas), passed to a factory that declares a ``facts`` parameter
+            (``base.build_with_facts``); the simulation passes
+            ``patchsort.simulation.controller_facts(config)``. Without them the config must
+            set what the controller reads (``controller.colour_back_up.tau_match``, ...).
     """
     name = config.controller.name
-    ctl = controller_factory(name)(config, rng)
+    ctl = build_with_facts(controller_factory(name), config, rng, facts)
     if not isinstance(ctl, Controller):
         raise ConfigError(f"controller.name: {name!r} built a {type(ctl).__name__}, not a "
                           "patchsort.control.base.Controller")

@@ -34,7 +34,7 @@ from patchsort.control.base import Command, Controller, Counters
 from patchsort.control.clusters import ClusterView
 from patchsort.control.navigation import Navigator
 from patchsort.control.vfh import movement_command
-from patchsort.percept import Percept
+from patchsort.percept import NO_FACTS, Percept, SensorFacts
 
 #: a controller's states: an enum whose values are the names observers are shown
 S = TypeVar("S", bound=StrEnum)
@@ -53,11 +53,13 @@ class StateMachine(Controller, Generic[S]):
     in), and counts its pushes in ``deposits`` and its pick-ups in ``pickups``.
 
     Args:
-        config: the robot's config (``controller_config``: blob areas resolved).
+        config: the robot's config.
         rng: the robot's generator, shared by everything the controller draws.
         initial: the state it starts in.
         turn_steps: (min, max) steps of the random turn, both included; None for a machine
             without one (cachecons).
+        facts: the camera's facts (``SensorFacts``): the lone-puck blob areas by range its
+            cluster view counts pucks by, unless the config sets them.
 
     Attributes:
         state: the current state.
@@ -69,13 +71,15 @@ class StateMachine(Controller, Generic[S]):
     name: str = "state_machine"
     #: they steer with VFH+ on the local map
     needs_local_map = True
-    #: they count pucks in blobs: the simulation resolves ``controller.clusters.area_by_range``
+    #: they count pucks in blobs: the simulation measures the lone-puck areas for them
+    #: (``SensorFacts.puck_area_by_range``)
     needs_puck_area = True
 
     def __init__(self, config: Config, rng: np.random.Generator, initial: S,
-                 turn_steps: tuple[int, int] | None) -> None:
+                 turn_steps: tuple[int, int] | None, *,
+                 facts: SensorFacts = NO_FACTS) -> None:
         self.rng = rng
-        self.view = ClusterView(config)
+        self.view = ClusterView(config, facts)
         self.nav = Navigator(config)
         self.state: S = initial
         self.deposits = 0

@@ -12,9 +12,10 @@ with the same seed, bit for bit. How that is exact:
 
 - the policy acts on the ``Percept`` in ``info["percept"]``, the one the env built the
   observation from, not on the float32 vector (which keeps only k blobs, rounded);
-- each agent's controller is built the way ``Simulation`` builds its own, from
-  ``controller_config`` of the config with ``controller.name = name`` (the camera's
-  thresholds resolved) and the robot's random stream of the trial seed;
+- each agent's controller is built the way ``Simulation`` builds its own, from the config
+  with ``controller.name = name``, the facts the camera derives for it
+  (``controller_facts``: tau_match, the lone-puck areas) and the robot's random stream of
+  the trial seed;
 - the action is a float64 array, which the env takes at that precision;
 - a controller replaying a blind cycle ignores the percept it is given, and rendering its
   frame changes nothing (rendering is pure).
@@ -30,7 +31,7 @@ import numpy as np
 from patchsort.config import Config
 from patchsort.control.base import Controller, wants_local_map
 from patchsort.control.registry import make_controller
-from patchsort.simulation import controller_config, trial_generators
+from patchsort.simulation import controller_facts, trial_generators
 
 
 class ControllerPolicy:
@@ -46,10 +47,12 @@ class ControllerPolicy:
 
     def start(self, config: Config, seed: int, agents: list[str]) -> ControllerPolicy:
         """New controllers for trial ``seed`` of ``config``, one per agent in robot order."""
-        # built as Simulation builds its own: thresholds resolved, the robot's stream
-        cfg = controller_config(config.with_overrides({"controller.name": self.name}))
+        # built as Simulation builds its own: the camera's facts, the robot's stream
+        cfg = config.with_overrides({"controller.name": self.name})
+        facts = controller_facts(cfg)
         _, _, streams = trial_generators(seed, cfg.robots.count)
-        self.controllers = {a: make_controller(cfg, streams[i]) for i, a in enumerate(agents)}
+        self.controllers = {a: make_controller(cfg, streams[i], facts)
+                            for i, a in enumerate(agents)}
         return self
 
     def reset(self, env: Any) -> ControllerPolicy:
