@@ -4,25 +4,42 @@ The configuration is a tree of pydantic models, one per part of the system. It l
 TOML, accepts single-field overrides (``controller.colour_back_up.tau_match=0.3``) and dumps
 back to TOML, so a stored ``config.toml`` repeats a trial exactly.
 
+The built-in controllers' constants are typed sections of ``[controller]``. A plugin
+controller (``control.registry``) declares its own parameters as a ``ControllerParams``
+model, registered with it; its section ``[controller.<name>]`` is then validated by that
+model like any built-in one, filled with its defaults when the plugin is selected, and
+dumped with the rest, so a stored config names every parameter of the trial. Any other
+section of ``[controller]`` is refused.
+
+DESIGN: the config knows no controller. The registry, which imports this module, installs
+the lookup from a name to its parameter model (``set_plugin_params_lookup``) when it is
+imported, which happens whenever the package is (``patchsort/__init__.py`` imports the
+simulation, which imports the registry); looking a plugin up imports it on first use, as
+selecting it would.
+
 Units: centimetres, seconds and radians, except fields named ``*_deg``, which are degrees.
 """
 
 from __future__ import annotations
 
 import math
+import re
 import tomllib
+from collections.abc import Callable
 from pathlib import Path
-from typing import Any, Literal
+from typing import Any, Literal, TypeVar
 
 import tomli_w
 from pydantic import (
     BaseModel,
     ConfigDict,
     Field,
+    ModelWrapValidatorHandler,
     ValidationError,
     field_validator,
     model_validator,
 )
+from pydantic_core import InitErrorDetails, PydanticCustomError
 
 
 class ConfigError(ValueError):
@@ -537,8 +554,66 @@ class VFHConfig(_Section):
         return self
 
 
+class ControllerParams(_Section):
+    """The base of a plugin controller's parameter model: its section ``[controller.<name>]``.
+
+    Subclass it with pydantic fields (``Field(default, ge=..., description=...)``) and
+    register it with the controller (``register_controller(name, factory, params=Model)``,
+    ``register_behaviours(..., params=Model)``, or a class attribute ``Params`` on the
+    ``Controller`` subclass or factory an entry point names). It validates as the built-in
+    sections do: unknown fields refused, no inf or NaN, floats of physical scale, and a bad
+    value is one line naming the field (``controller.<name>.<field>: ...``). Every field
+    needs a default: a plugin selected without a section runs with its defaults.
+    """
+
+
+P = TypeVar("P", bound=ControllerParams)
+
+#: finds the parameter model of the registered controller of a name; None for a built-in,
+#: a name not registered or a controller without parameters; raises ``ConfigError`` when the
+#: plugin fails to load. ``control.registry`` installs its own (``controller_params``).
+ParamsLookup = Callable[[str], "type[ControllerParams] | None"]
+
+
+def _no_plugins(name: str) -> type[ControllerParams] | None:
+    """The lookup before the registry installs its own: no plugin has parameters."""
+    return None
+
+
+_params_lookup: ParamsLookup = _no_plugins
+
+#: how a section name of a plugin's parameters must look: a TOML bare key without dots, so
+#: it is ``[controller.<name>]`` in a file and ``controller.<name>.<field>`` in ``--set``
+PLUGIN_SECTION = re.compile(r"[A-Za-z0-9_-]+")
+
+
+def set_plugin_params_lookup(lookup: ParamsLookup) -> None:
+    """Install how the config finds a plugin controller's parameter model by name (the
+    registry does, when it is imported)."""
+    global _params_lookup
+    _params_lookup = lookup
+
+
+def plugin_params_model(name: str) -> type[ControllerParams] | None:
+    """The parameter model of the controller ``name`` (None: a built-in, an unknown name or
+    no parameters). Raises ``ConfigError`` if that plugin fails to load."""
+    if name in ControllerConfig.model_fields:
+        return None  # a built-in section's name is never a plugin's
+    return _params_lookup(name)
+
+
 class ControllerConfig(_Section):
-    """Which controller the robots run and the constants of every behaviour (SPEC 3)."""
+    """Which controller the robots run and the constants of every behaviour (SPEC 3).
+
+    Besides the built-in sections below it holds the sections of plugin controllers that
+    declare parameters (``ControllerParams``), one per plugin name, as extra fields: those
+    given in the config, and the selected plugin's with its defaults when none is given.
+    Read them with ``plugin_params``.
+    """
+
+    # extra fields are the plugins' sections only: _plugin_sections refuses any other
+    model_config = ConfigDict(extra="allow", validate_assignment=True, frozen=False,
+                              allow_inf_nan=False)
 
     name: str = Field("seeker", min_length=1, description="registered controller name "
                       "(the paper's method; proximal, wander)")
@@ -554,6 +629,105 @@ class ControllerConfig(_Section):
     bhd: BHDConfig = Field(default_factory=BHDConfig)
     probseek: ProbSeekConfig = Field(default_factory=ProbSeekConfig)
     cachecons: CacheConsConfig = Field(default_factory=CacheConsConfig)
+
+    @model_validator(mode="wrap")
+    @classmethod
+    def _plugin_sections(cls, data: Any,
+                         handler: ModelWrapValidatorHandler[ControllerConfig]
+                         ) -> ControllerConfig:
+        """Validate the sections that are not built-in fields by their plugins' models
+        (errors located at ``<name>.<field>``, as pydantic locates the built-ins'), refuse
+        any section no registered plugin declares, and add the selected plugin's defaults
+        when its section is not given."""
+        if not isinstance(data, dict):
+            return handler(data)  # an instance: already validated
+        fields = cls.model_fields
+        given = {k: v for k, v in data.items() if k not in fields}
+        models: dict[str, type[ControllerParams]] = {}
+        errors: list[InitErrorDetails] = []
+        for key, value in given.items():
+            model = _section_model(key, value, errors)
+            if model is not None:
+                models[key] = model
+        if errors:
+            raise ValidationError.from_exception_data(cls.__name__, errors)
+        result = handler({k: v for k, v in data.items() if k in fields})
+        sections: dict[str, Any] = {}
+        for key, model in models.items():
+            try:
+                sections[key] = model.model_validate(given[key])
+            except ValidationError as err:
+                errors.extend(InitErrorDetails(type=_error_type(e), loc=(key, *e["loc"]),
+                                               input=e["input"], ctx=e.get("ctx", {}))
+                              for e in err.errors())
+        if errors:
+            raise ValidationError.from_exception_data(cls.__name__, errors)
+        if result.name not in sections:
+            selected = _selected_model(result.name)
+            if selected is not None:
+                sections[result.name] = selected()
+        result.__pydantic_extra__ = sections
+        return result
+
+    @property
+    def plugin_sections(self) -> dict[str, ControllerParams]:
+        """The plugin controllers' sections this config holds, by name."""
+        return dict(self.__pydantic_extra__ or {})
+
+    def plugin_params(self, model: type[P], name: str | None = None) -> P:
+        """The validated parameters of the plugin controller ``name`` (default: the selected
+        one, ``self.name``), as its model ``model``: what a plugin's factory or behaviours
+        read, e.g. ``config.controller.plugin_params(TimidParams).shyness``.
+
+        Raises:
+            ConfigError: the config holds no such section (it was validated before the
+                plugin was registered with its parameters), or one of another model.
+        """
+        name = self.name if name is None else name
+        params = self.plugin_sections.get(name)
+        if params is None:
+            raise ConfigError(f"controller.{name}: not in this config; register the "
+                              f"controller {name!r} with its parameters before the config "
+                              "is validated (Config.with_overrides validates it anew)")
+        if not isinstance(params, model):
+            raise ConfigError(f"controller.{name}: holds {type(params).__name__}, not "
+                              f"{model.__name__}")
+        return params
+
+
+def _section_model(key: str, value: Any, errors: list[InitErrorDetails]
+                   ) -> type[ControllerParams] | None:
+    """The parameter model of a ``[controller.<key>]`` section, or None with an error
+    appended: no registered plugin declares that section, or the plugin fails to load."""
+    try:
+        model = plugin_params_model(key)
+    except ConfigError as err:
+        message = str(err).removeprefix("controller.name: ")
+        errors.append(InitErrorDetails(type=PydanticCustomError("plugin_error", "{message}",
+                                                                {"message": message}),
+                                       loc=(key,), input=value))
+        return None
+    if model is None:
+        errors.append(InitErrorDetails(type="extra_forbidden", loc=(key,), input=value))
+    return model
+
+
+def _selected_model(name: str) -> type[ControllerParams] | None:
+    """The parameter model of the selected controller, if a plugin with parameters. A
+    plugin that fails to load has none here: building its controller reports the failure
+    (``control.registry.controller_factory``), with the trial's other errors."""
+    try:
+        return plugin_params_model(name)
+    except ConfigError:
+        return None
+
+
+def _error_type(error: Any) -> Any:
+    """A validation error's type as ``InitErrorDetails`` takes it back: a known type by name,
+    a custom one (a model validator's message) rebuilt."""
+    if error["type"] in ("value_error", "assertion_error"):
+        return PydanticCustomError(error["type"], "{message}", {"message": error["msg"]})
+    return error["type"]
 
 
 class MetricsConfig(_Section):
@@ -699,9 +873,15 @@ class Config(_Section):
             raise ConfigError(f"{source}: {describe_error(err)}") from None
 
     def with_overrides(self, overrides: dict[str, Any]) -> Config:
-        """A copy with dotted fields replaced, e.g. {"robots.count": 5}; validated."""
+        """A copy with dotted fields replaced, e.g. {"robots.count": 5}; validated.
+
+        A field of a plugin controller's section the config does not hold yet
+        (``controller.timid.shyness`` with another controller selected) opens that section
+        with the plugin's defaults first, so ``--controller timid --set
+        controller.timid.shyness=0.5`` works in either order."""
         data = self.model_dump(mode="python")
         for dotted, value in overrides.items():
+            _open_plugin_section(data, dotted)
             set_dotted(data, dotted, value)
         return Config.from_dict(data, source="flags")
 
@@ -726,6 +906,20 @@ def parse_sets(items: list[str]) -> dict[str, Any]:
     return overrides
 
 
+def _open_plugin_section(data: dict[str, Any], dotted: str) -> None:
+    """Add the defaults of a plugin controller's section that ``dotted``
+    (``controller.<name>.<field>``) reaches and ``data`` lacks; anything else is left for
+    ``set_dotted`` to judge."""
+    parts = dotted.split(".")
+    controller = data.get("controller")
+    if len(parts) < 3 or parts[0] != "controller" or not isinstance(controller, dict) \
+            or parts[1] in controller:
+        return
+    model = plugin_params_model(parts[1])
+    if model is not None:
+        controller[parts[1]] = model().model_dump(mode="python")
+
+
 def set_dotted(data: dict[str, Any], dotted: str, value: Any) -> None:
     """Set ``data[a][b][c] = value`` for ``dotted = "a.b.c"``; unknown names are errors."""
     parts = dotted.split(".")
@@ -747,7 +941,8 @@ def describe_error(err: ValidationError) -> str:
     extra = ""
     if first["type"] == "extra_forbidden":
         msg = "unknown field"
-    if "input" in first and first["type"] not in ("extra_forbidden", "missing"):
+    if "input" in first and first["type"] not in ("extra_forbidden", "missing",
+                                                  "plugin_error"):
         inp = first["input"]
         if not isinstance(inp, dict):
             extra = f" (got {inp!r})"

@@ -78,10 +78,14 @@ def test_module_docstring_example_runs() -> None:
     example = registry.__doc__.split("::", 1)[1].split("\nFor ``patchsort run", 1)[0]
     code = textwrap.dedent(example)
     code = code.replace('"timid"', '"timid-doc"')  # a name of its own in this process
+    code = code.replace('"controller.timid.', '"controller.timid-doc.')
     namespace: dict[str, object] = {}
     exec(compile(code, "registry-docstring", "exec"), namespace)
     sim = namespace["sim"]
     assert sim.steps_done == 100 and sim.config.controller.name == "timid-doc"
+    spin = sim.controllers[0].layer("spin")
+    assert spin.shyness == 0.25, "the behaviour reads its controller's parameters"
+    assert "[controller.timid-doc]\nshyness = 0.25\n" in sim.config.to_toml()
 
 
 class FakeEntryPoint:

@@ -19,7 +19,7 @@ from collections.abc import Callable, Sequence
 
 import numpy as np
 
-from patchsort.config import Config
+from patchsort.config import Config, ControllerParams
 from patchsort.control.arbiter import Behaviour, Subsumption
 from patchsort.control.base import ControllerFactory, build_with_facts
 from patchsort.control.behaviours import ColourBackUp, ColourSeek, Escape, SteerAway, Straight
@@ -45,8 +45,13 @@ def build_subsumption(layers: Sequence[BehaviourClass], config: Config,
 
 
 def behaviour_factory(layers: Sequence[BehaviourClass],
-                      default: BehaviourClass = Straight) -> ControllerFactory:
+                      default: BehaviourClass = Straight,
+                      params: type[ControllerParams] | None = None) -> ControllerFactory:
     """A controller factory that builds a subsumption of ``layers`` per robot.
+
+    ``params``, the model of the controller's parameters (``ControllerParams``), becomes the
+    factory's ``Params`` attribute, which is how an entry point that names the factory
+    declares them (the registry reads it).
 
     Raises:
         TypeError: ``layers`` is empty or holds something that is not a ``Behaviour``
@@ -63,4 +68,6 @@ def behaviour_factory(layers: Sequence[BehaviourClass],
                 facts: SensorFacts = NO_FACTS) -> Subsumption:
         return build_subsumption(layers, config, rng, default, facts)
 
+    if params is not None:
+        factory.Params = params  # type: ignore[attr-defined]
     return factory

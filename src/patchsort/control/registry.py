@@ -1,5 +1,5 @@
 """The registry of controllers: the names users select (``controller.name``,
-``--controller``) and what builds each one.
+``--controller``), what builds each one and the parameters a plugin declares.
 
 The registry is lazy. A built-in controller is one line of ``BUILTINS``: its name and the
 ``"module:attr"`` of what builds it, imported only when the name is looked up. What it
@@ -10,6 +10,21 @@ the same way through entry points in the group ``patchsort.controllers``, found 
 first lookup: a plugin that takes a built-in's name replaces it with a warning, and a
 plugin that does not load fails only its own lookup, with a ``ConfigError`` naming it.
 
+What a controller is built with: the config, the robot's generator and, for a class or
+factory that declares a ``facts`` parameter, the ``SensorFacts`` the simulation derives from
+the camera (``base.build_with_facts``); one of the two-argument form is built as before.
+
+A plugin's parameters: a plugin may declare a ``ControllerParams`` model (``config.py``),
+registered with it (``params=`` of ``register_controller`` and ``register_behaviours``, or a
+``Params`` attribute of the class or factory an entry point names). The config then takes
+its section ``[controller.<name>]``, validates it by that model as the built-in sections
+are validated, fills it with the defaults when the plugin is selected without one, and
+dumps it with the rest (so a stored config repeats the trial and names its parameters);
+any other unknown section is refused. The registry tells the config which model a name has
+(``controller_params``, installed with ``config.set_plugin_params_lookup``). Built-in
+controllers keep their typed sections (``controller.bhd``, ...), so a plugin with
+parameters cannot take the name of one of those sections.
+
 The registry sits above the interface: ``base.py`` (``Controller``) and ``controllers.py``
 (the paper's behaviour lists) never import it, so naming a controller here creates no
 import circle.
@@ -18,45 +33,62 @@ A new controller is an ordered list of behaviour classes registered by name. A b
 subclasses ``Behaviour`` (``arbiter.py``), is built per robot as ``cls(config, rng)`` and
 has a ``name``, ``ready(percept)`` and ``act(percept) -> (forward, turn)``; the base's
 defaults say it is never ``busy`` (mid-cycle: keeps control) nor ``blind`` (ignores the
-percept while busy) and has no ``target``::
+percept while busy) and has no ``target``. Its parameters, if any, are a model registered
+with the controller, read from the config::
+
+    from pydantic import Field
 
     from patchsort import Config, Simulation
+    from patchsort.config import ControllerParams
     from patchsort.control.arbiter import Behaviour
     from patchsort.control.behaviours import ColourBackUp, Escape, SteerAway
     from patchsort.control.registry import register_behaviours
 
 
+    class TimidParams(ControllerParams):
+        \"\"\"The timid controller's parameters: ``[controller.timid]`` in a config.\"\"\"
+
+        shyness: float = Field(0.3, gt=0, le=1, description="robot fraction of the image "
+                               "that makes it spin")
+
+
     class Spin(Behaviour):
-        \"\"\"Turn on the spot while another robot fills a third of the image.\"\"\"
+        \"\"\"Turn on the spot while another robot fills a part of the image.\"\"\"
 
         name = "spin"
 
         def __init__(self, config, rng):
-            self.rng = rng
+            self.shyness = config.controller.plugin_params(TimidParams).shyness
 
         def ready(self, percept):
-            return percept.robot_fraction > 0.3
+            return percept.robot_fraction > self.shyness
 
         def act(self, percept):
             return (0.0, 1.0)
 
 
-    register_behaviours("timid", [Escape, Spin, ColourBackUp, SteerAway])
-    config = Config.paper().with_overrides({"controller.name": "timid"})
+    register_behaviours("timid", [Escape, Spin, ColourBackUp, SteerAway], params=TimidParams)
+    config = Config.paper().with_overrides({"controller.name": "timid",
+                                            "controller.timid.shyness": 0.25})
     sim = Simulation(config, seed=1)
     sim.step(100)
     print(sim.behaviours())
+    print(config.controller.plugin_params(TimidParams))  # shyness=0.25: [controller.timid]
 
 For ``patchsort run --controller timid`` the registration must happen when patchsort starts:
 a package of your own declares an entry point in the group ``patchsort.controllers`` whose
-name is the controller's and whose value is the list of behaviour classes (or a
-``Controller`` subclass), e.g. in its ``pyproject.toml``::
+name is the controller's and whose value is the list of behaviour classes, a ``Controller``
+subclass or a factory function, e.g. in its ``pyproject.toml``::
 
     [project.entry-points."patchsort.controllers"]
-    timid = "my_robots:TIMID"      # TIMID = [Escape, Spin, ColourBackUp, SteerAway]
+    timid = "my_robots:TIMID"   # TIMID = behaviour_factory([Escape, Spin, ...], params=...)
 
-It is imported the first time its name is looked up; a plugin that fails to import, or
-names something else, fails only that lookup (a ``ConfigError`` naming it).
+A list cannot carry parameters: to declare them, name a ``Controller`` subclass with a class
+attribute ``Params = TimidParams``, or the factory ``behaviour_factory(layers,
+params=TimidParams)`` returns. It is imported the first time its name is looked up (by a
+config that selects it or holds its section, or by building its controller); a plugin that
+fails to import, or names something else, fails only that lookup (a ``ConfigError`` naming
+it).
 """
 
 from __future__ import annotations
@@ -71,7 +103,14 @@ from functools import partial
 
 import numpy as np
 
-from patchsort.config import Config, ConfigError
+from patchsort.config import (
+    PLUGIN_SECTION,
+    Config,
+    ConfigError,
+    ControllerConfig,
+    ControllerParams,
+    set_plugin_params_lookup,
+)
 from patchsort.control.arbiter import Behaviour
 from patchsort.control.base import Controller, ControllerFactory, build_with_facts
 from patchsort.control.behaviours import Straight
@@ -101,20 +140,29 @@ class _Pending:
     load: Callable[[], object]
 
 
+@dataclass(frozen=True)
+class _Loaded:
+    """A registered name whose target is imported: what builds it, and the model of its
+    parameters (``[controller.<name>]``) if it declares one."""
+
+    factory: ControllerFactory
+    params: type[ControllerParams] | None = None
+
+
 def _import(source: str) -> object:
     """The object ``"module:attr"`` names."""
     module, _, attr = source.partition(":")
     return getattr(importlib.import_module(module), attr)
 
 
-_REGISTRY: dict[str, ControllerFactory | _Pending] | None = None
+_REGISTRY: dict[str, _Loaded | _Pending] | None = None
 
 
-def _registry() -> dict[str, ControllerFactory | _Pending]:
+def _registry() -> dict[str, _Loaded | _Pending]:
     """The registry, filled with the built-ins and the plugins' names on first use."""
     global _REGISTRY
     if _REGISTRY is None:
-        reg: dict[str, ControllerFactory | _Pending] = {
+        reg: dict[str, _Loaded | _Pending] = {
             name: _Pending(source, False, partial(_import, source))
             for name, source in BUILTINS.items()}
         for ep in importlib.metadata.entry_points(group=ENTRY_POINT_GROUP):
@@ -126,7 +174,9 @@ def _registry() -> dict[str, ControllerFactory | _Pending]:
     return _REGISTRY
 
 
-def register_controller(name: str, factory: ControllerFactory, *, replace: bool = False) -> None:
+def register_controller(name: str, factory: ControllerFactory, *,
+                        params: type[ControllerParams] | None = None,
+                        replace: bool = False) -> None:
     """Make a controller selectable by name (``controller.name`` or ``--controller``).
 
     Args:
@@ -134,22 +184,39 @@ def register_controller(name: str, factory: ControllerFactory, *, replace: bool 
         factory: called once per robot as ``factory(config, rng)``, or as
             ``factory(config, rng, facts=...)`` when it declares a ``facts`` parameter
             (the camera's ``SensorFacts``).
+        params: the model of its parameters, the config's ``[controller.<name>]`` (a
+            ``ControllerParams`` subclass); default: the factory's ``Params`` attribute, if
+            any. Configs validated before this call do not know the section.
         replace: allow replacing an existing registration.
+
+    Raises:
+        ValueError: the name is taken (without ``replace``), or ``params`` cannot be a
+            section of that name.
+        TypeError: ``params`` is not a ``ControllerParams`` subclass.
     """
     reg = _registry()
     if name in reg and not replace:
         raise ValueError(f"a controller named {name!r} is already registered")
-    reg[name] = factory
+    model = params if params is not None else getattr(factory, "Params", None)
+    problem = _params_problem(name, model)
+    if problem is not None:
+        raise (TypeError if problem.startswith("Params") else ValueError)(
+            f"controller {name!r}: {problem}")
+    reg[name] = _Loaded(factory, model)
 
 
 def register_behaviours(name: str, layers: Sequence[BehaviourClass], *,
-                        default: BehaviourClass = Straight, replace: bool = False) -> None:
-    """Register a controller made of ``layers`` (highest priority first) as ``name``.
+                        default: BehaviourClass = Straight,
+                        params: type[ControllerParams] | None = None,
+                        replace: bool = False) -> None:
+    """Register a controller made of ``layers`` (highest priority first) as ``name``, with
+    the model of its parameters ``params`` if it has any (see ``register_controller``).
 
     It is then selectable as ``controller.name = name`` in a config, or ``--controller
     name`` on the command line once the module that registers it is imported.
     """
-    register_controller(name, behaviour_factory(layers, default), replace=replace)
+    register_controller(name, behaviour_factory(layers, default), params=params,
+                        replace=replace)
 
 
 def controller_names() -> list[str]:
@@ -164,6 +231,26 @@ def controller_factory(name: str) -> ControllerFactory:
         ConfigError: no controller has that name, or its module does not load or does not
             hold a controller (the message names the plugin or module).
     """
+    return _loaded(name).factory
+
+
+def controller_params(name: str) -> type[ControllerParams] | None:
+    """The model of the parameters of the controller ``name``: None for a built-in (their
+    sections are typed fields of the config), a name not registered, or a controller
+    without parameters. A plugin not imported yet is imported (the config asks this of
+    every plugin section it holds and of the selected controller).
+
+    Raises:
+        ConfigError: the plugin fails to load or declares unusable parameters.
+    """
+    entry = _registry().get(name)
+    if entry is None or isinstance(entry, _Pending) and not entry.plugin:
+        return None
+    return _loaded(name).params
+
+
+def _loaded(name: str) -> _Loaded:
+    """The registration of ``name``, importing a pending one."""
     reg = _registry()
     if name not in reg:
         raise ConfigError(f"controller.name: {name!r} is not a registered controller "
@@ -195,8 +282,9 @@ def make_controller(config: Config, rng: np.random.Generator,
     return ctl
 
 
-def _factory_of(name: str, entry: _Pending) -> ControllerFactory:
-    """Import a pending registration and turn what it names into a factory."""
+def _factory_of(name: str, entry: _Pending) -> _Loaded:
+    """Import a pending registration and turn what it names into a factory (and, for a
+    plugin, the model of its parameters: the target's ``Params`` attribute)."""
     what = f"plugin {entry.source!r} (entry point {name!r} in {ENTRY_POINT_GROUP})" \
         if entry.plugin else f"built-in {entry.source!r}"
     try:
@@ -204,11 +292,39 @@ def _factory_of(name: str, entry: _Pending) -> ControllerFactory:
     except Exception as err:  # any import-time failure of that module is its own fault
         raise ConfigError(f"controller.name: {name!r}: {what} failed to load: "
                           f"{type(err).__name__}: {err}") from err
+    params = getattr(target, "Params", None) if entry.plugin else None
+    problem = _params_problem(name, params)
+    if problem is not None:
+        raise ConfigError(f"controller.name: {name!r}: {what}: {problem}")
     if isinstance(target, type) and issubclass(target, Controller) or inspect.isfunction(target):
-        return target  # type: ignore[return-value]  # a function's result is checked when built
+        return _Loaded(target, params)  # type: ignore[arg-type]  # checked when built
     if (isinstance(target, Sequence) and not isinstance(target, str) and target
             and all(isinstance(c, type) and issubclass(c, Behaviour) for c in target)):
-        return behaviour_factory(target)
+        return _Loaded(behaviour_factory(target), params)
     raise ConfigError(f"controller.name: {name!r}: {what} is a {type(target).__name__}; "
                       "expected a Controller subclass, a factory function or a list of "
                       "Behaviour classes")
+
+
+def _params_problem(name: str, params: object) -> str | None:
+    """Why ``params`` cannot be the parameter model of a controller named ``name``; None
+    when it can (or is None: no parameters)."""
+    if params is None:
+        return None
+    if not (isinstance(params, type) and issubclass(params, ControllerParams)):
+        return (f"Params is {params!r}, not a subclass of "
+                "patchsort.config.ControllerParams")
+    if name in ControllerConfig.model_fields:
+        return (f"declares parameters, but [controller.{name}] is a built-in section "
+                "of the config; choose another name")
+    if not PLUGIN_SECTION.fullmatch(name):
+        return ("declares parameters, so its name must be a plain TOML key (letters, "
+                "digits, _ and -) to name its section [controller.<name>]")
+    required = [f for f, info in params.model_fields.items() if info.is_required()]
+    if required:
+        return (f"its parameter {required[0]!r} has no default (a plugin selected without "
+                "a section runs with its defaults)")
+    return None
+
+
+set_plugin_params_lookup(controller_params)
