@@ -10,6 +10,7 @@ import os
 import subprocess
 import sys
 import textwrap
+import tomllib
 from pathlib import Path
 
 import numpy as np
@@ -102,6 +103,30 @@ def test_a_plugins_parameters_are_part_of_the_configs_identity(fresh: None) -> N
                            "controller.drift.turn_probability": 0.9}), 3)
     assert "[controller.drift]" in a.config_toml and a.config_toml != b.config_toml
     assert Config.from_toml(a.config_toml).controller.plugin_params(DriftParams) == DriftParams()
+
+
+def test_a_stored_trial_of_a_plugin_is_checked_against_its_filled_section(fresh: None
+                                                                         ) -> None:
+    """``patchsort verify`` judges a stored config by its values against the experiment's
+    base with the task's grid values: a base of another controller holds no section of the
+    plugin a grid selects, so the section validation adds is expected, and a changed value
+    in it is still found."""
+    from patchsort.experiments.grid import Axis, ExperimentSpec
+    from patchsort.experiments.integrity import config_problem
+    from patchsort.experiments.store import flatten
+
+    register_controller("drift", Drift)
+    base = Config.paper().with_overrides({"controller.name": "wander"})
+    spec = ExperimentSpec(base.to_toml(), (Axis("controller.name", ("wander", "drift")),), 1)
+    task = next(t for t in spec.tasks() if t.params[0] == ("controller", "drift"))
+    assert "[controller.drift]" in task.config_toml and "[controller.drift]" not in base.to_toml()
+    want = flatten(tomllib.loads(spec.base_toml))
+    other_version = "# written by another version of patchsort\n" + task.config_toml
+    assert config_problem(other_version, task, spec, want) is None
+    changed = other_version.replace("turn_steps = 4", "turn_steps = 5")
+    assert config_problem(changed, task, spec, want) == (
+        "config differs from the experiment's (controller.drift.turn_steps: stored 5, "
+        "expected 4)")
 
 
 def test_a_section_given_before_the_controller_is_selected_is_kept(fresh: None) -> None:

@@ -69,11 +69,25 @@ def config_problem(stored_toml: str, task: Task, spec: ExperimentSpec,
     for axis in spec.axes:
         want[axis.field] = combo.get(axis.name, combo.get(axis.field))
     want["experiment.seed"] = task.seed
+    want.update(_selected_plugin_section(task, want))
     for name in sorted(set(have) | set(want)):
         if have.get(name) != want.get(name):
             return (f"config differs from the experiment's ({name}: stored "
                     f"{have.get(name)!r}, expected {want.get(name)!r})")
     return None
+
+
+def _selected_plugin_section(task: Task, want: dict[str, Any]) -> dict[str, Any]:
+    """The fields of the selected plugin controller's section ``controller.<name>`` as the
+    task's config holds them, when the experiment's base config holds none: validating a
+    config that selects a plugin with parameters adds the section with its defaults
+    (``config.ControllerConfig``), which a base config of another controller lacks."""
+    name = want.get("controller.name")
+    prefix = f"controller.{name}."
+    if not isinstance(name, str) or any(k.startswith(prefix) for k in want):
+        return {}
+    return {k: v for k, v in flatten(tomllib.loads(task.config_toml)).items()
+            if k.startswith(prefix)}
 
 
 def trial_problems(stored: StoredTrial, name: str, task: Task, spec: ExperimentSpec,
