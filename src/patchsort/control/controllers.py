@@ -19,10 +19,11 @@ from collections.abc import Callable, Sequence
 
 import numpy as np
 
-from patchsort.config import Config
+from patchsort.config import Config, ControllerParams
 from patchsort.control.arbiter import Behaviour, Subsumption
-from patchsort.control.base import ControllerFactory
+from patchsort.control.base import ControllerFactory, build_with_facts
 from patchsort.control.behaviours import ColourBackUp, ColourSeek, Escape, SteerAway, Straight
+from patchsort.percept import NO_FACTS, SensorFacts
 
 BehaviourClass = Callable[[Config, np.random.Generator], Behaviour]
 
@@ -34,14 +35,23 @@ SEEKER: tuple[BehaviourClass, ...] = (*PROXIMAL, ColourSeek)
 
 def build_subsumption(layers: Sequence[BehaviourClass], config: Config,
                       rng: np.random.Generator,
-                      default: BehaviourClass = Straight) -> Subsumption:
-    """One robot's controller: each behaviour class built with the robot's generator."""
-    return Subsumption([cls(config, rng) for cls in layers], default(config, rng))
+                      default: BehaviourClass = Straight,
+                      facts: SensorFacts = NO_FACTS) -> Subsumption:
+    """One robot's controller: each behaviour class built with the robot's generator, and
+    with the camera's ``facts`` if it takes them (``base.build_with_facts``: colour_back_up
+    does; a behaviour of the two-argument form ``cls(config, rng)`` is built so)."""
+    return Subsumption([build_with_facts(cls, config, rng, facts) for cls in layers],
+                       build_with_facts(default, config, rng, facts))
 
 
 def behaviour_factory(layers: Sequence[BehaviourClass],
-                      default: BehaviourClass = Straight) -> ControllerFactory:
+                      default: BehaviourClass = Straight,
+                      params: type[ControllerParams] | None = None) -> ControllerFactory:
     """A controller factory that builds a subsumption of ``layers`` per robot.
+
+    ``params``, the model of the controller's parameters (``ControllerParams``), becomes the
+    factory's ``Params`` attribute, which is how an entry point that names the factory
+    declares them (the registry reads it).
 
     Raises:
         TypeError: ``layers`` is empty or holds something that is not a ``Behaviour``
@@ -54,8 +64,10 @@ def behaviour_factory(layers: Sequence[BehaviourClass],
         raise TypeError("a controller needs a non-empty list of Behaviour subclasses "
                         f"(patchsort.control.arbiter.Behaviour), got {bad or 'none'}")
 
-    def factory(config: Config, rng: np.random.Generator) -> Subsumption:
-        return build_subsumption(layers, config, rng, default)
+    def factory(config: Config, rng: np.random.Generator,
+                facts: SensorFacts = NO_FACTS) -> Subsumption:
+        return build_subsumption(layers, config, rng, default, facts)
 
+    if params is not None:
+        factory.Params = params  # type: ignore[attr-defined]
     return factory
-
