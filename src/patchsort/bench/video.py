@@ -51,21 +51,24 @@ class VideoPlan:
                                               "robots.count": self.robots})
 
 
-def run_rate(plan: VideoPlan, out: Path, video: Path | None, steps: int) -> float:
+#: the command line's entry point, ``argv -> exit status`` (``patchsort.cli.main``)
+Command = Callable[[list[str]], int]
+
+
+def run_rate(plan: VideoPlan, command: Command, out: Path, video: Path | None,
+             steps: int) -> float:
     """Steps per second of one ``patchsort run`` (recording to ``video`` if given).
 
     The command itself is what is timed (its recorder, its writes), not a rebuilt copy of it
-    that could drift; imported here because bench/ sits below the command line.
+    that could drift; the command line hands itself in, as bench/ sits below it.
     """
-    from patchsort.cli import main
-
     argv = ["run", "--controller", plan.controller, "--robots", str(plan.robots),
             "--steps", str(steps), "--seed", "1", "--quiet", "--force", "--out", str(out)]
     if video is not None:
         argv += ["--video", str(video), "--every", str(plan.every)]
     t0 = time.perf_counter()
     with contextlib.redirect_stdout(io.StringIO()):
-        if main(argv) != 0:  # its error line is on stderr already
+        if command(argv) != 0:  # its error line is on stderr already
             raise RunError(f"--video: patchsort {' '.join(argv)} failed")
     return steps / (time.perf_counter() - t0)
 
@@ -86,17 +89,18 @@ def compose_ms(plan: VideoPlan, n: int = 30) -> float:
     return 1000 * statistics.median(times)
 
 
-def recording_lines(plan: VideoPlan, progress: Callable[[str], None]) -> list[str]:
+def recording_lines(plan: VideoPlan, command: Command, progress: Callable[[str], None]
+                    ) -> list[str]:
     """``run`` with and without ``--video``: medians of alternating repetitions."""
     plain, video = [], []
     with tempfile.TemporaryDirectory() as tmp:
         d = Path(tmp)
         progress("recording (warm-up)")
-        run_rate(plan, d / "w", d / "warm.mp4", min(50, plan.steps))
+        run_rate(plan, command, d / "w", d / "warm.mp4", min(50, plan.steps))
         for rep in range(plan.repeats):
             progress(f"recording, repetition {rep + 1}")
-            plain.append(run_rate(plan, d / "a", None, plan.steps))
-            video.append(run_rate(plan, d / "b", d / "v.mp4", plan.steps))
+            plain.append(run_rate(plan, command, d / "a", None, plan.steps))
+            video.append(run_rate(plan, command, d / "b", d / "v.mp4", plan.steps))
     progress("composing frames")
     frame_ms = compose_ms(plan)
     p, v = statistics.median(plain), statistics.median(video)
@@ -168,7 +172,8 @@ def viewer_lines(plan: VideoPlan, progress: Callable[[str], None]) -> list[str]:
             f"| capped at 30 fps: simulation | {steps / dt:.1f} | steps/s |"]
 
 
-def run_video_bench(plan: VideoPlan, progress: Callable[[str], None] = lambda s: None
-                    ) -> list[str]:
-    """Measure the plan; the report's lines (two Markdown tables)."""
-    return [*recording_lines(plan, progress), "", *viewer_lines(plan, progress)]
+def run_video_bench(plan: VideoPlan, command: Command,
+                    progress: Callable[[str], None] = lambda s: None) -> list[str]:
+    """Measure the plan, timing ``patchsort run`` through ``command``; the report's lines
+    (two Markdown tables)."""
+    return [*recording_lines(plan, command, progress), "", *viewer_lines(plan, progress)]

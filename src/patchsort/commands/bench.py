@@ -149,11 +149,13 @@ def _video(args: argparse.Namespace) -> tuple[str, list[str]]:
         raise ConfigError(f"--video: needs the viz extra ({missing[0]} is missing): "
                           "pip install 'patchsort[viz]'")
     from patchsort.bench.video import VideoPlan, run_video_bench
+    from patchsort.cli import main
 
     plan = _sized(VideoPlan.quick() if args.quick else VideoPlan(), args)
     plan.steps = args.steps or plan.steps
+    lines = run_video_bench(plan, main, _progress)  # it times the real `patchsort run`
     return (f"{plan.repeats} repetitions of {plan.steps} steps; {plan.controller}, "
-            f"{plan.robots} robots, {plan.frames} viewer frames", run_video_bench(plan, _progress))
+            f"{plan.robots} robots, {plan.frames} viewer frames", lines)
 
 
 #: how each part flag is measured: (the title's details, the report's lines)
