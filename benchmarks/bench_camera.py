@@ -20,7 +20,7 @@ import time
 from collections.abc import Callable
 
 from patchsort import Config, Simulation
-from patchsort.vision import Sensor
+from patchsort.camera.sensor import Sensor
 from patchsort.world.state import WorldState
 
 

@@ -29,10 +29,10 @@ from functools import partial
 import numba
 
 from patchsort import Config, Simulation
-from patchsort.camera.localmap import build_local_maps
+from patchsort.camera.occupancy import build_local_maps
+from patchsort.camera.sensor import Sensor
 from patchsort.control.vfh import VFHParams, vfh_plus
 from patchsort.localmap import LocalMap
-from patchsort.vision import Sensor
 
 
 def median_time(fn: Callable[[], object], calls: int, reps: int) -> float:

@@ -13,8 +13,8 @@ x forward, y left, cm. ``MapGrid.camera_x`` is where the camera sits in our robo
 ``y = side - i * cell`` (``getGroundPlane``); a point falls in the cell of
 ``i = int(0.5 + (side - y) / cell)``, ``j = int(0.5 + x / cell)`` (``getGridPoint``).
 
-This module is data only (numpy, no camera import): vision builds the maps
-(``patchsort.camera.localmap``), controllers read them (``patchsort.control.vfh``).
+This module is data only (numpy, no camera import): the camera's sensor builds the maps
+(``patchsort.camera.occupancy``), controllers read them (``patchsort.control.vfh``).
 """
 
 from __future__ import annotations

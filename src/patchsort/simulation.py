@@ -313,7 +313,7 @@ class Simulation:
     def sensor(self) -> Any:
         """The robots' cameras and vision, built on first use (compiles kernels once)."""
         if self._sensor is None:
-            from patchsort.vision import Sensor
+            from patchsort.camera.sensor import Sensor
 
             self._sensor = Sensor(self.config, local_map=self._needs_local_maps)
         return self._sensor

@@ -7,8 +7,8 @@ from collections.abc import Sequence
 import numpy as np
 import pytest
 
+from patchsort.camera.sensor import Sensor
 from patchsort.config import Config
-from patchsort.vision import Sensor
 from patchsort.world.state import WorldState
 
 COLOURS = ("red", "green", "pink")

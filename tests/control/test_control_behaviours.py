@@ -294,7 +294,7 @@ def test_blobs_near_other_robots_are_dropped() -> None:
 
 def test_laden_targets_the_largest_matching_blob() -> None:
     """(A laden frame has no blob of the carried puck: the vision labels it above the
-    gripper rows only, tests/test_vision.py; so every blob of the colour is a candidate.)"""
+    gripper rows only, tests/camera/test_sensor.py; so every blob of the colour is a candidate.)"""
     cs = seek()
     blobs = (blob(1, 40.0, col=40), blob(1, 60.0, col=100), blob(0, 200.0, col=130))
     assert cs.ready(percept(carrying=1, blobs=blobs))

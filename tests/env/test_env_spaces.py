@@ -16,6 +16,7 @@ pytest.importorskip("pettingzoo")
 import gymnasium  # noqa: E402
 
 from patchsort.camera.calibration import calibration_for  # noqa: E402
+from patchsort.camera.sensor import Sensor  # noqa: E402
 from patchsort.config import ConfigError  # noqa: E402
 from patchsort.draw.palette import label_palette  # noqa: E402
 from patchsort.draw.world import draw_world  # noqa: E402
@@ -23,7 +24,6 @@ from patchsort.env import ENV_ID, parallel_env  # noqa: E402
 from patchsort.env.observations import percept_slots  # noqa: E402
 from patchsort.layouts import layout_overrides  # noqa: E402
 from patchsort.metrics import sorting_metrics  # noqa: E402
-from patchsort.vision import Sensor  # noqa: E402
 from tests.env.env_helpers import light_config  # noqa: E402
 
 

@@ -138,7 +138,7 @@ def test_seek_target_lands_on_a_puck_of_its_colour_when_placed_from_the_sensed_p
     """On a real SEEKER trial, placing the target from the pose the robot had when it saw
     it (``LastSight``) puts it near a puck of the blob's colour, nearer than the pose now.
     Far blobs are a few pixels whose ground point is coarse, so the bound is for near ones."""
-    pytest.importorskip("patchsort.vision")
+    pytest.importorskip("patchsort.camera.sensor")
     s = Simulation(Config.paper().with_overrides({"robots.count": 3}), seed=3)
     sight = LastSight().attach(s)
     near, sensed_err, now_err = [], [], []

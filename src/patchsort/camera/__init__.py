@@ -8,4 +8,6 @@
 - ``render``: the compiled label renderer (all robots of a step in one call).
 - ``measure``: the compiled per-frame measurements (blobs, zone and BZ counts).
 - ``labels``: the label codes.
+- ``sensor``: label images -> one ``Percept`` per robot (``Sensor``).
+- ``occupancy``: the compiled local-map kernel (label images -> ``LocalMap``).
 """

@@ -36,7 +36,7 @@ def single_puck_area(config: Config) -> tuple[np.ndarray, np.ndarray]:
 
 
 def _measure(config: Config) -> tuple[np.ndarray, np.ndarray]:
-    from patchsort.vision import Sensor  # vision builds on this package
+    from patchsort.camera.sensor import Sensor  # sensor.py builds on this package
 
     calib = calibration_for(config)
     r, b = np.meshgrid(RANGES, BEARINGS, indexing="ij")

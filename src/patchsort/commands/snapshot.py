@@ -46,9 +46,9 @@ def _npy(a: np.ndarray) -> bytes:
 
 
 def run(args: argparse.Namespace) -> int:
+    from patchsort.camera.sensor import blob_ids, percept_dict
     from patchsort.draw.camera import draw_camera
     from patchsort.draw.world import draw_world
-    from patchsort.vision import blob_ids, percept_dict
 
     if args.step < 0:
         raise ConfigError(f"--step: must be >= 0 (got {args.step})")

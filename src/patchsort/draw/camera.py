@@ -86,7 +86,7 @@ def draw_camera(labels: np.ndarray, calibration: Calibration, percept: Percept |
     _outline(img, calibration.bz, magnify, BZ_RGB)
     if percept is not None and percept.blobs:
         if ids is None:
-            from patchsort.vision import blob_ids
+            from patchsort.camera.sensor import blob_ids
 
             ids = blob_ids(labels[None], calibration)[0]
         _hatch(img, ids > 0, magnify, (30, 30, 30), period=6, slope=-1)

@@ -29,7 +29,7 @@ import numpy as np
 
 from patchsort.camera import measure as ms
 from patchsort.camera.calibration import Calibration, calibration_for
-from patchsort.camera.localmap import LocalMapTables, build_local_maps, local_map_tables
+from patchsort.camera.occupancy import LocalMapTables, build_local_maps, local_map_tables
 from patchsort.camera.render import render_labels
 from patchsort.camera.render_tables import RenderTables, render_tables_for
 from patchsort.config import Config

@@ -12,7 +12,8 @@ import pytest
 from patchsort import Config, Simulation
 from patchsort.camera.calibration import Calibration, _pocket
 from patchsort.camera.labels import FLOOR, MASKED, PUCK0, ROBOT, WALL
-from patchsort.camera.localmap import build_local_map, build_local_maps
+from patchsort.camera.occupancy import build_local_map, build_local_maps
+from patchsort.camera.sensor import Sensor
 from patchsort.control.base import Controller, register_controller
 from patchsort.control.vfh import VFHParams, VFHPlus, steer_to, vfh_plus
 from patchsort.localmap import NOTHING, LocalMap, MapGrid
@@ -20,7 +21,6 @@ from patchsort.localmap import PUCK0 as MAP_PUCK0
 from patchsort.localmap import ROBOT as MAP_ROBOT
 from patchsort.localmap import WALL as MAP_WALL
 from patchsort.percept import Percept
-from patchsort.vision import Sensor
 from patchsort.world.bodies import RobotGeometry
 
 from .conftest import scene

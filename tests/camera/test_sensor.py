@@ -1,4 +1,5 @@
-"""Vision: label images -> percepts, with scipy as the oracle of the compiled kernels."""
+"""The sensor (``camera.sensor``): label images -> percepts, with scipy as the oracle of the
+compiled kernels."""
 
 from __future__ import annotations
 
@@ -8,10 +9,10 @@ from scipy import ndimage
 
 from patchsort.camera.calibration import Calibration
 from patchsort.camera.labels import FLOOR, MASKED, PUCK0, ROBOT, WALL
+from patchsort.camera.sensor import Sensor, blob_ids
 from patchsort.config import Config
 from patchsort.percept import Percept
 from patchsort.simulation import Simulation
-from patchsort.vision import Sensor, blob_ids
 from patchsort.world.bodies import RobotGeometry
 from patchsort.world.state import WorldState
 

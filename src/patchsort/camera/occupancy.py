@@ -1,4 +1,4 @@
-"""Label images -> local maps: the compiled kernel beside vision (LocalMap.java's
+"""Label images -> local maps: the compiled kernel beside the sensor's (LocalMap.java's
 ``extractOccupancy``).
 
 Each calibrated pixel's ground point falls in one cell of the map; ``LocalMapTables`` lists
@@ -18,7 +18,7 @@ take part is the code's rule in our terms:
 A wall or robot pixel's ground point is where its ray meets the floor, at or beyond the
 obstacle's base (the code's grid camera samples the world at exactly these points), so the
 obstacle cells nearest the robot sit at the base of what it sees.
-``tests/camera/test_localmap.py`` holds the plain numpy oracle.
+``tests/camera/test_occupancy.py`` holds the plain numpy oracle.
 """
 
 from __future__ import annotations
