@@ -7,9 +7,9 @@ import math
 import numpy as np
 import pytest
 
-from patchsort.camera.labels import PUCK0
 from patchsort.camera.sensor import Sensor
 from patchsort.config import CameraConfig, Config
+from patchsort.labels import PUCK0
 from patchsort.world.bodies import RobotGeometry
 
 from .conftest import scene

@@ -11,11 +11,11 @@ import pytest
 
 from patchsort import Config, Simulation
 from patchsort.camera.calibration import Calibration, _pocket
-from patchsort.camera.labels import FLOOR, MASKED, PUCK0, ROBOT, WALL
 from patchsort.camera.occupancy import build_local_map, build_local_maps
 from patchsort.camera.sensor import Sensor
 from patchsort.control.base import Controller, register_controller
 from patchsort.control.vfh import VFHParams, VFHPlus, steer_to, vfh_plus
+from patchsort.labels import FLOOR, MASKED, PUCK0, ROBOT, WALL
 from patchsort.localmap import NOTHING, LocalMap, MapGrid
 from patchsort.localmap import PUCK0 as MAP_PUCK0
 from patchsort.localmap import ROBOT as MAP_ROBOT

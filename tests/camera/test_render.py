@@ -10,12 +10,12 @@ import numpy as np
 import pytest
 
 from patchsort.camera.calibration import calibration_for, thresholds
-from patchsort.camera.labels import MASKED, PUCK0, ROBOT, WALL
 from patchsort.camera.render import render_labels
 from patchsort.camera.render_tables import render_tables_for
 from patchsort.camera.sensor import Sensor
 from patchsort.camera.thresholds import derive_thresholds
 from patchsort.config import Config
+from patchsort.labels import MASKED, PUCK0, ROBOT, WALL
 from patchsort.world.bodies import RobotGeometry
 
 from .conftest import config, scene

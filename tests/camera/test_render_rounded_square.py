@@ -11,10 +11,10 @@ import pytest
 
 from patchsort.camera import render_tables as rt
 from patchsort.camera.calibration import Calibration, calibration_for
-from patchsort.camera.labels import FLOOR, MASKED, WALL
 from patchsort.camera.render import render_labels
 from patchsort.camera.render_tables import render_tables_for
 from patchsort.config import Config, TableConfig
+from patchsort.labels import FLOOR, MASKED, WALL
 from patchsort.world.arena import wall_distance
 
 SQUARE = {"table.shape": "rounded_square"}

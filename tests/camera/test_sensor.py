@@ -8,9 +8,9 @@ import pytest
 from scipy import ndimage
 
 from patchsort.camera.calibration import Calibration
-from patchsort.camera.labels import FLOOR, MASKED, PUCK0, ROBOT, WALL
 from patchsort.camera.sensor import Sensor, blob_ids
 from patchsort.config import Config
+from patchsort.labels import FLOOR, MASKED, PUCK0, ROBOT, WALL
 from patchsort.percept import Percept
 from patchsort.simulation import Simulation
 from patchsort.world.bodies import RobotGeometry

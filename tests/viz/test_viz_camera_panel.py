@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 from patchsort import Config, Simulation
-from patchsort.camera import labels as lab
+from patchsort import labels as lab
 from patchsort.draw.frame import LastSight, ViewOptions, render_frame
 from patchsort.draw.palette import FLOOR_RGB, MASKED_RGB, ROBOT_RGB, WALL_RGB, puck_rgb
 

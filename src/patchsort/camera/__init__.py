@@ -7,7 +7,7 @@
 - ``thresholds``: tau_match / tau_no_match derived by the paper's rule.
 - ``render``: the compiled label renderer (all robots of a step in one call).
 - ``measure``: the compiled per-frame measurements (blobs, zone and BZ counts).
-- ``labels``: the label codes.
+- the label codes are ``patchsort.labels`` (shared with the local map, on the ground floor).
 - ``sensor``: label images -> one ``Percept`` per robot (``Sensor``).
 - ``occupancy``: the compiled local-map kernel (label images -> ``LocalMap``).
 """

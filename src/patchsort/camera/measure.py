@@ -21,7 +21,7 @@ import math
 import numba as nb
 import numpy as np
 
-from patchsort.camera.labels import MASKED, PUCK0, ROBOT, WALL
+from patchsort.labels import MASKED, PUCK0, ROBOT, WALL
 
 # columns of the per-frame count table (then n_colours BZ counts, n_colours gripper counts)
 C_WALL_L, C_WALL_R, C_ROBOT_L, C_ROBOT_R, C_ROBOT, C_ACTIVE, C_BLOBS, C_FIRST_BLOB = range(8)

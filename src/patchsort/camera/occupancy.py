@@ -29,8 +29,8 @@ import numba as nb
 import numpy as np
 
 from patchsort.camera.calibration import Calibration, _pocket
-from patchsort.camera.labels import FLOOR, MASKED, PUCK0, ROBOT, WALL
 from patchsort.config import Config
+from patchsort.labels import FLOOR, MASKED, PUCK0, ROBOT, WALL
 from patchsort.localmap import NOTHING, LocalMap, MapGrid
 from patchsort.localmap import PUCK0 as MAP_PUCK0
 from patchsort.localmap import ROBOT as MAP_ROBOT

@@ -36,7 +36,6 @@ import numba as nb
 import numpy as np
 
 from patchsort.camera import measure as ms
-from patchsort.camera.labels import MASKED, PUCK0, ROBOT, WALL
 from patchsort.camera.render_tables import (
     KIND_MASKED,
     P_C,
@@ -61,6 +60,7 @@ from patchsort.camera.render_tables import (
     RenderTables,
     Tiles,
 )
+from patchsort.labels import MASKED, PUCK0, ROBOT, WALL
 
 TILE_EPS = 1e-9  # relative slack of the tile tests, far above the rounding of the test
 

@@ -17,8 +17,8 @@ from typing import NamedTuple
 import numpy as np
 
 from patchsort.camera.calibration import Calibration, calibration_for, calibration_key
-from patchsort.camera.labels import FLOOR, MASKED
 from patchsort.config import Config
+from patchsort.labels import FLOOR, MASKED
 from patchsort.world.bodies import RobotGeometry
 
 # pixel kinds of the static table

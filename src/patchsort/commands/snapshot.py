@@ -14,9 +14,9 @@ from pathlib import Path
 import numpy as np
 from PIL import Image
 
-from patchsort.camera.labels import FLOOR, MASKED, PUCK0, ROBOT, WALL
 from patchsort.commands.common import add_config_flags, config_from_args
 from patchsort.config import ConfigError
+from patchsort.labels import FLOOR, MASKED, PUCK0, ROBOT, WALL
 from patchsort.outputs import atomic_write, json_text, prepare_out_dir
 from patchsort.simulation import Simulation
 

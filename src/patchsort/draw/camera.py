@@ -16,8 +16,8 @@ import numpy as np
 from PIL import Image, ImageDraw, ImageFont
 
 from patchsort.camera.calibration import Calibration
-from patchsort.camera.labels import FLOOR, WALL
 from patchsort.draw.palette import label_palette
+from patchsort.labels import FLOOR, WALL
 from patchsort.percept import Blob, Percept
 
 ZONE_TINT = {  # (robot zone, wall zone) per half: left warm, right cool

@@ -7,7 +7,7 @@ from collections.abc import Sequence
 import numpy as np
 from matplotlib import colors as mcolors
 
-from patchsort.camera.labels import FLOOR, PUCK0, ROBOT, WALL
+from patchsort.labels import FLOOR, PUCK0, ROBOT, WALL
 
 RGB = tuple[int, int, int]
 

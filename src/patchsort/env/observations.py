@@ -6,7 +6,7 @@ Three modes, or a ``Dict`` of several (``obs=("rgb", "percept")`` or ``"rgb+perc
   of ``patchsort.draw``: pucks in their colours, robots blue, walls black, floor white,
   masked pixels dark grey);
 - ``"labels"``: the label image, (H, W) uint8, codes 0 FLOOR, 1 WALL, 2 ROBOT, 3 MASKED,
-  4 + k puck colour k (``patchsort.camera.labels``);
+  4 + k puck colour k (``patchsort.labels``);
 - ``"percept"``: the ``Percept`` the behaviours read, as a float32 vector whose slots
   ``percept_slots`` names (below).
 
@@ -49,8 +49,8 @@ import numpy as np
 from gymnasium import spaces
 
 from patchsort.camera.calibration import Calibration
-from patchsort.camera.labels import PUCK0
 from patchsort.config import Config
+from patchsort.labels import PUCK0
 from patchsort.percept import Percept
 
 MODES = ("rgb", "labels", "percept")
