@@ -1,7 +1,14 @@
-"""Label codes of the camera's label images (one place, so renderer, vision and drawings agree).
+"""Label codes: what a camera pixel shows and what a local-map cell holds (one set of codes).
 
 A label image stands for a perfect colour segmentation of the robot's camera image
-(SPEC 2): every pixel is floor, wall, another robot, masked, or a puck of one colour.
+(SPEC 2): every pixel is floor, wall, another robot, masked, or a puck of one colour. A
+local map (``patchsort.localmap``) is built from label images, and each of its cells holds
+the label of the pixel that wrote it, so both use these very codes: the renderer, the
+sensor, the map kernel, the drawings and the controllers agree on them, and no two
+constants of the same name mean different things.
+
+This module sits on the ground floor (no camera import) because the local map, which the
+controllers read, needs the codes and controllers never import the camera.
 """
 
 from __future__ import annotations
@@ -9,7 +16,7 @@ from __future__ import annotations
 FLOOR = 0
 WALL = 1
 ROBOT = 2
-MASKED = 3
+MASKED = 3  #: not imaged (outside the lens's circle, own hull or gripper); writes no map cell
 PUCK0 = 4  #: label of puck colour k is PUCK0 + k
 
 

@@ -23,11 +23,16 @@ from dataclasses import dataclass
 
 import numpy as np
 
-#: cell codes (the code's ``SensedType`` without HIDDEN, which is never written)
-NOTHING = 0
-WALL = 1
-ROBOT = 2
-PUCK0 = 3  #: puck colour k is ``PUCK0 + k``
+from patchsort.labels import FLOOR, PUCK0, ROBOT, WALL
+from patchsort.labels import puck_label as puck_code
+
+__all__ = ["NOTHING", "PUCK0", "ROBOT", "WALL", "LocalMap", "MapGrid", "puck_code"]
+
+#: Cell codes are the label codes (``patchsort.labels``): a cell holds the label of the
+#: pixel that wrote it (the code's ``SensedType``: WALL, ROBOT, ``PUCK0 + k`` for puck
+#: colour k). ``NOTHING`` is a cell no wall, robot or puck pixel wrote: floor seen there,
+#: or nothing seen at all; ``MASKED`` (the code's HIDDEN) is never written.
+NOTHING = FLOOR
 
 
 @dataclass(frozen=True, eq=False)
@@ -118,8 +123,3 @@ class LocalMap:
         x, y = self.grid.x[mask], self.grid.y[mask]
         k = int(np.argmin(np.hypot(x, y)))
         return float(x[k]), float(y[k])
-
-
-def puck_code(colour: int) -> int:
-    """Cell code of puck colour ``colour``."""
-    return PUCK0 + int(colour)

@@ -17,9 +17,6 @@ from patchsort.control.base import Controller, register_controller
 from patchsort.control.vfh import VFHParams, VFHPlus, steer_to, vfh_plus
 from patchsort.labels import FLOOR, MASKED, PUCK0, ROBOT, WALL
 from patchsort.localmap import NOTHING, LocalMap, MapGrid
-from patchsort.localmap import PUCK0 as MAP_PUCK0
-from patchsort.localmap import ROBOT as MAP_ROBOT
-from patchsort.localmap import WALL as MAP_WALL
 from patchsort.percept import Percept
 from patchsort.world.bodies import RobotGeometry
 
@@ -55,14 +52,8 @@ def oracle(labels: np.ndarray, cal: Calibration, config: Config) -> np.ndarray:
                 continue
             i = int(0.5 + (v.map_side - y) / v.cell_size)
             j = int(0.5 + x / v.cell_size)
-            occ[i, j] = cell_code(label)
+            occ[i, j] = label  # a cell holds the label code of the pixel that wrote it
     return occ
-
-
-def cell_code(label: int) -> int:
-    """The map's code of a label (the code's SensedType kept as it is)."""
-    codes = {FLOOR: NOTHING, WALL: MAP_WALL, ROBOT: MAP_ROBOT}
-    return codes[label] if label in codes else MAP_PUCK0 + label - PUCK0
 
 
 def rendered_frames() -> np.ndarray:
@@ -87,7 +78,7 @@ def test_kernel_agrees_with_the_codes_loop_on_rendered_frames(mapper: Sensor) ->
         expected = oracle(labels, mapper.calibration, CONFIG)
         np.testing.assert_array_equal(m.occupancy, expected)
         seen |= set(np.unique(expected).tolist())
-    assert {NOTHING, MAP_WALL, MAP_ROBOT} <= seen and max(seen) >= MAP_PUCK0
+    assert {NOTHING, WALL, ROBOT} <= seen and max(seen) >= PUCK0
 
 
 def test_kernel_agrees_with_the_codes_loop_where_labels_are_masked(mapper: Sensor) -> None:
@@ -111,7 +102,7 @@ def test_robot_facing_a_wall_sees_it_at_its_base_and_turns_away(mapper: Sensor) 
     ahead = END_WALL - (72.0 + GEOM.camera_x)  # the rim 12.8 cm ahead of the camera
     square = wall_view(mapper, 72.0, 0.0)
     x, y = square.obstacles()
-    assert (square.occupancy == MAP_WALL).sum() == x.size > 100
+    assert (square.occupancy == WALL).sum() == x.size > 100
     # the nearest wall cells lie at the rim's base (within a cell), none nearer
     assert np.hypot(x, y).min() == pytest.approx(ahead, abs=square.grid.cell)
     p = VFHParams.from_config(CONFIG)
@@ -134,7 +125,7 @@ def test_held_puck_is_no_obstacle_a_puck_ahead_is(mapper: Sensor) -> None:
     ahead = mapper.sense(scene([(GEOM.camera_x + 15.0, 0.0, 1)]))[0]
     assert ahead.local_map is not None
     x, y = ahead.local_map.obstacles()
-    assert x.size > 0 and (ahead.local_map.occupancy == MAP_PUCK0 + 1)[
+    assert x.size > 0 and (ahead.local_map.occupancy == PUCK0 + 1)[
         ahead.local_map.occupied()].all()
     assert 15.0 - CONFIG.pucks.radius - 1.0 <= np.hypot(x, y).min() <= 15.0
     assert ahead.local_map.obstacles(ignore_pucks=True)[0].size == 0

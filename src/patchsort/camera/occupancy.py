@@ -30,11 +30,8 @@ import numpy as np
 
 from patchsort.camera.calibration import Calibration, _pocket
 from patchsort.config import Config
-from patchsort.labels import FLOOR, MASKED, PUCK0, ROBOT, WALL
+from patchsort.labels import FLOOR, PUCK0, ROBOT, WALL
 from patchsort.localmap import NOTHING, LocalMap, MapGrid
-from patchsort.localmap import PUCK0 as MAP_PUCK0
-from patchsort.localmap import ROBOT as MAP_ROBOT
-from patchsort.localmap import WALL as MAP_WALL
 from patchsort.world.bodies import RobotGeometry
 
 
@@ -83,11 +80,12 @@ def local_map_tables(calibration: Calibration, config: Config) -> LocalMapTables
 
 
 def label_codes(n_colours: int) -> np.ndarray:
-    """(256,) the map's cell code of each label code (-1: MASKED, writes nothing)."""
+    """(256,) the cell code each label writes: the label itself (cells hold label codes;
+    FLOOR writes NOTHING, the same code), -1 for labels that write nothing: MASKED and
+    codes of no puck colour."""
     code = np.full(256, -1, dtype=np.int16)
-    code[FLOOR], code[WALL], code[ROBOT] = NOTHING, MAP_WALL, MAP_ROBOT
-    code[MASKED] = -1
-    code[PUCK0:PUCK0 + n_colours] = MAP_PUCK0 + np.arange(n_colours)
+    written = np.array([FLOOR, WALL, ROBOT, *range(PUCK0, PUCK0 + n_colours)])
+    code[written] = written
     return code
 
 
