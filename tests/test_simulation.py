@@ -204,7 +204,7 @@ def test_the_section_clock_times_the_phases() -> None:
 
 
 def test_thresholds_are_resolved_once_before_the_controllers_are_built() -> None:
-    from patchsort.camera.calibration import thresholds
+    from patchsort.camera.thresholds import thresholds
     from patchsort.simulation import controller_config
 
     seeker = _config("seeker")

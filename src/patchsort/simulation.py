@@ -125,7 +125,7 @@ def _with_thresholds(config: Config) -> Config:
     factory = controller_factory(config.controller.name)
     if isinstance(factory, type) and issubclass(factory, Controller) and not factory.needs_percept:
         return config
-    from patchsort.camera.calibration import thresholds
+    from patchsort.camera.thresholds import thresholds
 
     tau_match, tau_no_match = thresholds(config)
     cb = cb.model_copy(update={"tau_match": float(tau_match),

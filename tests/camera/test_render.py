@@ -9,11 +9,11 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from patchsort.camera.calibration import calibration_for, thresholds
+from patchsort.camera.calibration import calibration_for
 from patchsort.camera.render import render_labels
 from patchsort.camera.render_tables import render_tables_for
 from patchsort.camera.sensor import Sensor
-from patchsort.camera.thresholds import derive_thresholds
+from patchsort.camera.thresholds import derive_thresholds, thresholds
 from patchsort.config import Config
 from patchsort.labels import MASKED, PUCK0, ROBOT, WALL
 from patchsort.world.bodies import RobotGeometry

@@ -110,7 +110,7 @@ def test_thresholds_default_to_twice_tau_match() -> None:
 def test_colour_back_up_refuses_thresholds_nobody_resolved() -> None:
     """The camera derives tau_match; behaviours do not import it, so an unresolved config
     is refused with the way out, and the simulation's resolved config is accepted."""
-    from patchsort.camera.calibration import thresholds
+    from patchsort.camera.thresholds import thresholds
     from patchsort.config import Config, ConfigError
     from patchsort.simulation import controller_config
 

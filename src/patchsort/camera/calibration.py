@@ -308,11 +308,3 @@ def _gripper_sample(config: Config, geom: RobotGeometry, ray: np.ndarray,
     dist = np.hypot(top[..., 0] - geom.gripper_centre, top[..., 1])
     sample = visible & (np.nan_to_num(dist, nan=np.inf) <= cam.gripper_sample_radius)
     return np.flatnonzero(sample).astype(np.int64)
-
-
-def thresholds(config: Config) -> tuple[float, float]:
-    """(tau_match, tau_no_match): the config's values where given, else derived from the
-    camera by the paper's rule (see ``camera.thresholds``)."""
-    from patchsort.camera.thresholds import thresholds as derive
-
-    return derive(config)
