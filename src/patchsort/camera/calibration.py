@@ -29,12 +29,14 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from patchsort.camera import measure
 from patchsort.camera.lens import Lens, lens_for
 from patchsort.config import Config, ConfigError
 from patchsort.world.bodies import RobotGeometry
 
 GROUND_RANGE = 1000.0  # cm: corner rays beyond the horizon are cut here for pixel areas
+#: bits of the per-pixel zone table ``Calibration.zones``: which counts a pixel is in (the
+#: renderer and ``camera.measure`` count labels by them)
+Z_WALL_L, Z_WALL_R, Z_ROBOT_L, Z_ROBOT_R, Z_BZ, Z_GRIP = 1, 2, 4, 8, 16, 32
 
 
 @dataclass(frozen=True, eq=False)
@@ -63,8 +65,8 @@ class Calibration:
         flat_ground, flat_area, flat_has_ground: ``ground`` (0 without one),
             ``ground_area`` and ``has_ground`` as contiguous (H*W, ...) arrays, the form
             the compiled kernels read.
-        zones: (H*W,) uint8 bits ``measure.Z_*``: the zones of ``camera.measure`` a pixel
-            is in, so the renderer keeps the zone counts as it draws.
+        zones: (H*W,) uint8 bits ``Z_*``: the zones of ``camera.measure`` a pixel is in,
+            so the renderer keeps the zone counts as it draws.
     """
 
     width: int
@@ -261,13 +263,13 @@ def _backup_zone(config: Config, h: int, w: int, meridian: float) -> np.ndarray:
 
 def _zone_bits(wall_l: np.ndarray, wall_r: np.ndarray, robot_l: np.ndarray,
                robot_r: np.ndarray, bz: np.ndarray, gripper: np.ndarray) -> np.ndarray:
-    """(H*W,) uint8: each pixel's ``measure.Z_*`` bits (masks (H, W); gripper: indices)."""
+    """(H*W,) uint8: each pixel's ``Z_*`` bits (masks (H, W); gripper: indices)."""
     bits = np.zeros(wall_l.size, dtype=np.uint8)
-    for mask, bit in ((wall_l, measure.Z_WALL_L), (wall_r, measure.Z_WALL_R),
-                      (robot_l, measure.Z_ROBOT_L), (robot_r, measure.Z_ROBOT_R),
-                      (bz, measure.Z_BZ)):
+    for mask, bit in ((wall_l, Z_WALL_L), (wall_r, Z_WALL_R),
+                      (robot_l, Z_ROBOT_L), (robot_r, Z_ROBOT_R),
+                      (bz, Z_BZ)):
         bits[mask.ravel()] |= bit
-    bits[gripper] |= measure.Z_GRIP
+    bits[gripper] |= Z_GRIP
     return bits
 
 

@@ -21,6 +21,15 @@ import math
 import numba as nb
 import numpy as np
 
+from patchsort.camera.calibration import (
+    Z_BZ,
+    Z_GRIP,
+    Z_ROBOT_L,
+    Z_ROBOT_R,
+    Z_WALL_L,
+    Z_WALL_R,
+    Calibration,
+)
 from patchsort.labels import MASKED, PUCK0, ROBOT, WALL
 
 # columns of the per-frame count table (then n_colours BZ counts, n_colours gripper counts)
@@ -31,8 +40,6 @@ B_COLOUR, B_PIXELS, B_AREA, B_ROW, B_COL, B_NEAR, B_GRIP, B_BEARING, B_DIST = ra
 B_GX, B_GY = 9, 10  # area-weighted ground point sums (the fallback centre)
 B_RMIN, B_RMAX, B_CMIN, B_CMAX = 11, 12, 13, 14  # bounding box
 N_BLOB = 15
-# bits of the calibration's per-pixel zone table: which counts a pixel is in
-Z_WALL_L, Z_WALL_R, Z_ROBOT_L, Z_ROBOT_R, Z_BZ, Z_GRIP = 1, 2, 4, 8, 16, 32
 
 
 @nb.njit(cache=True, nogil=True, inline="always")
@@ -386,3 +393,42 @@ def scan_frames(labels: np.ndarray, h: int, w: int, zones: np.ndarray, counts: n
                     zone_counts(v, z, cnt, 1)
             spans[m, i, 0], spans[m, i, 1] = lo_p, hi_p
             spans[m, i, 2], spans[m, i, 3] = lo_r, hi_r
+
+
+_NO_IDS = np.zeros((1, 1), dtype=np.int32)  # ``ids_out`` when no blob numbers are wanted
+
+
+def measure_labels(cal: Calibration, labels: np.ndarray,
+                   spans: tuple[np.ndarray, np.ndarray] | None = None,
+                   blobs: np.ndarray | None = None, ids: np.ndarray | None = None
+                   ) -> tuple[np.ndarray, np.ndarray]:
+    """The count and blob tables of label images (M, H, W) of camera ``cal``: what every
+    user of the kernels needs (the sensor's percepts, blob numbers for drawings, a lone
+    puck's blob areas), so they all measure alike.
+
+    Args:
+        spans: the renderer's (counts, spans) of these very images (the counts are
+            completed in place); without them ``scan_frames`` finds them.
+        blobs: a (>= M*H*W, N_BLOB) scratch table to reuse; a new one if it is too small.
+        ids: a zero-filled (M, H, W) int32 array for each pixel's 1-based blob number.
+
+    Returns:
+        (counts, blobs): the (M, N_FIXED + 2 n_colours) count table and the blob table,
+        frame m's blobs at rows ``counts[m, C_FIRST_BLOB]`` on (``counts[m, C_BLOBS]``).
+    """
+    m = labels.shape[0]
+    npx = cal.height * cal.width
+    flat = np.ascontiguousarray(labels, dtype=np.uint8).reshape(m, npx)
+    if spans is None:
+        counts = np.zeros((m, N_FIXED + 2 * len(cal.colours)), dtype=np.int64)
+        rows = np.empty((m, cal.height, 4), dtype=np.int32)
+        scan_frames(flat, cal.height, cal.width, cal.zones, counts, rows)
+    else:
+        counts, rows = spans
+    if blobs is None or blobs.shape[0] < m * npx:
+        blobs = np.empty((m * npx, N_BLOB))
+    ids_out = _NO_IDS if ids is None else ids.reshape(m, npx)
+    measure_frames(flat, cal.height, cal.width, cal.gripper_rows, len(cal.gripper_centre),
+                   cal.flat_area, cal.flat_ground, cal.flat_has_ground, cal.camera_x,
+                   cal.robot_filter_px, rows, counts, blobs, ids_out, ids is not None)
+    return counts, blobs

@@ -5,15 +5,16 @@ DotPucks (a coloured dot inside an unseen ring, src/arena/DotPuck.java), so touc
 stay separate blobs. Our pucks are plain discs, and touching pucks merge into one blob, so a
 blob's puck count is estimated as its ground area over the area one lone puck's blob has at
 that range. That area is not constant (the puck's side shows more with range, pixels grow
-coarser), so it is measured here once per camera config: one puck is rendered through the
-real renderer and vision at ranges 8-40 cm from the camera and bearings -60..60 degrees, and
-the areas are averaged per range.
+coarser), so it is measured here once per camera config: one puck is rendered and measured
+as the sensor does (``render``, ``measure``) at ranges 8-40 cm from the camera and bearings
+-60..60 degrees, and the areas are averaged per range.
 """
 
 from __future__ import annotations
 
 import numpy as np
 
+from patchsort.camera import measure as ms
 from patchsort.camera.calibration import calibration_for, calibration_key
 from patchsort.camera.render import render_labels
 from patchsort.camera.render_tables import render_tables_for
@@ -34,10 +35,7 @@ def single_puck_area(config: Config) -> tuple[np.ndarray, np.ndarray]:
     return _CACHE[key]
 
 
-
 def _measure(config: Config) -> tuple[np.ndarray, np.ndarray]:
-    from patchsort.camera.sensor import Sensor  # sensor.py builds on this package
-
     calib = calibration_for(config)
     r, b = np.meshgrid(RANGES, BEARINGS, indexing="ij")
     # observers placed so that the puck at the origin lies at (range, bearing) of the camera
@@ -46,10 +44,15 @@ def _measure(config: Config) -> tuple[np.ndarray, np.ndarray]:
     poses = np.column_stack([-px.ravel(), -py.ravel(), np.zeros(px.size)])
     labels = render_labels(render_tables_for(config), poses, np.full(len(poses), -1),
                            np.zeros((1, 2)), np.zeros(1, dtype=np.int64), np.zeros((0, 3)))
-    percepts = Sensor(config).percepts(labels)
-    area = np.array([max((bl.area for bl in p.blobs), default=np.nan) for p in percepts])
-    area = area.reshape(r.shape)
+    counts, blobs = ms.measure_labels(calib, labels)  # the blobs a Percept lists
+    area = np.array([_largest(blobs, first, n) for first, n in
+                     counts[:, [ms.C_FIRST_BLOB, ms.C_BLOBS]].tolist()]).reshape(r.shape)
     means = np.nanmean(np.where(area > 0, area, np.nan), axis=1)
     ok = np.isfinite(means)
     # a range where the own gripper hides every placement takes its neighbours' value
     return RANGES.copy(), np.interp(RANGES, RANGES[ok], means[ok])
+
+
+def _largest(blobs: np.ndarray, first: int, n: int) -> float:
+    """The largest ground area of one frame's blobs (rows ``first`` on), NaN without any."""
+    return max(blobs[first:first + n, ms.B_AREA].tolist(), default=np.nan)

@@ -36,6 +36,7 @@ import numba as nb
 import numpy as np
 
 from patchsort.camera import measure as ms
+from patchsort.camera.calibration import Z_WALL_L, Z_WALL_R
 from patchsort.camera.render_tables import (
     KIND_MASKED,
     P_C,
@@ -270,9 +271,9 @@ def _wall(lab: np.ndarray, p: int, zones: np.ndarray, cnt: np.ndarray) -> None:
     """Write WALL at pixel p, counting it in the wall zones."""
     lab[p] = WALL
     z = zones[p]
-    if z & ms.Z_WALL_L:
+    if z & Z_WALL_L:
         cnt[ms.C_WALL_L] += 1
-    if z & ms.Z_WALL_R:
+    if z & Z_WALL_R:
         cnt[ms.C_WALL_R] += 1
 
 

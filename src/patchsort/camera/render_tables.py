@@ -88,7 +88,7 @@ class RenderTables:
         ray: (H*W, 3) unit ray of each pixel in the robot frame.
         ground: (H*W, 2) ground point of each pixel (0 without one).
         grho: (H*W,) ground point's distance from the camera (inf without one).
-        zones: (H*W,) uint8 the calibration's zone bits ``measure.Z_*``.
+        zones: (H*W,) uint8 the calibration's zone bits ``Z_*``.
     """
 
     height: int

@@ -64,7 +64,6 @@ class Sensor:
         self.n_colours = len(config.pucks.colours)
         self.labels = np.zeros((0, *self.calibration.shape), dtype=np.uint8)
         self._blobs = np.zeros((0, ms.N_BLOB))
-        self._ids = np.zeros((1, 1), dtype=np.int32)
         self._counts = self._new_counts(0)
         self._spans = np.zeros((0, self.calibration.height, 4), dtype=np.int32)
         self._depth = np.zeros((0, self.calibration.height * self.calibration.width))
@@ -134,24 +133,8 @@ class Sensor:
         ``spans``: the renderer's (counts, spans) of these very images (the counts are
         completed in place); without them a full scan finds them.
         """
-        cal = self.calibration
-        m = labels.shape[0]
-        flat = np.ascontiguousarray(labels).reshape(m, cal.height * cal.width)
-        if spans is None:
-            counts = self._new_counts(m)
-            rows = np.empty((m, cal.height, 4), dtype=np.int32)
-            ms.scan_frames(flat, cal.height, cal.width, cal.zones, counts, rows)
-        else:
-            counts, rows = spans
-        cap = m * cal.width * cal.height
-        if self._blobs.shape[0] < cap:
-            self._blobs = np.empty((cap, ms.N_BLOB))
-        ms.measure_frames(flat, cal.height, cal.width, cal.gripper_rows,
-                          len(cal.gripper_centre), cal.flat_area,
-                          cal.flat_ground, cal.flat_has_ground, cal.camera_x,
-                          cal.robot_filter_px, rows, counts, self._blobs,
-                          self._ids if ids is None else ids.reshape(m, cal.height * cal.width),
-                          ids is not None)
+        counts, self._blobs = ms.measure_labels(self.calibration, labels, spans, self._blobs,
+                                                ids)
         return counts, self._blobs
 
     def _percepts(self, counts: np.ndarray, blobs: np.ndarray,
@@ -238,16 +221,6 @@ def percept_dict(p: Percept, colours: tuple[str, ...] | list[str]) -> dict[str, 
 def blob_ids(labels: np.ndarray, calibration: Calibration) -> np.ndarray:
     """Blob number of every pixel of label images (N, H, W) (1-based, in the order of
     ``Percept.blobs``; 0 off the pucks), for drawings and tests."""
-    cal = calibration
-    m = labels.shape[0]
-    flat = np.ascontiguousarray(labels, dtype=np.uint8).reshape(m, cal.height * cal.width)
-    counts = np.zeros((m, ms.N_FIXED + 2 * len(cal.colours)), dtype=np.int64)
-    rows = np.empty((m, cal.height, 4), dtype=np.int32)
-    ms.scan_frames(flat, cal.height, cal.width, cal.zones, counts, rows)
-    ids = np.zeros((m, cal.height * cal.width), dtype=np.int32)
-    ms.measure_frames(flat, cal.height, cal.width, cal.gripper_rows,
-                      len(cal.gripper_centre), cal.flat_area,
-                      cal.flat_ground, cal.flat_has_ground, cal.camera_x,
-                      cal.robot_filter_px, rows, counts,
-                      np.empty((m * cal.height * cal.width, ms.N_BLOB)), ids, True)
-    return ids.reshape(labels.shape)
+    ids = np.zeros(labels.shape, dtype=np.int32)
+    ms.measure_labels(calibration, labels, ids=ids)
+    return ids
