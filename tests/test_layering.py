@@ -29,7 +29,7 @@ def _imports(path: Path, package: str) -> bool:
 
 def test_the_scan_sees_imports_inside_functions(tmp_path: Path) -> None:
     src = tmp_path / "m.py"
-    src.write_text("def f():\n    from patchsort.camera.thresholds import thresholds\n"
+    src.write_text("def f():\n    from patchsort.camera.model import camera_model\n"
                    "    import pymunk.batch\n")
     assert _imports(src, "patchsort.camera") and _imports(src, "pymunk")
     assert not _imports(src, "patchsort.cam")

@@ -1,13 +1,18 @@
-"""The robots' fisheye cameras (SPEC 2, paper III-A).
+"""The robots' fisheye cameras (SPEC 2, paper III-A), lowest layer first.
 
 - ``lens``: Kannala-Brandt (default) and OCamCalib lens models, ``calib_results.txt`` I/O.
 - ``calibration``: per-pixel rays, ground points and areas, BZ, avoidance zones, gripper
-  sample, computed once per camera config (``calibration_for``).
-- ``render_tables``: the renderer's static tables of a calibration (``render_tables_for``).
-- ``thresholds``: tau_match / tau_no_match derived by the paper's rule.
-- ``render``: the compiled label renderer (all robots of a step in one call).
+  sample, and the zone bits the counts are kept by.
 - ``measure``: the compiled per-frame measurements (blobs, zone and BZ counts).
-- the label codes are ``patchsort.labels`` (shared with the local map, on the ground floor).
-- ``sensor``: label images -> one ``Percept`` per robot (``Sensor``).
+- ``render_tables``: the renderer's static tables of a calibration and its parameters.
+- ``render``: the compiled label renderer (all robots of a step in one call).
+- ``thresholds``: tau_match / tau_no_match derived by the paper's rule.
+- ``puck_area``: a lone puck's blob area by range (how the code's controllers count pucks).
 - ``occupancy``: the compiled local-map kernel (label images -> ``LocalMap``).
+- ``model``: ``camera_model(config)``, the one cache: a config's calibration, tables,
+  thresholds, puck areas and map tables, built once per camera config.
+- ``sensor``: label images -> one ``Percept`` per robot (``Sensor``).
+
+The label codes are ``patchsort.labels`` (shared with the local map, on the ground floor).
+No module here imports one listed after it, nor anything above the camera.
 """

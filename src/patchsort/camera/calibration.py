@@ -43,8 +43,9 @@ Z_WALL_L, Z_WALL_R, Z_ROBOT_L, Z_ROBOT_R, Z_BZ, Z_GRIP = 1, 2, 4, 8, 16, 32
 class Calibration:
     """The geometry of one camera config, per pixel. Arrays are (H, W) unless noted.
 
-    The renderer's own tables (its parameter vector, pixel classes, rim tiles) are built
-    from this by ``render.render_tables_for``.
+    The renderer's own tables (its parameters, pixel classes, rim tiles) are built from
+    this by ``render_tables.build_render_tables``; ``camera_model(config).calibration``
+    (``camera.model``) keeps the calibration of a config.
 
     Attributes:
         ray: (H, W, 3) unit ray of each pixel centre in the robot frame.
@@ -122,27 +123,6 @@ class Calibration:
         return self.lens.project(self.to_camera(xyz))
 
 
-_CACHE: dict[str, Calibration] = {}
-
-
-def calibration_key(config: Config) -> str:
-    """What a calibration depends on: camera, robot, pucks, table and zone settings."""
-    c = config.controller
-    parts = [config.camera, config.robots, config.pucks, config.table, c.colour_back_up,
-             c.steer_away, c.colour_seek]
-    return "|".join(p.model_dump_json() for p in parts)
-
-
-def calibration_for(config: Config) -> Calibration:
-    """The calibration of ``config``'s camera (computed on first use, then cached)."""
-    key = calibration_key(config)
-    if key not in _CACHE:
-        if len(_CACHE) > 16:
-            _CACHE.clear()
-        _CACHE[key] = build_calibration(config)
-    return _CACHE[key]
-
-
 def check_mounting(config: Config) -> None:
     """The camera must sit on the robot: above the floor and no higher than the hull."""
     cam, rob = config.camera, config.robots
@@ -190,7 +170,8 @@ def _edge_range(lo: float, hi: float, n: int) -> np.ndarray:
 
 
 def build_calibration(config: Config) -> Calibration:
-    """Compute every table of ``config``'s camera (use ``calibration_for``: it caches)."""
+    """Compute every table of ``config``'s camera (``camera_model(config).calibration``
+    keeps it)."""
     check_mounting(config)
     cam = config.camera
     lens = lens_for(cam)

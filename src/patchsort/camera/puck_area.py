@@ -15,34 +15,24 @@ from __future__ import annotations
 import numpy as np
 
 from patchsort.camera import measure as ms
-from patchsort.camera.calibration import calibration_for, calibration_key
+from patchsort.camera.calibration import Calibration
 from patchsort.camera.render import render_labels
-from patchsort.camera.render_tables import render_tables_for
-from patchsort.config import Config
+from patchsort.camera.render_tables import RenderTables
 
 RANGES = np.arange(8.0, 41.0, 1.0)  # cm from the camera
 BEARINGS = np.radians(np.arange(-60.0, 61.0, 15.0))
 
-_CACHE: dict[str, tuple[np.ndarray, np.ndarray]] = {}
-
-
-def single_puck_area(config: Config) -> tuple[np.ndarray, np.ndarray]:
+def single_puck_area(calib: Calibration, tables: RenderTables
+                     ) -> tuple[np.ndarray, np.ndarray]:
     """(ranges, areas): the mean ground area (cm^2) of a lone puck's blob at each range of
-    ``RANGES`` (8, 9, ..., 40 cm from the camera) of the camera of ``config`` (cached)."""
-    key = calibration_key(config)
-    if key not in _CACHE:
-        _CACHE[key] = _measure(config)
-    return _CACHE[key]
-
-
-def _measure(config: Config) -> tuple[np.ndarray, np.ndarray]:
-    calib = calibration_for(config)
+    ``RANGES`` (8, 9, ..., 40 cm from the camera) of the camera of ``calib`` and its render
+    ``tables`` (``camera_model(config).puck_areas`` keeps them)."""
     r, b = np.meshgrid(RANGES, BEARINGS, indexing="ij")
     # observers placed so that the puck at the origin lies at (range, bearing) of the camera
     px = calib.camera_x + r * np.cos(b)
     py = r * np.sin(b)
     poses = np.column_stack([-px.ravel(), -py.ravel(), np.zeros(px.size)])
-    labels = render_labels(render_tables_for(config), poses, np.full(len(poses), -1),
+    labels = render_labels(tables, poses, np.full(len(poses), -1),
                            np.zeros((1, 2)), np.zeros(1, dtype=np.int64), np.zeros((0, 3)))
     counts, blobs = ms.measure_labels(calib, labels)  # the blobs a Percept lists
     area = np.array([_largest(blobs, first, n) for first, n in

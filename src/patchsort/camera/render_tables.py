@@ -16,7 +16,7 @@ from typing import NamedTuple
 
 import numpy as np
 
-from patchsort.camera.calibration import Calibration, calibration_for, calibration_key
+from patchsort.camera.calibration import Calibration
 from patchsort.config import Config
 from patchsort.labels import FLOOR, MASKED
 from patchsort.world.bodies import RobotGeometry
@@ -109,21 +109,9 @@ class RenderTables:
     zones: np.ndarray
 
 
-_CACHE: dict[str, RenderTables] = {}
-
-
-def render_tables_for(config: Config) -> RenderTables:
-    """The render tables of ``config``'s camera (computed on first use, then cached)."""
-    key = calibration_key(config)
-    if key not in _CACHE:
-        if len(_CACHE) > 16:
-            _CACHE.clear()
-        _CACHE[key] = build_render_tables(config, calibration_for(config))
-    return _CACHE[key]
-
-
 def build_render_tables(config: Config, calib: Calibration) -> RenderTables:
-    """The render tables of ``calib``, the calibration of ``config``'s camera."""
+    """The render tables of ``calib``, the calibration of ``config``'s camera
+    (``camera_model(config).render_tables`` keeps them)."""
     h, w = calib.height, calib.width
     table = config.table
     kind = np.full(h * w, KIND_MASKED, dtype=np.uint8)

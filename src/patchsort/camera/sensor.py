@@ -28,10 +28,11 @@ from typing import TypeVar
 import numpy as np
 
 from patchsort.camera import measure as ms
-from patchsort.camera.calibration import Calibration, calibration_for
-from patchsort.camera.occupancy import LocalMapTables, build_local_maps, local_map_tables
+from patchsort.camera.calibration import Calibration
+from patchsort.camera.model import CameraModel, camera_model
+from patchsort.camera.occupancy import LocalMapTables, build_local_maps
 from patchsort.camera.render import render_labels
-from patchsort.camera.render_tables import RenderTables, render_tables_for
+from patchsort.camera.render_tables import RenderTables
 from patchsort.config import Config
 from patchsort.localmap import LocalMap
 from patchsort.percept import Blob, Percept
@@ -41,7 +42,8 @@ T = TypeVar("T")
 
 
 class Sensor:
-    """All robots' cameras and vision for one config (the calibration is shared and cached).
+    """All robots' cameras and vision for one config (its camera model is shared and
+    cached: ``camera.model``).
 
     Args:
         config: the trial's configuration.
@@ -49,6 +51,7 @@ class Sensor:
             with VFH+; off for the paper's, which never read one).
 
     Attributes:
+        camera: the config's camera model.
         calibration: the camera's per-pixel geometry.
         tables: the renderer's static tables of that camera.
         labels: the last rendered label images, (N, H, W) uint8.
@@ -57,10 +60,10 @@ class Sensor:
 
     def __init__(self, config: Config, local_map: bool = False) -> None:
         self.config = config
-        self.calibration: Calibration = calibration_for(config)
-        self.tables: RenderTables = render_tables_for(config)
-        self.map_tables: LocalMapTables | None = (
-            local_map_tables(self.calibration, config) if local_map else None)
+        self.camera: CameraModel = camera_model(config)
+        self.calibration: Calibration = self.camera.calibration
+        self.tables: RenderTables = self.camera.render_tables
+        self.map_tables: LocalMapTables | None = self.camera.map_tables if local_map else None
         self.n_colours = len(config.pucks.colours)
         self.labels = np.zeros((0, *self.calibration.shape), dtype=np.uint8)
         self._blobs = np.zeros((0, ms.N_BLOB))

@@ -29,11 +29,12 @@ p2_inside = 0.469 and p2_line_max = 0.427, so tau_match = 0.197 and tau_no_match
 from __future__ import annotations
 
 import math
+from collections.abc import Callable
 from dataclasses import dataclass
 
 import numpy as np
 
-from patchsort.camera.calibration import Calibration, calibration_for, calibration_key
+from patchsort.camera.calibration import Calibration
 from patchsort.camera.render import cover_counts
 from patchsort.config import Config, ConfigError
 
@@ -61,17 +62,11 @@ class Thresholds:
     consistent: bool
 
 
-_CACHE: dict[str, Thresholds] = {}
-
-
-def derive_thresholds(config: Config) -> Thresholds:
-    """Derive tau_match and tau_no_match from ``config``'s camera (cached)."""
-    key = calibration_key(config)
-    if key not in _CACHE:
-        calib = calibration_for(config)
-        check_bz_floor(calib, config)
-        _CACHE[key] = _derive(calib, config.pucks.radius, config.pucks.height)
-    return _CACHE[key]
+def derive_thresholds(calib: Calibration, config: Config) -> Thresholds:
+    """Derive tau_match and tau_no_match from ``calib``, the calibration of ``config``'s
+    camera (``camera_model(config).thresholds`` keeps them)."""
+    check_bz_floor(calib, config)
+    return _derive(calib, config.pucks.radius, config.pucks.height)
 
 
 #: farthest floor, cm ahead of or beside the camera, that BZ may image for the derivation
@@ -95,10 +90,13 @@ def check_bz_floor(calib: Calibration, config: Config) -> None:
                           "tau_match (move BZ down the image, or set tau_match)")
 
 
-def thresholds(config: Config) -> tuple[float, float]:
-    """(tau_match, tau_no_match): the config's values where given, else derived."""
+def match_thresholds(config: Config, derived: Callable[[], Thresholds]
+                     ) -> tuple[float, float]:
+    """(tau_match, tau_no_match): the config's values where given, else ``derived()``'s
+    (called only then: the derivation takes seconds); tau_no_match = 2 tau_match unless
+    set (``camera_model(config).match_thresholds``)."""
     cb = config.controller.colour_back_up
-    tau = cb.tau_match if cb.tau_match is not None else derive_thresholds(config).tau_match
+    tau = cb.tau_match if cb.tau_match is not None else derived().tau_match
     no = cb.tau_no_match if cb.tau_no_match is not None else min(1.0, 2.0 * tau)
     return float(tau), float(no)
 

@@ -1,0 +1,62 @@
+"""The camera model: one bounded cache of a camera config's derived objects."""
+
+from __future__ import annotations
+
+import pytest
+
+from patchsort.camera.model import BoundedCache, CameraModel, camera_key, camera_model
+from patchsort.camera.sensor import Sensor
+from patchsort.config import Config
+
+
+def test_the_cache_keeps_the_most_recently_used_values_only() -> None:
+    built: list[int] = []
+
+    def build(k: int) -> str:
+        built.append(k)
+        return f"v{k}"
+
+    cache: BoundedCache[int, str] = BoundedCache(2)
+    assert cache.get(1, lambda: build(1)) == "v1"
+    assert cache.get(2, lambda: build(2)) == "v2"
+    assert cache.get(1, lambda: build(1)) == "v1"  # kept, and now the most recent
+    cache.get(3, lambda: build(3))  # drops 2, the least recently used
+    assert len(cache) == 2 and built == [1, 2, 3]
+    cache.get(1, lambda: build(1))
+    cache.get(2, lambda: build(2))
+    assert built == [1, 2, 3, 2]
+
+
+def test_configs_of_one_camera_share_one_model_and_its_objects() -> None:
+    a = Config.paper()
+    b = a.with_overrides({"controller.name": "proximal", "metrics.log_every": 7})
+    assert camera_key(a) == camera_key(b)
+    model = camera_model(a)
+    assert camera_model(b) is model
+    assert model.calibration is model.calibration  # built once
+    assert Sensor(b).calibration is model.calibration
+    assert Sensor(b).tables is model.render_tables
+
+
+@pytest.mark.parametrize("override", [{"camera.width": 80, "camera.height": 60},
+                                      {"pucks.diameter": 5.0},
+                                      {"controller.vfh.map_forward": 20.0}])
+def test_anything_a_derived_object_reads_is_in_the_key(override: dict[str, object]) -> None:
+    """The local map's window is in it too: the map tables are cached on the model."""
+    a = Config.paper()
+    assert camera_key(a.with_overrides(override)) != camera_key(a)
+
+
+def test_a_model_of_another_map_window_has_its_own_map_tables() -> None:
+    a = Config.paper()
+    b = a.with_overrides({"controller.vfh.map_forward": 20.0})
+    short, full = camera_model(b).map_tables, camera_model(a).map_tables
+    assert short.grid.n_forward < full.grid.n_forward
+    assert Sensor(a, local_map=True).map_tables is full
+
+
+def test_match_thresholds_derive_only_when_the_config_leaves_them_open() -> None:
+    cfg = Config.paper().with_overrides({"controller.colour_back_up.tau_match": 0.3})
+    model = CameraModel(cfg)  # a fresh model: nothing derived yet
+    assert model.match_thresholds == (0.3, 0.6)
+    assert "thresholds" not in vars(model)  # the derivation (seconds) did not run
