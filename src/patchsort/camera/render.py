@@ -37,30 +37,7 @@ import numpy as np
 
 from patchsort.camera import measure as ms
 from patchsort.camera.calibration import Z_WALL_L, Z_WALL_R
-from patchsort.camera.render_tables import (
-    KIND_MASKED,
-    P_C,
-    P_CAM_H,
-    P_CAM_X,
-    P_COL0,
-    P_CORE_Y,
-    P_COS,
-    P_D,
-    P_E,
-    P_END_CENTRE,
-    P_END_RADIUS,
-    P_H,
-    P_PUCK_H,
-    P_PUCK_R,
-    P_ROW0,
-    P_SIN,
-    P_THETA0,
-    P_THETA_MAX,
-    P_W,
-    P_WALL_H,
-    RenderTables,
-    Tiles,
-)
+from patchsort.camera.render_tables import KIND_MASKED, RenderParams, RenderTables, Tiles
 from patchsort.labels import MASKED, PUCK0, ROBOT, WALL
 
 TILE_EPS = 1e-9  # relative slack of the tile tests, far above the rounding of the test
@@ -114,8 +91,8 @@ def _exit_distance(x: float, y: float, ux: float, uy: float, c: float, r: float,
 
 
 @nb.njit(cache=True, nogil=True, inline="always")
-def _radius(theta: float, prm: np.ndarray, coef: np.ndarray) -> float:
-    u = theta - prm[P_THETA0]
+def _radius(theta: float, prm: RenderParams, coef: np.ndarray) -> float:
+    u = theta - prm.theta0
     r = 0.0
     for i in range(coef.shape[0] - 1, -1, -1):
         r = r * u + coef[i]
@@ -126,7 +103,7 @@ _AXES = ((0.0, 1.0), (1.0, 0.0), (0.0, -1.0), (-1.0, 0.0))  # (sin, cos) of 0, 9
 
 
 @nb.njit(cache=True, nogil=True)
-def _image_box(cx: float, cy: float, cz: float, rb: float, prm: np.ndarray,
+def _image_box(cx: float, cy: float, cz: float, rb: float, prm: RenderParams,
                coef: np.ndarray, brute: bool) -> tuple[int, int, int, int]:
     """Pixel box (r0, r1, c0, c1), half-open, holding the image of a sphere (camera-relative
     robot-frame centre, radius ``rb``); empty if the sphere is outside the field of view.
@@ -138,18 +115,18 @@ def _image_box(cx: float, cy: float, cz: float, rb: float, prm: np.ndarray,
     has half a pixel of margin, so it may be bounded in any way that is exact up to
     rounding.)
     """
-    h, w = int(prm[P_H]), int(prm[P_W])
+    h, w = prm.height, prm.width
     dist = math.sqrt(cx * cx + cy * cy + cz * cz)
     if brute or dist <= rb:
         return 0, h, 0, w
-    sp, cp = prm[P_SIN], prm[P_COS]
+    sp, cp = prm.sin_pitch, prm.cos_pitch
     xc = -cy
     yc = -sp * cx - cp * cz
     zc = cp * cx - sp * cz
     alpha = math.asin(rb / dist)
     rho = math.sqrt(xc * xc + yc * yc)
     theta_c = math.atan2(rho, zc)
-    tmax = prm[P_THETA_MAX]
+    tmax = prm.theta_max
     if theta_c - alpha > tmax:
         return 0, 0, 0, 0
     r1 = _radius(min(theta_c + alpha, tmax), prm, coef)
@@ -178,7 +155,7 @@ def _image_box(cx: float, cy: float, cz: float, rb: float, prm: np.ndarray,
         a, b = rr * sn, rr * cs
         lo_a, hi_a = min(lo_a, a), max(hi_a, a)
         lo_b, hi_b = min(lo_b, b), max(hi_b, b)
-    c, d, e = prm[P_C], prm[P_D], prm[P_E]
+    c, d, e = prm.c, prm.d, prm.e
     # the affine part maps the (a, b) box; bound it by its four corners
     rlo, rhi, clo, chi = 1e30, -1e30, 1e30, -1e30
     for a in (lo_a, hi_a):
@@ -187,10 +164,10 @@ def _image_box(cx: float, cy: float, cz: float, rb: float, prm: np.ndarray,
             rlo, rhi = min(rlo, row), max(rhi, row)
             clo, chi = min(clo, col), max(chi, col)
     m = 0.5
-    i0 = max(0, int(math.ceil(rlo + prm[P_ROW0] - m)))
-    i1 = min(h, int(math.floor(rhi + prm[P_ROW0] + m)) + 1)
-    j0 = max(0, int(math.ceil(clo + prm[P_COL0] - m)))
-    j1 = min(w, int(math.floor(chi + prm[P_COL0] + m)) + 1)
+    i0 = max(0, int(math.ceil(rlo + prm.row0 - m)))
+    i1 = min(h, int(math.floor(rhi + prm.row0 + m)) + 1)
+    j0 = max(0, int(math.ceil(clo + prm.col0 - m)))
+    j1 = min(w, int(math.floor(chi + prm.col0 + m)) + 1)
     if i0 >= i1 or j0 >= j1:
         return 0, 0, 0, 0
     return i0, i1, j0, j1
@@ -280,7 +257,7 @@ def _wall(lab: np.ndarray, p: int, zones: np.ndarray, cnt: np.ndarray) -> None:
 @nb.njit(cache=True, nogil=True)
 def _floor_walls(lab: np.ndarray, ox: float, oy: float, c: float, s: float, safe: float,
                  tiles: Tiles, grho: np.ndarray, ground: np.ndarray, zones: np.ndarray,
-                 prm: np.ndarray, cnt: np.ndarray) -> None:
+                 prm: RenderParams, cnt: np.ndarray) -> None:
     """WALL on the floor rays whose ground point lies beyond the rim, for a camera inside
     the table (``safe`` >= 0), tile by tile: the same labels as ``_floor_walls_pixels``.
 
@@ -291,7 +268,7 @@ def _floor_walls(lab: np.ndarray, ox: float, oy: float, c: float, s: float, safe
     FLOOR, farther outside all WALL (and then beyond ``safe`` too); only the tiles across the
     rim are tested pixel by pixel, with the very test of ``_floor_walls_pixels``.
     """
-    ec, er, ey = prm[P_END_CENTRE], prm[P_END_RADIUS], prm[P_CORE_Y]
+    ec, er, ey = prm.end_centre, prm.end_radius, prm.core_y
     start, pix, centre, radius, reach, wall_n, beyond = tiles
     for k in range(beyond.shape[0]):
         _wall(lab, beyond[k], zones, cnt)
@@ -318,12 +295,12 @@ def _floor_walls(lab: np.ndarray, ox: float, oy: float, c: float, s: float, safe
 @nb.njit(cache=True, nogil=True)
 def _floor_walls_pixels(lab: np.ndarray, ox: float, oy: float, c: float, s: float,
                         safe: float, far_order: np.ndarray, grho: np.ndarray,
-                        ground: np.ndarray, zones: np.ndarray, prm: np.ndarray,
+                        ground: np.ndarray, zones: np.ndarray, prm: RenderParams,
                         cnt: np.ndarray) -> None:
     """``_floor_walls`` pixel by pixel (the oracle of the tiles): floor rays are visited
     from the farthest ground point inward, while it lies beyond the camera's distance
     ``safe`` to the rim (nearer ones are inside the table)."""
-    ec, er, ey = prm[P_END_CENTRE], prm[P_END_RADIUS], prm[P_CORE_Y]
+    ec, er, ey = prm.end_centre, prm.end_radius, prm.core_y
     for k in range(far_order.shape[0]):
         p = far_order[k]
         if grho[p] < safe:
@@ -335,7 +312,7 @@ def _floor_walls_pixels(lab: np.ndarray, ox: float, oy: float, c: float, s: floa
 @nb.njit(cache=True, nogil=True)
 def _background(lab: np.ndarray, ox: float, oy: float, c: float, s: float, base: np.ndarray,
                 far_order: np.ndarray, tiles: Tiles, up_index: np.ndarray, ray: np.ndarray,
-                ground: np.ndarray, grho: np.ndarray, zones: np.ndarray, prm: np.ndarray,
+                ground: np.ndarray, grho: np.ndarray, zones: np.ndarray, prm: RenderParams,
                 brute: bool, cnt: np.ndarray) -> None:
     """Floor, wall and masked pixels of one frame; sets the unmasked and wall-zone counts.
 
@@ -343,9 +320,9 @@ def _background(lab: np.ndarray, ox: float, oy: float, c: float, s: float, base:
     WALL (``_floor_walls``; ``brute``: pixel by pixel); ``up_index`` are rays that may hit
     the rim from below its top.
     """
-    ec, er, ey, wh = prm[P_END_CENTRE], prm[P_END_RADIUS], prm[P_CORE_Y], prm[P_WALL_H]
-    camx = ox + c * prm[P_CAM_X]
-    camy = oy + s * prm[P_CAM_X]
+    ec, er, ey, wh = prm.end_centre, prm.end_radius, prm.core_y, prm.wall_height
+    camx = ox + c * prm.camera_x
+    camy = oy + s * prm.camera_x
     safe = _wall_distance(camx, camy, ec, er, ey)
     for p in range(base.shape[0]):  # (an explicit loop: numba's slice copy is 10x slower)
         lab[p] = base[p]
@@ -363,7 +340,7 @@ def _background(lab: np.ndarray, ox: float, oy: float, c: float, s: float, base:
         if hn > 0.0 and safe > 0.0:
             ux, uy = (c * rx - s * ry) / hn, (s * rx + c * ry) / hn
             d = _exit_distance(camx, camy, ux, uy, ec, er, ey)
-            if prm[P_CAM_H] + d * rz / hn <= wh:
+            if prm.camera_height + d * rz / hn <= wh:
                 _wall(lab, p, zones, cnt)
                 cnt[ms.C_ACTIVE] += 1
 
@@ -398,7 +375,7 @@ def render_frames(out: np.ndarray, obs_pose: np.ndarray, obs_self: np.ndarray,
                   boxes: np.ndarray, spheres: np.ndarray, kind: np.ndarray,
                   base: np.ndarray, far_order: np.ndarray, tiles: Tiles, up_index: np.ndarray,
                   ray: np.ndarray, ground: np.ndarray, grho: np.ndarray, zones: np.ndarray,
-                  prm: np.ndarray, coef: np.ndarray, brute: bool, counts: np.ndarray,
+                  prm: RenderParams, coef: np.ndarray, brute: bool, counts: np.ndarray,
                   spans: np.ndarray, depth: np.ndarray) -> None:
     """Render label frames ``out`` (M, H*W) for M observer poses (x, y, heading).
 
@@ -414,9 +391,9 @@ def render_frames(out: np.ndarray, obs_pose: np.ndarray, obs_self: np.ndarray,
     cleared: a pixel's depth is read only where this frame has drawn an object
     (``_nearer``).
     """
-    h, w = int(prm[P_H]), int(prm[P_W])
-    camx, camh = prm[P_CAM_X], prm[P_CAM_H]
-    pr, ph = prm[P_PUCK_R], prm[P_PUCK_H]
+    h, w = prm.height, prm.width
+    camx, camh = prm.camera_x, prm.camera_height
+    pr, ph = prm.puck_radius, prm.puck_height
     prb = math.sqrt(pr * pr + 0.25 * ph * ph)
     for m in nb.prange(out.shape[0]):  # frames are independent: one thread each
         dep = depth[m]

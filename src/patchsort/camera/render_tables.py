@@ -1,8 +1,8 @@
 """The renderer's static tables, built once per camera config from its calibration.
 
 ``Calibration`` holds the camera's geometry (rays, ground points, zones). The compiled
-renderer (``camera.render``) reads that geometry in the forms it wants: a float parameter
-vector indexed by ``P_*``, each pixel's class ``KIND_*``, the floor rays ordered from the
+renderer (``camera.render``) reads that geometry in the forms it wants: its scalars as a
+typed ``RenderParams``, each pixel's class ``KIND_*``, the floor rays ordered from the
 farthest ground point, and the floor rays grouped in tiles of nearby ground points for the
 rim test. This module builds them, as a typed ``RenderTables``. It lives beside
 ``render.py`` rather than in it to keep the kernels' module short.
@@ -27,13 +27,48 @@ KIND_MASKED = 1  # outside the image circle or into the own hull: never drawn on
 KIND_UP_RAY = 2  # at or above the horizon, may still hit the rim (camera below its top)
 KIND_SKY = 3  # at or above the horizon, over the rim: MASKED unless a robot is in the way
 
-# indices into the float parameter vector
-P_CAM_X, P_CAM_H, P_SIN, P_COS, P_THETA0, P_ROW0, P_COL0 = 0, 1, 2, 3, 4, 5, 6
-P_C, P_D, P_E, P_THETA_MAX, P_H, P_W, P_PUCK_R, P_PUCK_H = 7, 8, 9, 10, 11, 12, 13, 14
-# the rim, a rounded rectangle (``world.arena``): the corner circles' centres (+-END_CENTRE,
-# +-CORE_Y) and radius END_RADIUS; the stadium's CORE_Y is 0
-P_END_CENTRE, P_END_RADIUS, P_WALL_H, P_CORE_Y = 15, 16, 17, 18
-N_PARAMS = 19
+
+
+class RenderParams(NamedTuple):
+    """The scalars the compiled kernels read: mounting, lens, image, puck and table sizes.
+
+    A NamedTuple, so that the kernels take it as one typed argument and read its fields by
+    name (numba passes it as a struct: no lookups, no index table to keep in step).
+
+    Attributes:
+        camera_x, camera_height: the camera's x and height in the robot frame, cm.
+        sin_pitch, cos_pitch: of the camera's pitch (negative: looking down).
+        theta0, row0, col0, c, d, e: the lens's projection (``lens.Projection``): the
+            polynomial's angle offset, the principal point, and the affine part.
+        theta_max: half the lens's field of view, rad.
+        height, width: the image size, px.
+        puck_radius, puck_height: cm.
+        end_centre, end_radius, core_y: the rim, a rounded rectangle (``world.arena``): its
+            corner circles' centres (+-end_centre, +-core_y) and radius; the stadium's
+            core_y is 0.
+        wall_height: the rim's height, cm.
+    """
+
+    camera_x: float
+    camera_height: float
+    sin_pitch: float
+    cos_pitch: float
+    theta0: float
+    row0: float
+    col0: float
+    c: float
+    d: float
+    e: float
+    theta_max: float
+    height: int
+    width: int
+    puck_radius: float
+    puck_height: float
+    end_centre: float
+    end_radius: float
+    core_y: float
+    wall_height: float
+
 
 TILE_SIZE = 16  # px: the largest tile; tiles are halved while their ground spread is wide
 TILE_SPREAD = 0.3  # a tile's ground radius may be this fraction of its nearest distance
@@ -74,7 +109,7 @@ class RenderTables:
     Attributes:
         height, width: the image size, px.
         n_colours: the number of puck colours (the count table has 2 columns each).
-        params: (N_PARAMS,) float: camera mounting, lens, puck and table sizes (``P_*``).
+        params: the camera mounting, lens, image, puck and table sizes.
         coef: the lens's polynomial theta -> image radius, lowest power first.
         boxes: (B, 6) a robot's solid parts in its frame: x0, y0, x1, y1, z0, z1 (hull
             first, then the gripper's sides).
@@ -94,7 +129,7 @@ class RenderTables:
     height: int
     width: int
     n_colours: int
-    params: np.ndarray
+    params: RenderParams
     coef: np.ndarray
     boxes: np.ndarray
     spheres: np.ndarray
@@ -217,21 +252,16 @@ def _far_first(grho: np.ndarray) -> np.ndarray:
     return idx[np.argsort(-grho[idx], kind="stable")].astype(np.int64)
 
 
-def _render_params(config: Config, calib: Calibration) -> np.ndarray:
-    """The float parameter vector (``P_*``) of the compiled kernels."""
-    prm = np.zeros(N_PARAMS)
+def _render_params(config: Config, calib: Calibration) -> RenderParams:
+    """The scalars of the compiled kernels (as Python floats and ints: one numba type)."""
     lens = calib.lens
     p = lens.projection
-    values = {
-        P_CAM_X: calib.camera_x, P_CAM_H: calib.camera_height,
-        P_SIN: math.sin(calib.pitch), P_COS: math.cos(calib.pitch),
-        P_THETA0: p.theta0, P_ROW0: p.row0, P_COL0: p.col0,
-        P_C: p.c, P_D: p.d, P_E: p.e, P_THETA_MAX: lens.fov / 2,
-        P_H: calib.height, P_W: calib.width,
-        P_PUCK_R: config.pucks.radius, P_PUCK_H: config.pucks.height,
-        P_END_CENTRE: config.table.core[0], P_CORE_Y: config.table.core[1],
-        P_END_RADIUS: config.table.corner, P_WALL_H: config.table.wall_height,
-    }
-    for i, v in values.items():
-        prm[i] = v
-    return prm
+    return RenderParams(
+        camera_x=float(calib.camera_x), camera_height=float(calib.camera_height),
+        sin_pitch=math.sin(calib.pitch), cos_pitch=math.cos(calib.pitch),
+        theta0=float(p.theta0), row0=float(p.row0), col0=float(p.col0),
+        c=float(p.c), d=float(p.d), e=float(p.e), theta_max=float(lens.fov / 2),
+        height=int(calib.height), width=int(calib.width),
+        puck_radius=float(config.pucks.radius), puck_height=float(config.pucks.height),
+        end_centre=float(config.table.core[0]), end_radius=float(config.table.corner),
+        core_y=float(config.table.core[1]), wall_height=float(config.table.wall_height))
