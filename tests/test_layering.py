@@ -47,7 +47,7 @@ def _imports(path: Path, package: str) -> bool:
 
 def test_the_scan_sees_imports_inside_functions(tmp_path: Path) -> None:
     src = tmp_path / "m.py"
-    src.write_text("def f():\n    from patchsort.camera.model import camera_model\n"
+    src.write_text("def f():\n    from patchsort.camera.cache import camera_for\n"
                    "    import pymunk.batch\n")
     assert _imports(src, "patchsort.camera") and _imports(src, "pymunk")
     assert not _imports(src, "patchsort.cam")
@@ -72,7 +72,7 @@ def test_only_world_imports_pymunk() -> None:
 GROUND_FLOOR = ("labels", "localmap", "percept")
 #: camera/ from the bottom up (as its ``__init__`` lists them): each imports only those before
 CAMERA_LAYERS = ("lens", "calibration", "measure", "render_tables", "render", "thresholds",
-                 "puck_area", "occupancy", "model", "sensor")
+                 "puck_area", "occupancy", "cache", "sensor")
 #: what camera/ may import of the rest of the package: everything below the camera
 BELOW_CAMERA = ("patchsort.config", "patchsort.world", *(f"patchsort.{m}" for m in GROUND_FLOOR))
 
@@ -121,8 +121,8 @@ def test_the_label_codes_are_defined_once() -> None:
 
 
 def test_camera_keeps_no_module_level_dicts() -> None:
-    """The camera's derived objects are cached in one place, ``camera.model``'s bounded
-    cache of camera models; a module-level dict is where an unbounded cache would hide."""
+    """The camera's derived objects are cached in one place, ``camera.cache``'s bounded
+    cache of ``Camera`` objects; a module-level dict is where an unbounded cache would hide."""
     offenders = [f"{p.name}: {name}" for p in sorted((PACKAGE / "camera").glob("*.py"))
                  for name, value in _module_level_names(ast.parse(p.read_text()))
                  if isinstance(value, ast.Dict | ast.DictComp)

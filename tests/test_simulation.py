@@ -204,17 +204,17 @@ def test_the_section_clock_times_the_phases() -> None:
 
 
 def test_thresholds_are_resolved_once_before_the_controllers_are_built() -> None:
-    from patchsort.camera.model import camera_model
+    from patchsort.camera.cache import camera_for
     from patchsort.simulation import controller_config
 
     seeker = _config("seeker")
     resolved = controller_config(seeker)
     cb = resolved.controller.colour_back_up
-    assert (cb.tau_match, cb.tau_no_match) == camera_model(seeker).match_thresholds
+    assert (cb.tau_match, cb.tau_no_match) == camera_for(seeker).match_thresholds
     assert resolved.with_overrides({}).controller.colour_back_up == cb  # still a valid config
     sim = Simulation(seeker, 1)
     assert sim.config is seeker and sim.controller_config == resolved
     cbu = sim.controllers[0].layer("colour_back_up")  # type: ignore[attr-defined]
-    assert (cbu.tau_match, cbu.tau_no_match) == camera_model(seeker).match_thresholds
+    assert (cbu.tau_match, cbu.tau_no_match) == camera_for(seeker).match_thresholds
     wander = _config("wander")
     assert controller_config(wander) is wander, "a camera-free controller needs no camera"

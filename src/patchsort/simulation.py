@@ -125,9 +125,9 @@ def _with_thresholds(config: Config) -> Config:
     factory = controller_factory(config.controller.name)
     if isinstance(factory, type) and issubclass(factory, Controller) and not factory.needs_percept:
         return config
-    from patchsort.camera.model import camera_model
+    from patchsort.camera.cache import camera_for
 
-    tau_match, tau_no_match = camera_model(config).match_thresholds
+    tau_match, tau_no_match = camera_for(config).match_thresholds
     cb = cb.model_copy(update={"tau_match": float(tau_match),
                                "tau_no_match": float(tau_no_match)})
     controller = config.controller.model_copy(update={"colour_back_up": cb})
@@ -146,9 +146,9 @@ def controller_config(config: Config) -> Config:
             or not (isinstance(factory, type) and issubclass(factory, Controller)
                     and factory.needs_puck_area):
         return config
-    from patchsort.camera.model import camera_model
+    from patchsort.camera.cache import camera_for
 
-    _, areas = camera_model(config).puck_areas
+    _, areas = camera_for(config).puck_areas
     cl = cl.model_copy(update={"area_by_range": [float(a) for a in areas]})
     controller = config.controller.model_copy(update={"clusters": cl})
     return config.model_copy(update={"controller": controller})

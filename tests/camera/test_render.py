@@ -9,7 +9,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from patchsort.camera.model import camera_model
+from patchsort.camera.cache import camera_for
 from patchsort.camera.render import render_labels
 from patchsort.camera.sensor import Sensor
 from patchsort.config import Config
@@ -109,7 +109,7 @@ def random_scene(rng: np.random.Generator, near: bool) -> tuple[np.ndarray, np.n
 
 @pytest.mark.parametrize("width", [80, 160, 320])
 def test_culling_agrees_with_brute_force(width: int) -> None:
-    tables = camera_model(config(width=width, height=width * 3 // 4)).render_tables
+    tables = camera_for(config(width=width, height=width * 3 // 4)).render_tables
     rng = np.random.default_rng(width)
     for trial in range(40):
         rob, pucks, colour = random_scene(rng, near=trial % 2 == 0)
@@ -160,8 +160,8 @@ def test_golden_label_images(name: str, width: int) -> None:
 def test_thresholds_follow_the_paper_rule(width: int) -> None:
     cfg = config(width=width, height=width * 3 // 4)
     sensor = Sensor(cfg)
-    tau_match, tau_no_match = camera_model(cfg).match_thresholds
-    t = camera_model(cfg).thresholds
+    tau_match, tau_no_match = camera_for(cfg).match_thresholds
+    t = camera_for(cfg).thresholds
     assert t.consistent and tau_no_match == pytest.approx(2 * tau_match)
     # one puck wholly inside BZ exceeds tau_match (a spread of placements, rendered)
     single = t.single_inside[:: max(1, len(t.single_inside) // 25)]
@@ -186,7 +186,7 @@ def test_a_pair_met_end_on_can_exceed_tau_no_match(sensor: Sensor) -> None:
     never fit wholly inside BZ, yet somewhere on the approach they exceed tau_no_match (so
     a turning cycle can spare such a pair), and never beyond ``p2_line_max``."""
     cfg = Config.paper()
-    t = camera_model(cfg).thresholds
+    t = camera_for(cfg).thresholds
     d = cfg.pucks.diameter
     seen = [sensor.sense(scene([(x, 0.0, 1), (x + d, 0.0, 1)]))[0].bz[1]
             for x in np.arange(10.0, 24.0, 0.25)]
@@ -195,8 +195,8 @@ def test_a_pair_met_end_on_can_exceed_tau_no_match(sensor: Sensor) -> None:
 
 
 def test_default_thresholds_and_config_overrides() -> None:
-    tau, no = camera_model(Config.paper()).match_thresholds
-    t = camera_model(Config.paper()).thresholds
+    tau, no = camera_for(Config.paper()).match_thresholds
+    t = camera_for(Config.paper()).thresholds
     # the middle of the paper rule's interval, with our end-on pair bound (SPEC 3)
     lo, hi = t.p1_max / 2, min(t.p1_inside, t.p2_inside / 2, t.p2_line_max / 2)
     assert t.consistent and lo <= tau < hi and tau == pytest.approx((lo + hi) / 2)
@@ -204,9 +204,9 @@ def test_default_thresholds_and_config_overrides() -> None:
     # at the default camera and gripper: 0.197 / 0.395, below the authors' 0.25 / 0.5
     assert tau == pytest.approx(0.197, abs=0.003)
     cfg = Config.paper().with_overrides({"controller.colour_back_up.tau_match": 0.25})
-    assert camera_model(cfg).match_thresholds == (0.25, 0.5)
+    assert camera_for(cfg).match_thresholds == (0.25, 0.5)
     cfg = cfg.with_overrides({"controller.colour_back_up.tau_no_match": 0.7})
-    assert camera_model(cfg).match_thresholds == (0.25, 0.7)
+    assert camera_for(cfg).match_thresholds == (0.25, 0.7)
 
 
 def test_camera_below_the_rim_top_sees_the_rim_above_its_horizon() -> None:
@@ -220,7 +220,7 @@ def test_camera_below_the_rim_top_sees_the_rim_above_its_horizon() -> None:
 
 
 def test_culling_agrees_with_brute_force_for_a_low_tilted_camera() -> None:
-    tables = camera_model(config(mount_height=3.0, pitch_deg=-10.0)).render_tables
+    tables = camera_for(config(mount_height=3.0, pitch_deg=-10.0)).render_tables
     rng = np.random.default_rng(9)
     for trial in range(20):
         rob, pucks, colour = random_scene(rng, near=trial % 2 == 0)
@@ -251,7 +251,7 @@ def rim_poses(rng: np.random.Generator, n: int) -> np.ndarray:
 def test_rim_tiles_agree_with_the_pixel_test(overrides: dict[str, object]) -> None:
     """The tiled rim test labels the floor exactly as testing every floor pixel does, on
     many poses, near the rim and off the table too (no objects: background only)."""
-    tables = camera_model(config(**overrides)).render_tables
+    tables = camera_for(config(**overrides)).render_tables
     rng = np.random.default_rng(17)
     poses = rim_poses(rng, 600)
     none = np.zeros((0, 2))
@@ -267,8 +267,8 @@ def test_renderer_counts_agree_with_a_full_scan() -> None:
     those a scan of the finished label image finds."""
     from patchsort.camera import measure as ms
 
-    cal = camera_model(Config.paper()).calibration
-    tables = camera_model(Config.paper()).render_tables
+    cal = camera_for(Config.paper()).calibration
+    tables = camera_for(Config.paper()).render_tables
     rng = np.random.default_rng(23)
     for trial in range(30):
         rob, pucks, colour = random_scene(rng, near=trial % 2 == 0)
@@ -288,8 +288,8 @@ def test_renderer_counts_agree_with_a_full_scan() -> None:
 def test_puck_boxes_hold_every_hit_all_round_the_camera(overrides: dict[str, object]) -> None:
     """Pucks at every bearing (behind and beside the camera, at the rim of the field of
     view) and distance, one robot to each side: culled frames equal brute-force ones."""
-    cal = camera_model(config(**overrides)).calibration
-    tables = camera_model(config(**overrides)).render_tables
+    cal = camera_for(config(**overrides)).calibration
+    tables = camera_for(config(**overrides)).render_tables
     rng = np.random.default_rng(31)
     for trial in range(12):
         n = 60

@@ -10,8 +10,8 @@ import numpy as np
 import pytest
 
 from patchsort.camera import render_tables as rt
+from patchsort.camera.cache import camera_for
 from patchsort.camera.calibration import Calibration
-from patchsort.camera.model import camera_model
 from patchsort.camera.render import render_labels
 from patchsort.config import Config, TableConfig
 from patchsort.labels import FLOOR, MASKED, WALL
@@ -46,7 +46,7 @@ def oracle(cfg: Config, cal: Calibration, pose: np.ndarray) -> tuple[np.ndarray,
     t = cfg.table
     ox, oy, hd = pose
     c, s = math.cos(hd), math.sin(hd)
-    kind = camera_model(cfg).render_tables.kind.reshape(cal.height, cal.width)
+    kind = camera_for(cfg).render_tables.kind.reshape(cal.height, cal.width)
     out = np.full(kind.shape, MASKED, dtype=np.uint8)
     decided = np.ones(kind.shape, dtype=bool)
     floor = kind == rt.KIND_FLOOR_RAY
@@ -86,9 +86,9 @@ def test_corner_frames_show_the_rounded_squares_walls(camera: dict[str, object])
     """Every decided pixel of a frame at the corners is the oracle's label (the camera above
     the rim; below its top, where rays above the horizon meet the wall; a small image)."""
     cfg = square(**camera)
-    cal = camera_model(cfg).calibration
+    cal = camera_for(cfg).calibration
     poses = corner_poses()
-    frames = render_labels(camera_model(cfg).render_tables, poses, np.full(len(poses), -1),
+    frames = render_labels(camera_for(cfg).render_tables, poses, np.full(len(poses), -1),
                            np.zeros((0, 2)), np.zeros(0, int), poses[:0])
     for k, pose in enumerate(poses):
         expected, decided = oracle(cfg, cal, pose)
@@ -96,7 +96,7 @@ def test_corner_frames_show_the_rounded_squares_walls(camera: dict[str, object])
         assert np.array_equal(frames[k][decided], expected[decided]), (k, pose)
         assert (frames[k] == WALL).sum() > 0.05 * (frames[k] != MASKED).sum(), k
     if camera.get("mount_height") == 4.0:  # rays above the horizon were tested
-        assert (camera_model(cfg).render_tables.kind == rt.KIND_UP_RAY).sum() > 100
+        assert (camera_for(cfg).render_tables.kind == rt.KIND_UP_RAY).sum() > 100
 
 
 def test_the_stadium_and_the_square_show_different_walls_at_one_pose() -> None:
@@ -107,7 +107,7 @@ def test_the_stadium_and_the_square_show_different_walls_at_one_pose() -> None:
     seen = {}
     for shape in ("stadium", "rounded_square"):
         cfg = Config.paper().with_overrides({"table.shape": shape})
-        frame = render_labels(camera_model(cfg).render_tables, pose, np.full(1, -1), none,
+        frame = render_labels(camera_for(cfg).render_tables, pose, np.full(1, -1), none,
                               np.zeros(0, int), pose[:0])
         seen[shape] = int((frame == FLOOR).sum())
     assert seen["rounded_square"] > 1.2 * seen["stadium"]
@@ -138,7 +138,7 @@ def square_rim_poses(rng: np.random.Generator, n: int) -> np.ndarray:
 def test_square_rim_tiles_agree_with_the_pixel_test(camera: dict[str, object]) -> None:
     """The tiled rim test labels the floor exactly as testing every floor pixel does on the
     square too (its wall distance is 1-Lipschitz and the square convex, as the tiles need)."""
-    cal = camera_model(square(**camera)).render_tables
+    cal = camera_for(square(**camera)).render_tables
     poses = square_rim_poses(np.random.default_rng(19), 400)
     assert (np.abs(wall_distance(square().table, poses[:, 0], poses[:, 1])) < 4.0).mean() > 0.4
     none, own = np.zeros((0, 2)), np.full(len(poses), -1)

@@ -110,7 +110,7 @@ def test_thresholds_default_to_twice_tau_match() -> None:
 def test_colour_back_up_refuses_thresholds_nobody_resolved() -> None:
     """The camera derives tau_match; behaviours do not import it, so an unresolved config
     is refused with the way out, and the simulation's resolved config is accepted."""
-    from patchsort.camera.model import camera_model
+    from patchsort.camera.cache import camera_for
     from patchsort.config import Config, ConfigError
     from patchsort.simulation import controller_config
 
@@ -119,7 +119,7 @@ def test_colour_back_up_refuses_thresholds_nobody_resolved() -> None:
     with pytest.raises(ConfigError, match="controller_config"):
         ColourBackUp(paper, rng())
     cbu = ColourBackUp(controller_config(paper), rng())
-    assert (cbu.tau_match, cbu.tau_no_match) == camera_model(paper).match_thresholds
+    assert (cbu.tau_match, cbu.tau_no_match) == camera_for(paper).match_thresholds
     explicit = config()
     assert controller_config(explicit) is explicit  # thresholds it sets are left alone
 

@@ -15,7 +15,7 @@ pytest.importorskip("pettingzoo")
 
 import gymnasium  # noqa: E402
 
-from patchsort.camera.model import camera_model  # noqa: E402
+from patchsort.camera.cache import camera_for  # noqa: E402
 from patchsort.camera.sensor import Sensor  # noqa: E402
 from patchsort.config import ConfigError  # noqa: E402
 from patchsort.draw.palette import label_palette  # noqa: E402
@@ -65,7 +65,7 @@ def test_percept_vector_holds_the_percept_slot_by_slot() -> None:
 
 def test_percept_bounds_are_the_cameras_and_hold() -> None:
     config = light_config()
-    cal = camera_model(config).calibration
+    cal = camera_for(config).calibration
     env = parallel_env(config=config, robots=3, max_cycles=1000)
     space = env.observation_space("robot_0")
     slots = percept_slots(config.pucks.colours, 4)

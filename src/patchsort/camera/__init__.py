@@ -9,8 +9,8 @@
 - ``thresholds``: tau_match / tau_no_match derived by the paper's rule.
 - ``puck_area``: a lone puck's blob area by range (how the code's controllers count pucks).
 - ``occupancy``: the compiled local-map kernel (label images -> ``LocalMap``).
-- ``model``: ``camera_model(config)``, the one cache: a config's calibration, tables,
-  thresholds, puck areas and map tables, built once per camera config.
+- ``cache``: ``camera_for(config)``, the one cache: a config's ``Camera`` (calibration,
+  tables, thresholds, puck areas, map tables), built once per camera config.
 - ``sensor``: label images -> one ``Percept`` per robot (``Sensor``).
 
 The label codes are ``patchsort.labels`` (shared with the local map, on the ground floor).

@@ -44,8 +44,8 @@ class Calibration:
     """The geometry of one camera config, per pixel. Arrays are (H, W) unless noted.
 
     The renderer's own tables (its parameters, pixel classes, rim tiles) are built from
-    this by ``render_tables.build_render_tables``; ``camera_model(config).calibration``
-    (``camera.model``) keeps the calibration of a config.
+    this by ``render_tables.build_render_tables``; ``camera_for(config).calibration``
+    (``camera.cache``) keeps the calibration of a config.
 
     Attributes:
         ray: (H, W, 3) unit ray of each pixel centre in the robot frame.
@@ -170,7 +170,7 @@ def _edge_range(lo: float, hi: float, n: int) -> np.ndarray:
 
 
 def build_calibration(config: Config) -> Calibration:
-    """Compute every table of ``config``'s camera (``camera_model(config).calibration``
+    """Compute every table of ``config``'s camera (``camera_for(config).calibration``
     keeps it)."""
     check_mounting(config)
     cam = config.camera

@@ -26,7 +26,7 @@ def single_puck_area(calib: Calibration, tables: RenderTables
                      ) -> tuple[np.ndarray, np.ndarray]:
     """(ranges, areas): the mean ground area (cm^2) of a lone puck's blob at each range of
     ``RANGES`` (8, 9, ..., 40 cm from the camera) of the camera of ``calib`` and its render
-    ``tables`` (``camera_model(config).puck_areas`` keeps them)."""
+    ``tables`` (``camera_for(config).puck_areas`` keeps them)."""
     r, b = np.meshgrid(RANGES, BEARINGS, indexing="ij")
     # observers placed so that the puck at the origin lies at (range, bearing) of the camera
     px = calib.camera_x + r * np.cos(b)

@@ -504,7 +504,7 @@ def render_labels(tables: RenderTables, obs_pose: np.ndarray, obs_self: np.ndarr
     """Label images (M, H, W) uint8 of M observers (x, y, heading) in one scene.
 
     Args:
-        tables: the camera's render tables (``camera_model(config).render_tables``).
+        tables: the camera's render tables (``camera_for(config).render_tables``).
         obs_pose: (M, 3) observer poses; ``obs_self`` (M,) their index in ``robot_pose``
             (their own body is not drawn), or -1.
         puck_xy, puck_colour: (P, 2) centres and (P,) colour codes.

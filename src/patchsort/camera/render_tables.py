@@ -146,7 +146,7 @@ class RenderTables:
 
 def build_render_tables(config: Config, calib: Calibration) -> RenderTables:
     """The render tables of ``calib``, the calibration of ``config``'s camera
-    (``camera_model(config).render_tables`` keeps them)."""
+    (``camera_for(config).render_tables`` keeps them)."""
     h, w = calib.height, calib.width
     table = config.table
     kind = np.full(h * w, KIND_MASKED, dtype=np.uint8)

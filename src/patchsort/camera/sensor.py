@@ -28,8 +28,8 @@ from typing import TypeVar
 import numpy as np
 
 from patchsort.camera import measure as ms
+from patchsort.camera.cache import Camera, camera_for
 from patchsort.camera.calibration import Calibration
-from patchsort.camera.model import CameraModel, camera_model
 from patchsort.camera.occupancy import LocalMapTables, build_local_maps
 from patchsort.camera.render import render_labels
 from patchsort.camera.render_tables import RenderTables
@@ -42,8 +42,8 @@ T = TypeVar("T")
 
 
 class Sensor:
-    """All robots' cameras and vision for one config (its camera model is shared and
-    cached: ``camera.model``).
+    """All robots' cameras and vision for one config (its ``Camera``, the calibration and
+    tables, is shared and cached: ``camera.cache``).
 
     Args:
         config: the trial's configuration.
@@ -51,7 +51,7 @@ class Sensor:
             with VFH+; off for the paper's, which never read one).
 
     Attributes:
-        camera: the config's camera model.
+        camera: the config's camera (``camera_for(config)``).
         calibration: the camera's per-pixel geometry.
         tables: the renderer's static tables of that camera.
         labels: the last rendered label images, (N, H, W) uint8.
@@ -60,7 +60,7 @@ class Sensor:
 
     def __init__(self, config: Config, local_map: bool = False) -> None:
         self.config = config
-        self.camera: CameraModel = camera_model(config)
+        self.camera: Camera = camera_for(config)
         self.calibration: Calibration = self.camera.calibration
         self.tables: RenderTables = self.camera.render_tables
         self.map_tables: LocalMapTables | None = self.camera.map_tables if local_map else None

@@ -64,7 +64,7 @@ class Thresholds:
 
 def derive_thresholds(calib: Calibration, config: Config) -> Thresholds:
     """Derive tau_match and tau_no_match from ``calib``, the calibration of ``config``'s
-    camera (``camera_model(config).thresholds`` keeps them)."""
+    camera (``camera_for(config).thresholds`` keeps them)."""
     check_bz_floor(calib, config)
     return _derive(calib, config.pucks.radius, config.pucks.height)
 
@@ -94,7 +94,7 @@ def match_thresholds(config: Config, derived: Callable[[], Thresholds]
                      ) -> tuple[float, float]:
     """(tau_match, tau_no_match): the config's values where given, else ``derived()``'s
     (called only then: the derivation takes seconds); tau_no_match = 2 tau_match unless
-    set (``camera_model(config).match_thresholds``)."""
+    set (``camera_for(config).match_thresholds``)."""
     cb = config.controller.colour_back_up
     tau = cb.tau_match if cb.tau_match is not None else derived().tau_match
     no = cb.tau_no_match if cb.tau_no_match is not None else min(1.0, 2.0 * tau)

@@ -25,7 +25,7 @@ from typing import Any
 import numpy as np
 from gymnasium import spaces
 
-from patchsort.camera.model import camera_model
+from patchsort.camera.cache import camera_for
 from patchsort.env.display import top_view, top_view_shape
 from patchsort.env.observations import Observer
 from patchsort.env.options import EnvOptions
@@ -84,7 +84,7 @@ class Core:
         self.config = options.config
         self.n = options.config.robots.count
         self.agents = self.n if agents is None else agents
-        self.calibration = camera_model(self.config).calibration
+        self.calibration = camera_for(self.config).calibration
         self.observer = Observer(options.obs, self.calibration, options.n_blobs, self.config)
         self.reward = Reward(options.reward, self.config, self.n)
         self.state_space = spaces.Box(0, 255, top_view_shape(self.config, options.state_scale),

@@ -1,12 +1,15 @@
-"""The camera model: everything derived from one camera config, built on first use, cached.
+"""A config's ``Camera``: everything derived from one camera config, built on first use,
+kept in one bounded cache.
 
 A config's camera (lens, mounting, resolution), robot, pucks, table and the zones the
 behaviours read fix the calibration, and with it the renderer's tables, the derived
 colour-back-up thresholds, a lone puck's blob areas by range and the local map's pixel
 tables. Each costs from milliseconds to seconds, and every trial and sensor of that
-camera in a process shares them, so they are cached properties of one ``CameraModel``,
-and ``camera_model(config)`` keeps the ``MODELS`` most recently used models by
+camera in a process shares them, so they are cached properties of one ``Camera``,
+and ``camera_for(config)`` keeps the ``CAMERAS`` most recently used cameras by
 ``camera_key(config)``: one bounded cache for all of them.
+
+(Not "camera model": the config's ``camera.model`` names the lens model of ``camera.lens``.)
 
 The builders (``build_calibration``, ``build_render_tables``, ``derive_thresholds``,
 ``single_puck_area``, ``local_map_tables``) take what they need as arguments and cache
@@ -14,8 +17,8 @@ nothing; this module, the top of ``camera/`` but for the sensor, is the one plac
 binds a config to them.
 
 >>> from patchsort import Config
->>> camera = camera_model(Config.paper())
->>> camera.calibration.shape, camera is camera_model(Config.paper())
+>>> camera = camera_for(Config.paper())
+>>> camera.calibration.shape, camera is camera_for(Config.paper())
 ((120, 160), True)
 """
 
@@ -39,15 +42,15 @@ from patchsort.config import Config
 K = TypeVar("K")
 V = TypeVar("V")
 
-#: camera models kept per process (one of the default camera holds about 3 MB of tables)
-MODELS = 16
+#: cameras kept per process (one of the default camera holds about 3 MB of tables)
+CAMERAS = 16
 
 
 def camera_key(config: Config) -> str:
-    """What a camera model depends on: the camera, robot, pucks, table and zone settings,
+    """What a ``Camera`` depends on: the camera, robot, pucks, table and zone settings,
     and the local map's window (``controller.vfh``).
 
-    Configs with one key share one model, so every cached property must read only these
+    Configs with one key share one ``Camera``, so every cached property must read only
     sections of its config (a trial's seed, length or controller name do not change it).
     """
     c = config.controller
@@ -56,14 +59,14 @@ def camera_key(config: Config) -> str:
     return "|".join(p.model_dump_json() for p in parts)
 
 
-class CameraModel:
+class Camera:
     """One camera config's derived objects, each built when first read.
 
     Args:
         config: a config of this camera (any of those sharing its ``camera_key``).
 
     Attributes:
-        config: the config the model was built from.
+        config: the config the camera was built from.
     """
 
     def __init__(self, config: Config) -> None:
@@ -106,7 +109,7 @@ class BoundedCache(Generic[K, V]):
     """At most ``size`` values by key, the least recently used dropped first.
 
     ``functools.lru_cache`` would key on the config itself, which is not hashable and
-    carries fields the model does not depend on; this keys on ``camera_key`` and builds
+    carries fields a camera does not depend on; this keys on ``camera_key`` and builds
     from the config. A lock keeps two threads from building one value twice.
     """
 
@@ -136,9 +139,9 @@ class BoundedCache(Generic[K, V]):
             self._values.clear()
 
 
-_MODELS: BoundedCache[str, CameraModel] = BoundedCache(MODELS)
+_CAMERAS: BoundedCache[str, Camera] = BoundedCache(CAMERAS)
 
 
-def camera_model(config: Config) -> CameraModel:
-    """The camera model of ``config`` (shared by every config of its ``camera_key``)."""
-    return _MODELS.get(camera_key(config), lambda: CameraModel(config))
+def camera_for(config: Config) -> Camera:
+    """The ``Camera`` of ``config`` (shared by every config of its ``camera_key``)."""
+    return _CAMERAS.get(camera_key(config), lambda: Camera(config))

@@ -1,10 +1,10 @@
-"""The camera model: one bounded cache of a camera config's derived objects."""
+"""``camera_for``: one bounded cache of ``Camera`` objects, a camera config's derived objects."""
 
 from __future__ import annotations
 
 import pytest
 
-from patchsort.camera.model import BoundedCache, CameraModel, camera_key, camera_model
+from patchsort.camera.cache import BoundedCache, Camera, camera_for, camera_key
 from patchsort.camera.sensor import Sensor
 from patchsort.config import Config
 
@@ -27,36 +27,36 @@ def test_the_cache_keeps_the_most_recently_used_values_only() -> None:
     assert built == [1, 2, 3, 2]
 
 
-def test_configs_of_one_camera_share_one_model_and_its_objects() -> None:
+def test_configs_of_one_camera_share_one_camera_and_its_objects() -> None:
     a = Config.paper()
     b = a.with_overrides({"controller.name": "proximal", "metrics.log_every": 7})
     assert camera_key(a) == camera_key(b)
-    model = camera_model(a)
-    assert camera_model(b) is model
-    assert model.calibration is model.calibration  # built once
-    assert Sensor(b).calibration is model.calibration
-    assert Sensor(b).tables is model.render_tables
+    camera = camera_for(a)
+    assert camera_for(b) is camera
+    assert camera.calibration is camera.calibration  # built once
+    assert Sensor(b).calibration is camera.calibration
+    assert Sensor(b).tables is camera.render_tables
 
 
 @pytest.mark.parametrize("override", [{"camera.width": 80, "camera.height": 60},
                                       {"pucks.diameter": 5.0},
                                       {"controller.vfh.map_forward": 20.0}])
 def test_anything_a_derived_object_reads_is_in_the_key(override: dict[str, object]) -> None:
-    """The local map's window is in it too: the map tables are cached on the model."""
+    """The local map's window is in it too: the map tables are cached on the camera."""
     a = Config.paper()
     assert camera_key(a.with_overrides(override)) != camera_key(a)
 
 
-def test_a_model_of_another_map_window_has_its_own_map_tables() -> None:
+def test_a_camera_of_another_map_window_has_its_own_map_tables() -> None:
     a = Config.paper()
     b = a.with_overrides({"controller.vfh.map_forward": 20.0})
-    short, full = camera_model(b).map_tables, camera_model(a).map_tables
+    short, full = camera_for(b).map_tables, camera_for(a).map_tables
     assert short.grid.n_forward < full.grid.n_forward
     assert Sensor(a, local_map=True).map_tables is full
 
 
 def test_match_thresholds_derive_only_when_the_config_leaves_them_open() -> None:
     cfg = Config.paper().with_overrides({"controller.colour_back_up.tau_match": 0.3})
-    model = CameraModel(cfg)  # a fresh model: nothing derived yet
-    assert model.match_thresholds == (0.3, 0.6)
-    assert "thresholds" not in vars(model)  # the derivation (seconds) did not run
+    camera = Camera(cfg)  # a fresh one: nothing derived yet
+    assert camera.match_thresholds == (0.3, 0.6)
+    assert "thresholds" not in vars(camera)  # the derivation (seconds) did not run
