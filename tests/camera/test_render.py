@@ -303,3 +303,15 @@ def test_puck_boxes_hold_every_hit_all_round_the_camera(overrides: dict[str, obj
         slow = render_labels(tables, rob[:1], np.zeros(1, int), pucks, colour, rob,
                              brute=True)
         assert np.array_equal(fast, slow), trial
+
+
+def test_the_kernels_read_the_render_params_record_of_the_typed_tuple() -> None:
+    """``param_record`` is ``params`` field for field (names, order, int or float, values):
+    the kernels read the record by the names of ``RenderParams``."""
+    from patchsort.camera.render_tables import RenderParams
+
+    t = camera_for(Config.paper()).render_tables
+    rec = t.param_record
+    assert rec.shape == (1,) and rec.dtype.names == RenderParams._fields
+    assert rec.dtype["height"] == np.int64 and rec.dtype["camera_x"] == np.float64
+    assert tuple(rec[0].tolist()) == tuple(t.params)

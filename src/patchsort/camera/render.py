@@ -375,7 +375,7 @@ def render_frames(out: np.ndarray, obs_pose: np.ndarray, obs_self: np.ndarray,
                   boxes: np.ndarray, spheres: np.ndarray, kind: np.ndarray,
                   base: np.ndarray, far_order: np.ndarray, tiles: Tiles, up_index: np.ndarray,
                   ray: np.ndarray, ground: np.ndarray, grho: np.ndarray, zones: np.ndarray,
-                  prm: RenderParams, coef: np.ndarray, brute: bool, counts: np.ndarray,
+                  params: np.ndarray, coef: np.ndarray, brute: bool, counts: np.ndarray,
                   spans: np.ndarray, depth: np.ndarray) -> None:
     """Render label frames ``out`` (M, H*W) for M observer poses (x, y, heading).
 
@@ -383,19 +383,24 @@ def render_frames(out: np.ndarray, obs_pose: np.ndarray, obs_self: np.ndarray,
     -1. ``boxes`` (B, 6) are a robot's solid parts in its frame: x0, y0, x1, y1, z0, z1;
     ``spheres`` (B, 4) their bounding spheres (centre x, y, z and radius). ``kind``,
     ``base``, ``far_order``, ``tiles``, ``up_index`` and ``zones`` are the static pixel
-    tables of ``render_tables.RenderTables``. Also fills ``counts`` (M, N_FIXED + 2
-    n_colours): the count columns of ``camera.measure`` (zone, BZ, gripper, ROBOT and
-    unmasked pixel counts; the blob columns are left to it), and ``spans`` (M, H, 4): per
-    row the column range [lo, hi) holding every puck pixel, then every ROBOT pixel, so the
-    measurements need not scan the whole frame. ``depth`` (M, H*W) is scratch space, never
-    cleared: a pixel's depth is read only where this frame has drawn an object
-    (``_nearer``).
+    tables of ``render_tables.RenderTables``, ``params`` its ``param_record`` (the inner
+    kernels take its one record, read by the names of ``RenderParams``). Also fills
+    ``counts`` (M, N_FIXED + 2 n_colours): the count columns of ``camera.measure`` (zone,
+    BZ, gripper, ROBOT and unmasked pixel counts; the blob columns are left to it), and
+    ``spans`` (M, H, 4): per row the column range [lo, hi) holding every puck pixel, then
+    every ROBOT pixel, so the measurements need not scan the whole frame. ``depth``
+    (M, H*W) is scratch space, never cleared: a pixel's depth is read only where this frame
+    has drawn an object (``_nearer``).
     """
-    h, w = prm.height, prm.width
-    camx, camh = prm.camera_x, prm.camera_height
-    pr, ph = prm.puck_radius, prm.puck_height
+    top = params[0]
+    h, w = top.height, top.width
+    camx, camh = top.camera_x, top.camera_height
+    pr, ph = top.puck_radius, top.puck_height
     prb = math.sqrt(pr * pr + 0.25 * ph * ph)
     for m in nb.prange(out.shape[0]):  # frames are independent: one thread each
+        # the RenderParams record, taken here: numba 0.68 cannot hand a record variable
+        # from outside into a parallel loop's body
+        prm = params[0]
         dep = depth[m]
         lab = out[m]
         sp = spans[m]
@@ -535,6 +540,6 @@ def render_labels(tables: RenderTables, obs_pose: np.ndarray, obs_self: np.ndarr
                   (np.asarray(puck_colour) + PUCK0).astype(np.uint8),
                   np.ascontiguousarray(robot_pose, dtype=float).reshape(-1, 3),
                   t.boxes, t.spheres, t.kind, t.base, t.far_order, t.tiles, t.up_index,
-                  t.ray, t.ground, t.grho, t.zones, t.params, t.coef, brute, counts, spans,
+                  t.ray, t.ground, t.grho, t.zones, t.param_record, t.coef, brute, counts, spans,
                   depth)
     return out

@@ -12,7 +12,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
-from typing import NamedTuple
+from typing import NamedTuple, get_type_hints
 
 import numpy as np
 
@@ -32,8 +32,10 @@ KIND_SKY = 3  # at or above the horizon, over the rim: MASKED unless a robot is 
 class RenderParams(NamedTuple):
     """The scalars the compiled kernels read: mounting, lens, image, puck and table sizes.
 
-    A NamedTuple, so that the kernels take it as one typed argument and read its fields by
-    name (numba passes it as a struct: no lookups, no index table to keep in step).
+    The kernels read the fields by name from its record form (``params_record``): a
+    NamedTuple argument would cost the dispatcher of ``render.render_frames`` about 5 us a
+    call (it types a tuple field by field, an array by its dtype at once), 2-3 % of a
+    3-robot frame set; a record of the same fields reads alike and passes as an array.
 
     Attributes:
         camera_x, camera_height: the camera's x and height in the robot frame, cm.
@@ -110,6 +112,7 @@ class RenderTables:
         height, width: the image size, px.
         n_colours: the number of puck colours (the count table has 2 columns each).
         params: the camera mounting, lens, image, puck and table sizes.
+        param_record: ``params`` as the kernels read it (``params_record``).
         coef: the lens's polynomial theta -> image radius, lowest power first.
         boxes: (B, 6) a robot's solid parts in its frame: x0, y0, x1, y1, z0, z1 (hull
             first, then the gripper's sides).
@@ -130,6 +133,7 @@ class RenderTables:
     width: int
     n_colours: int
     params: RenderParams
+    param_record: np.ndarray
     coef: np.ndarray
     boxes: np.ndarray
     spheres: np.ndarray
@@ -157,9 +161,10 @@ def build_render_tables(config: Config, calib: Calibration) -> RenderTables:
     left = _mask(calib.wall_left, calib.shape)
     right = _mask(calib.wall_right, calib.shape)
     boxes = robot_boxes(RobotGeometry.from_config(config))
+    params = _render_params(config, calib)
     return RenderTables(
         height=h, width=w, n_colours=len(calib.colours),
-        params=_render_params(config, calib),
+        params=params, param_record=params_record(params),
         coef=np.ascontiguousarray(calib.lens.projection.coef, dtype=float),
         boxes=boxes, spheres=box_spheres(boxes), kind=kind,
         base=np.where(kind == KIND_FLOOR_RAY, FLOOR, MASKED).astype(np.uint8),
@@ -250,6 +255,17 @@ def _far_first(grho: np.ndarray) -> np.ndarray:
     """Floor-ray pixels ordered from the farthest ground point (stable, so deterministic)."""
     idx = np.flatnonzero(np.isfinite(grho))
     return idx[np.argsort(-grho[idx], kind="stable")].astype(np.int64)
+
+
+#: the record dtype of ``RenderParams``: its fields, in order, as int64 or float64
+PARAMS_DTYPE = np.dtype([(name, np.int64 if kind is int else np.float64)
+                         for name, kind in get_type_hints(RenderParams).items()])
+
+
+def params_record(params: RenderParams) -> np.ndarray:
+    """``params`` as a (1,) record array of ``PARAMS_DTYPE``, the form the kernels read
+    (``record[0].camera_x``)."""
+    return np.array([tuple(params)], dtype=PARAMS_DTYPE)
 
 
 def _render_params(config: Config, calib: Calibration) -> RenderParams:
