@@ -6,6 +6,7 @@ The golden checksums pin today's trials bit for bit across the split of the tick
 from __future__ import annotations
 
 from collections.abc import Sequence
+from typing import Any
 
 import numpy as np
 import pytest
@@ -203,21 +204,27 @@ def test_the_section_clock_times_the_phases() -> None:
     assert clock.totals == {"rest": 0.0}
 
 
+def _derived(camera: Any) -> tuple[float, float]:
+    """The camera's own tau_match and tau_no_match (``camera.thresholds``)."""
+    return (float(camera.thresholds.tau_match), float(camera.thresholds.tau_no_match))
+
+
 def test_the_cameras_facts_are_derived_once_and_reach_the_controllers() -> None:
     """tau_match and tau_no_match are derived from the camera once per camera config and
     passed to the controllers; the config they read stays the user's (nothing derived is
     written into it, so a stored config.toml is what was asked for)."""
-    from patchsort.camera.calibration import thresholds
+    from patchsort.camera.cache import camera_for
     from patchsort.percept import NO_FACTS
     from patchsort.simulation import controller_facts
 
     seeker = _config("seeker")
     facts = controller_facts(seeker)
-    assert (facts.tau_match, facts.tau_no_match) == thresholds(seeker)
+    assert (facts.tau_match, facts.tau_no_match) == _derived(camera_for(seeker))
     assert facts.puck_area_by_range is None, "seeker counts no pucks in blobs"
-    assert controller_facts(_config("seeker")) is facts, "derived once per camera config"
+    assert controller_facts(_config("seeker")) == facts
+    assert camera_for(_config("seeker")) is camera_for(seeker), "derived once per camera config"
     sim = Simulation(seeker, 1)
-    assert sim.config is seeker and sim.facts is facts
+    assert sim.config is seeker and sim.facts == facts
     assert seeker.controller.colour_back_up.tau_match is None
     cbu = sim.controllers[0].layer("colour_back_up")  # type: ignore[attr-defined]
     assert (cbu.tau_match, cbu.tau_no_match) == (facts.tau_match, facts.tau_no_match)
@@ -233,7 +240,7 @@ def test_the_cameras_facts_are_derived_once_and_reach_the_controllers() -> None:
 ])
 def test_a_threshold_the_config_sets_overrides_the_cameras(
         overrides: dict[str, float], expected: tuple[float | None, float]) -> None:
-    from patchsort.camera.calibration import thresholds
+    from patchsort.control.behaviours import match_thresholds
     from patchsort.percept import NO_FACTS
     from patchsort.simulation import controller_facts
 
@@ -242,7 +249,7 @@ def test_a_threshold_the_config_sets_overrides_the_cameras(
     want = (derived if expected[0] is None else expected[0], expected[1])
     sim = Simulation(config, 2)
     cbu = sim.controllers[0].layer("colour_back_up")  # type: ignore[attr-defined]
-    assert (cbu.tau_match, cbu.tau_no_match) == want == thresholds(config)
+    assert (cbu.tau_match, cbu.tau_no_match) == want == match_thresholds(config, sim.facts)
     if expected[0] is not None:
         assert sim.facts is NO_FACTS, "a set tau_match needs no camera"
 
@@ -251,12 +258,13 @@ def test_the_baselines_get_the_lone_puck_areas_unless_the_config_sets_them() -> 
     """bhd, probseek and cachecons count pucks in blobs by the lone-puck area at the blob's
     range: measured from the camera and passed as a fact, unless the config gives a table
     (``area_by_range``) or a constant (``area_of_one``), which then wins."""
-    from patchsort.camera.puck_area import RANGES, single_puck_area
+    from patchsort.camera.cache import camera_for
+    from patchsort.camera.puck_area import RANGES
     from patchsort.simulation import controller_facts
 
     bhd = _config("bhd")
     facts = controller_facts(bhd)
-    areas = single_puck_area(bhd)[1]
+    areas = camera_for(bhd).puck_areas[1]
     assert facts.puck_area_by_range == tuple(float(a) for a in areas)
     view = Simulation(bhd, 1).controllers[0].view  # type: ignore[attr-defined]
     assert [view._area(r) for r in RANGES] == [float(a) for a in areas]

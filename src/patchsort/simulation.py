@@ -297,8 +297,8 @@ class Simulation:
         kernels run on one thread unless ``PATCHSORT_THREADS`` asks for more
         (``camera.threads``: threads oversubscribe a busy machine)."""
         if self._sensor is None:
+            from patchsort.camera.sensor import Sensor
             from patchsort.camera.threads import use_threads
-            from patchsort.vision import Sensor
 
             use_threads()
             self._sensor = Sensor(self.config, local_map=self._needs_local_maps)

@@ -17,10 +17,10 @@ from dataclasses import dataclass
 from functools import partial
 
 from patchsort.bench.timing import median_cpu_time, trial_states
+from patchsort.camera.sensor import Sensor
 from patchsort.camera.threads import use_threads
 from patchsort.config import Config
 from patchsort.simulation import Simulation
-from patchsort.vision import Sensor
 
 
 @dataclass

@@ -24,12 +24,12 @@ from dataclasses import dataclass
 from functools import partial
 
 from patchsort.bench.timing import median_cpu_time, trial_states
-from patchsort.camera.localmap import build_local_maps
+from patchsort.camera.occupancy import build_local_maps
+from patchsort.camera.sensor import Sensor
 from patchsort.camera.threads import use_threads
 from patchsort.config import Config
 from patchsort.control.vfh import VFHParams, vfh_plus
 from patchsort.localmap import LocalMap
-from patchsort.vision import Sensor
 
 #: the figures, in the order of the table; ratios are to "vision"
 PARTS = ("render", "vision", "map kernel", "vision with maps", "VFH+")

@@ -29,20 +29,23 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from patchsort.camera import measure
 from patchsort.camera.lens import Lens, lens_for
 from patchsort.config import Config, ConfigError
 from patchsort.world.bodies import RobotGeometry
 
 GROUND_RANGE = 1000.0  # cm: corner rays beyond the horizon are cut here for pixel areas
+#: bits of the per-pixel zone table ``Calibration.zones``: which counts a pixel is in (the
+#: renderer and ``camera.measure`` count labels by them)
+Z_WALL_L, Z_WALL_R, Z_ROBOT_L, Z_ROBOT_R, Z_BZ, Z_GRIP = 1, 2, 4, 8, 16, 32
 
 
 @dataclass(frozen=True, eq=False)
 class Calibration:
     """The geometry of one camera config, per pixel. Arrays are (H, W) unless noted.
 
-    The renderer's own tables (its parameter vector, pixel classes, rim tiles) are built
-    from this by ``render.render_tables_for``.
+    The renderer's own tables (its parameters, pixel classes, rim tiles) are built from
+    this by ``render_tables.build_render_tables``; ``camera_for(config).calibration``
+    (``camera.cache``) keeps the calibration of a config.
 
     Attributes:
         ray: (H, W, 3) unit ray of each pixel centre in the robot frame.
@@ -63,8 +66,8 @@ class Calibration:
         flat_ground, flat_area, flat_has_ground: ``ground`` (0 without one),
             ``ground_area`` and ``has_ground`` as contiguous (H*W, ...) arrays, the form
             the compiled kernels read.
-        zones: (H*W,) uint8 bits ``measure.Z_*``: the zones of ``camera.measure`` a pixel
-            is in, so the renderer keeps the zone counts as it draws.
+        zones: (H*W,) uint8 bits ``Z_*``: the zones of ``camera.measure`` a pixel is in,
+            so the renderer keeps the zone counts as it draws.
     """
 
     width: int
@@ -120,27 +123,6 @@ class Calibration:
         return self.lens.project(self.to_camera(xyz))
 
 
-_CACHE: dict[str, Calibration] = {}
-
-
-def calibration_key(config: Config) -> str:
-    """What a calibration depends on: camera, robot, pucks, table and zone settings."""
-    c = config.controller
-    parts = [config.camera, config.robots, config.pucks, config.table, c.colour_back_up,
-             c.steer_away, c.colour_seek]
-    return "|".join(p.model_dump_json() for p in parts)
-
-
-def calibration_for(config: Config) -> Calibration:
-    """The calibration of ``config``'s camera (computed on first use, then cached)."""
-    key = calibration_key(config)
-    if key not in _CACHE:
-        if len(_CACHE) > 16:
-            _CACHE.clear()
-        _CACHE[key] = build_calibration(config)
-    return _CACHE[key]
-
-
 def check_mounting(config: Config) -> None:
     """The camera must sit on the robot: above the floor and no higher than the hull."""
     cam, rob = config.camera, config.robots
@@ -188,7 +170,8 @@ def _edge_range(lo: float, hi: float, n: int) -> np.ndarray:
 
 
 def build_calibration(config: Config) -> Calibration:
-    """Compute every table of ``config``'s camera (use ``calibration_for``: it caches)."""
+    """Compute every table of ``config``'s camera (``camera_for(config).calibration``
+    keeps it)."""
     check_mounting(config)
     cam = config.camera
     lens = lens_for(cam)
@@ -261,13 +244,13 @@ def _backup_zone(config: Config, h: int, w: int, meridian: float) -> np.ndarray:
 
 def _zone_bits(wall_l: np.ndarray, wall_r: np.ndarray, robot_l: np.ndarray,
                robot_r: np.ndarray, bz: np.ndarray, gripper: np.ndarray) -> np.ndarray:
-    """(H*W,) uint8: each pixel's ``measure.Z_*`` bits (masks (H, W); gripper: indices)."""
+    """(H*W,) uint8: each pixel's ``Z_*`` bits (masks (H, W); gripper: indices)."""
     bits = np.zeros(wall_l.size, dtype=np.uint8)
-    for mask, bit in ((wall_l, measure.Z_WALL_L), (wall_r, measure.Z_WALL_R),
-                      (robot_l, measure.Z_ROBOT_L), (robot_r, measure.Z_ROBOT_R),
-                      (bz, measure.Z_BZ)):
+    for mask, bit in ((wall_l, Z_WALL_L), (wall_r, Z_WALL_R),
+                      (robot_l, Z_ROBOT_L), (robot_r, Z_ROBOT_R),
+                      (bz, Z_BZ)):
         bits[mask.ravel()] |= bit
-    bits[gripper] |= measure.Z_GRIP
+    bits[gripper] |= Z_GRIP
     return bits
 
 
@@ -308,11 +291,3 @@ def _gripper_sample(config: Config, geom: RobotGeometry, ray: np.ndarray,
     dist = np.hypot(top[..., 0] - geom.gripper_centre, top[..., 1])
     sample = visible & (np.nan_to_num(dist, nan=np.inf) <= cam.gripper_sample_radius)
     return np.flatnonzero(sample).astype(np.int64)
-
-
-def thresholds(config: Config) -> tuple[float, float]:
-    """(tau_match, tau_no_match): the config's values where given, else derived from the
-    camera by the paper's rule (see ``camera.thresholds``)."""
-    from patchsort.camera.thresholds import thresholds as derive
-
-    return derive(config)

@@ -14,9 +14,9 @@ from pathlib import Path
 import numpy as np
 from PIL import Image
 
-from patchsort.camera.labels import FLOOR, MASKED, PUCK0, ROBOT, WALL
 from patchsort.commands.common import add_config_flags, config_from_args
 from patchsort.config import ConfigError
+from patchsort.labels import FLOOR, MASKED, PUCK0, ROBOT, WALL
 from patchsort.outputs import atomic_write, json_text, prepare_out_dir
 from patchsort.simulation import Simulation
 
@@ -46,9 +46,9 @@ def _npy(a: np.ndarray) -> bytes:
 
 
 def run(args: argparse.Namespace) -> int:
+    from patchsort.camera.sensor import blob_ids, percept_dict
     from patchsort.draw.camera import draw_camera
     from patchsort.draw.world import draw_world
-    from patchsort.vision import blob_ids, percept_dict
 
     if args.step < 0:
         raise ConfigError(f"--step: must be >= 0 (got {args.step})")

@@ -16,8 +16,8 @@ import numpy as np
 from PIL import Image, ImageDraw, ImageFont
 
 from patchsort.camera.calibration import Calibration
-from patchsort.camera.labels import FLOOR, WALL
 from patchsort.draw.palette import label_palette
+from patchsort.labels import FLOOR, WALL
 from patchsort.percept import Blob, Percept
 
 ZONE_TINT = {  # (robot zone, wall zone) per half: left warm, right cool
@@ -86,7 +86,7 @@ def draw_camera(labels: np.ndarray, calibration: Calibration, percept: Percept |
     _outline(img, calibration.bz, magnify, BZ_RGB)
     if percept is not None and percept.blobs:
         if ids is None:
-            from patchsort.vision import blob_ids
+            from patchsort.camera.sensor import blob_ids
 
             ids = blob_ids(labels[None], calibration)[0]
         _hatch(img, ids > 0, magnify, (30, 30, 30), period=6, slope=-1)

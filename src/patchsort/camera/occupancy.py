@@ -1,4 +1,4 @@
-"""Label images -> local maps: the compiled kernel beside vision (LocalMap.java's
+"""Label images -> local maps: the compiled kernel beside the sensor's (LocalMap.java's
 ``extractOccupancy``).
 
 Each calibrated pixel's ground point falls in one cell of the map; ``LocalMapTables`` lists
@@ -18,7 +18,7 @@ take part is the code's rule in our terms:
 A wall or robot pixel's ground point is where its ray meets the floor, at or beyond the
 obstacle's base (the code's grid camera samples the world at exactly these points), so the
 obstacle cells nearest the robot sit at the base of what it sees.
-``tests/camera/test_localmap.py`` holds the plain numpy oracle.
+``tests/camera/test_occupancy.py`` holds the plain numpy oracle.
 """
 
 from __future__ import annotations
@@ -29,12 +29,9 @@ import numba as nb
 import numpy as np
 
 from patchsort.camera.calibration import Calibration, _pocket
-from patchsort.camera.labels import FLOOR, MASKED, PUCK0, ROBOT, WALL
 from patchsort.config import Config
+from patchsort.labels import FLOOR, PUCK0, ROBOT, WALL
 from patchsort.localmap import NOTHING, LocalMap, MapGrid
-from patchsort.localmap import PUCK0 as MAP_PUCK0
-from patchsort.localmap import ROBOT as MAP_ROBOT
-from patchsort.localmap import WALL as MAP_WALL
 from patchsort.world.bodies import RobotGeometry
 
 
@@ -83,11 +80,12 @@ def local_map_tables(calibration: Calibration, config: Config) -> LocalMapTables
 
 
 def label_codes(n_colours: int) -> np.ndarray:
-    """(256,) the map's cell code of each label code (-1: MASKED, writes nothing)."""
+    """(256,) the cell code each label writes: the label itself (cells hold label codes;
+    FLOOR writes NOTHING, the same code), -1 for labels that write nothing: MASKED and
+    codes of no puck colour."""
     code = np.full(256, -1, dtype=np.int16)
-    code[FLOOR], code[WALL], code[ROBOT] = NOTHING, MAP_WALL, MAP_ROBOT
-    code[MASKED] = -1
-    code[PUCK0:PUCK0 + n_colours] = MAP_PUCK0 + np.arange(n_colours)
+    written = np.array([FLOOR, WALL, ROBOT, *range(PUCK0, PUCK0 + n_colours)])
+    code[written] = written
     return code
 
 
