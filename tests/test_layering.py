@@ -271,3 +271,47 @@ def test_camera_keeps_no_module_level_dicts() -> None:
                  or (isinstance(value, ast.Call) and isinstance(value.func, ast.Name)
                      and value.func.id in {"dict", "OrderedDict", "defaultdict"})]
     assert offenders == []
+
+
+#: the package's layers, bottom first: a module imports only from its own layer or below.
+#: The ground floor holds the contracts everything shares (the config, the label codes, the
+#: percept and local-map data, the metrics, layouts and output folders); the package's own
+#: ``__init__`` is a facade over the simulation.
+LAYERS: tuple[frozenset[str], ...] = tuple(frozenset(layer) for layer in (
+    {"_version", "config", "labels", "percept", "localmap", "metrics", "layouts", "outputs"},
+    {"world"},
+    {"camera"},
+    {"control"},
+    {"simulation", ""},
+    {"experiments"},
+    {"draw"},
+    {"reports"},
+    {"env"},
+    {"bench"},
+    {"commands", "cli", "__main__"},  # the command line (bench --video times `run` through it)
+))
+
+
+def layer_of(module: str) -> int:
+    """The layer of ``patchsort.<part>...`` by its first part (``""``: the package itself)."""
+    part = module.split(".")[1] if "." in module else ""
+    found = [i for i, layer in enumerate(LAYERS) if part in layer]
+    assert found, f"{module}: in no layer of LAYERS (add it where it belongs)"
+    return found[0]
+
+
+def test_the_top_of_the_package_holds_only_the_ground_floor_the_simulation_and_the_cli() -> None:
+    loose = {p.stem for p in PACKAGE.glob("*.py")} - {"__init__"}
+    assert loose <= LAYERS[0] | {"simulation", "cli", "__main__"}, sorted(loose)
+
+
+def test_no_module_imports_from_a_layer_above_its_own() -> None:
+    """Imports inside functions count: a lazy import upward is still upward."""
+    graph = package_graph()
+    upward = [f"{m} -> {d}" for m, deps in sorted(graph.items()) for d in sorted(deps)
+              if layer_of(d) > layer_of(m)]
+    assert upward == []
+
+
+def test_the_package_has_no_import_circle() -> None:
+    assert circles(package_graph()) == []
