@@ -14,6 +14,7 @@ import sys
 from collections.abc import Sequence
 from typing import NoReturn
 
+from patchsort.camera.threads import wanted_threads
 from patchsort.config import ConfigError
 from patchsort.outputs import OutputError, RunError
 
@@ -64,6 +65,7 @@ def main(argv: Sequence[str] | None = None) -> int:
         if not getattr(args, "handler", None):
             parser.print_help()
             return 2
+        wanted_threads()  # a bad PATCHSORT_THREADS stops here, before anything is written
         return int(args.handler(args) or 0)
     except UsageError as err:
         print(f"error: {err}", file=sys.stderr)

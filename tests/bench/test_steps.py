@@ -29,3 +29,21 @@ def test_figures_report_median_and_range() -> None:
 def test_bad_bench_flags(capsys: pytest.CaptureFixture[str]) -> None:
     assert main(["bench", "--repeats", "0"]) == 2
     assert "--repeats" in capsys.readouterr().err
+
+
+def test_stability_refuses_a_zero_repeats(capsys: pytest.CaptureFixture[str]) -> None:
+    assert main(["bench", "--stability", "--repeats", "0"]) == 2
+    assert capsys.readouterr().err.startswith("error: --repeats: not used with --stability")
+
+
+def test_the_competitors_spin_while_inside_and_are_gone_after() -> None:
+    import psutil
+
+    from patchsort.bench.steps import competitors
+
+    me = psutil.Process()
+    with competitors(2) as n:
+        spinning = [c for c in me.children() if c.is_running()]
+        assert n == 2 and len(spinning) == 2
+        assert all(c.cpu_percent(interval=0.2) > 20 for c in spinning)
+    assert not any(c.is_running() and c.status() != psutil.STATUS_ZOMBIE for c in spinning)

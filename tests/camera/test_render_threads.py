@@ -80,3 +80,17 @@ def test_experiment_workers_keep_one_thread_whatever_the_variable_says(
         assert numba.get_num_threads() == 1 and threads.wanted_threads() == 1
     finally:
         numba.set_num_threads(before)
+
+
+def test_a_bad_thread_count_stops_any_command_before_it_writes(tmp_path: Path) -> None:
+    """Checked before dispatch: an experiment (whose pool workers force one thread) is
+    refused too, before its store exists."""
+    env = {**os.environ, threads.THREADS_ENV: "0"}
+    out = tmp_path / "sweep"
+    res = subprocess.run([sys.executable, "-m", "patchsort.cli", "sweep", "--grid", "robots=1",
+                          "--trials", "1", "--steps", "2", "--workers", "2", "--quiet",
+                          "--out", str(out)], env=env, capture_output=True, text=True,
+                         check=False)
+    assert res.returncode == 2, res.stderr
+    assert res.stderr.startswith(f"error: {threads.THREADS_ENV}: ")
+    assert not out.exists()

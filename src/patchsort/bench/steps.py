@@ -235,9 +235,12 @@ def competitors(n: int | None = None) -> Iterator[int]:
     """``n`` CPU-bound processes (default one per core) running while inside: the busy
     machine a user meets on a laptop doing anything else or on a shared node. Started and
     stopped here; yields how many run."""
-    count = (os.cpu_count() or 1) if n is None else n
-    procs = [subprocess.Popen([sys.executable, "-c", "while True: pass"])
-             for _ in range(count)]
+    count = len(os.sched_getaffinity(0)) if n is None else n
+    # each spins until its parent is gone or ten minutes have passed, so a bench killed by a
+    # signal (which skips the ``finally``) leaves no spinner behind
+    spin = ("import os, time\nparent, end = os.getppid(), time.monotonic() + 600\n"
+            "while os.getppid() == parent and time.monotonic() < end:\n    pass\n")
+    procs = [subprocess.Popen([sys.executable, "-c", spin]) for _ in range(count)]
     try:
         time.sleep(0.5)  # let them take their cores
         yield count

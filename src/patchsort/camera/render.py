@@ -16,10 +16,11 @@ How it is fast (SPEC asks for a frame to cost little more than touching its pixe
   outside needs one test), pixel by pixel only across the rim.
 - The counts the percept needs (zone, BZ, gripper, ROBOT and active pixels) are kept as
   pixels are written, from static per-pixel zone bits, so nothing rescans the frame.
-- Frames are rendered in parallel threads (``numba.prange`` over observers; each frame has
-  its own rows of the depth buffer, so the bytes do not depend on the thread count). The
-  depth buffer is never cleared: a depth is read only where an object was drawn.
-  Experiment workers run one numba thread each, one trial per core.
+- Frames can be rendered in parallel threads (``numba.prange`` over observers; each frame
+  has its own rows of the depth buffer, so the bytes do not depend on the thread count).
+  A trial runs one thread unless ``PATCHSORT_THREADS`` asks for more (``camera.threads``:
+  threads oversubscribe a busy machine); experiment workers always run one, one trial per
+  core. The depth buffer is never cleared: a depth is read only where an object was drawn.
 - Objects are *drawn*, not searched for: each puck and robot is culled by the field of view
   from its bounding sphere, and only the pixels of its image's bounding box are ray-tested
   (depth-buffered, so robots occlude pucks and each other). The box is exact geometry: the

@@ -28,7 +28,6 @@ KIND_UP_RAY = 2  # at or above the horizon, may still hit the rim (camera below 
 KIND_SKY = 3  # at or above the horizon, over the rim: MASKED unless a robot is in the way
 
 
-
 class RenderParams(NamedTuple):
     """The scalars the compiled kernels read: mounting, lens, image, puck and table sizes.
 

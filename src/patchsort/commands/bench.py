@@ -165,8 +165,8 @@ PART_RUNNERS: dict[str, Callable[[argparse.Namespace], tuple[str, list[str]]]] =
 
 def _run_stability(args: argparse.Namespace) -> int:
     """``patchsort bench --stability``: the speed bench's own flags do not apply."""
-    for flag, value in (("--quick", args.quick), ("--repeats", args.repeats)):
-        if value:
+    for flag, given in (("--quick", args.quick), ("--repeats", args.repeats is not None)):
+        if given:
             raise ConfigError(f"{flag}: not used with --stability")
     from patchsort.commands.stability import run as run_stability
 

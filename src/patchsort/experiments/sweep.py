@@ -129,8 +129,6 @@ def _init_pool_worker(queue: Any) -> None:
     one_thread_per_trial()
 
 
-
-
 class Progress:
     """A tqdm bar over trials: finished trials plus the fractions of running ones."""
 
