@@ -27,6 +27,11 @@ GOLDEN = {
     "seeker": "3f631351ae60e3818464448870651f6ab09856a11f0a4fcf7d4ac03b3d0279f5",
     "proximal": "bd38b1251910cd0dcdd9dfed8c55d45093a7c47a0572af6f55aa02707a98c6fb",
     "wander": "12e8350bd125d9df4394e5acac3f0dbd646aacf3bb6618806406a1d6878d99b4",
+    # the authors' later baselines, recorded with the code at commit a40ec1f, before their
+    # state-machine base, the one set of label codes and the sensor facts
+    "bhd": "bf5824346afb030abd38f2ae8db1b2d3d12f7f9b046f520eb61551672ccb74c7",
+    "probseek": "94eafe5888413f1398263c1540ff0f257733410c739fabd852b4fe1c7f9a11ef",
+    "cachecons": "ff50a93835bba9ff0a6bf7d092c984af75cc6baa0bec75e616da12a4cbb3c68e",
 }
 
 
