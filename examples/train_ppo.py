@@ -8,7 +8,8 @@ completion-delta reward. The model is saved, loaded back, and drives the robots 
 trial for one episode (``--episode-steps``), which prints the completion it reached.
 
 Install from the checkout root, in a virtualenv of its own (the ``train`` extra: SB3,
-SuperSuit and torch, which the lock pins to the CPU build)::
+SuperSuit and torch, which the lock pins to 2.13.0: the CPU build on this project's machines,
+where it lies on disk; elsewhere see the README's "Versions")::
 
     python3 -m venv .venv-train && . .venv-train/bin/activate
     pip install -c requirements/lock.txt pip
