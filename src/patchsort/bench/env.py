@@ -26,14 +26,14 @@ from __future__ import annotations
 import contextlib
 import io
 import re
-import statistics
 import time
 from collections.abc import Callable
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
 
+from patchsort.bench.steps import Figure
 from patchsort.config import Config
 from patchsort.simulation import Simulation
 
@@ -56,22 +56,6 @@ class EnvPlan:
     def quick(cls) -> EnvPlan:
         return cls(steps=100, repeats=3, vector_sizes=(1, 8), vector_steps=15,
                    asynchronous=False)
-
-
-@dataclass
-class Rate:
-    name: str
-    values: list[float] = field(default_factory=list)
-
-    @property
-    def median(self) -> float:
-        return statistics.median(self.values) if self.values else float("nan")
-
-    def row(self, unit: str = "steps/s") -> str:
-        if not self.values:
-            return f"| {self.name} | n/a | | {unit} |"
-        return (f"| {self.name} | {self.median:,.1f} | {min(self.values):,.1f} - "
-                f"{max(self.values):,.1f} | {unit} |")
 
 
 def bench_config() -> Config:
@@ -155,8 +139,9 @@ def run_env_bench(plan: EnvPlan, progress: Callable[[str], None] = lambda s: Non
                   ) -> list[str]:
     """Measure everything of the plan; the lines of the report (a markdown table)."""
     config = bench_config()
-    rates = {k: Rate(k) for k in ("Simulation.step", "phases, every frame rendered",
-                                  "env, obs=percept", "env, obs=rgb")}
+    names = ("Simulation.step", "phases, every frame rendered", "env, obs=percept",
+             "env, obs=rgb")
+    rates = {k: Figure(k, "steps per CPU-s") for k in names}
     progress("env step against Simulation.step")
     for _ in range(plan.repeats):  # interleaved: a busy machine slows all alike
         rates["Simulation.step"].values.append(sim_rate(config, plan.steps, False))
@@ -165,7 +150,7 @@ def run_env_bench(plan: EnvPlan, progress: Callable[[str], None] = lambda s: Non
         rates["env, obs=percept"].values.append(env_rate(config, plan.steps, "percept"))
         rates["env, obs=rgb"].values.append(env_rate(config, plan.steps, "rgb"))
     lines = ["| figure | median | range | unit |", "|---|---|---|---|"]
-    lines += [r.row("steps per CPU-s") for r in rates.values()]
+    lines += [r.row() for r in rates.values()]
     sim, every = rates["Simulation.step"].median, rates["phases, every frame rendered"].median
     for name in ("env, obs=percept", "env, obs=rgb"):
         env = rates[name].median
@@ -183,12 +168,12 @@ def run_env_bench(plan: EnvPlan, progress: Callable[[str], None] = lambda s: Non
         for n in plan.vector_sizes:
             kind = "AsyncVectorEnv" if asynchronous else "SyncVectorEnv"
             progress(f"{kind} of {n}")
-            r = Rate(f"{kind}, {n} envs")
+            r = Figure(f"{kind}, {n} envs", "env-steps/s")
             try:
                 for _ in range(max(1, plan.repeats // 2)):
                     r.values.append(vector_rate(config, n, plan.vector_steps, asynchronous))
             except (OSError, EOFError, RuntimeError) as err:  # a worker died: say so
                 lines.append(f"| {r.name} | failed: {type(err).__name__} | | |")
                 continue
-            lines.append(r.row("env-steps/s"))
+            lines.append(r.row())
     return lines

@@ -127,11 +127,6 @@ class BoundedCache(Generic[K, V]):
     def __len__(self) -> int:
         return len(self._values)
 
-    def clear(self) -> None:
-        """Drop every value."""
-        with self._lock:
-            self._values.clear()
-
 
 _CAMERAS: BoundedCache[str, Camera] = BoundedCache(CAMERAS)
 
