@@ -12,13 +12,12 @@ overlap is no worse than the previous default's (2 substeps, Chipmunk's bias and
 the damping split evenly: 0.58 / 0.45 cm puck-puck, max / 99.9th percentile, in the crowded
 scene; 0.50 / 0.44 from the sorted start).
 
-    python studies/contact_study.py [--steps 3000] [--seeds 2] [--out FILE.md]
+    python studies/contact_study.py [--steps 3000] [--seeds 2] [--only TEXT] [--out FILE.md]
 """
 
 from __future__ import annotations
 
 import argparse
-import time
 from concurrent.futures import ProcessPoolExecutor
 
 import numpy as np
@@ -26,10 +25,13 @@ import numpy as np
 from patchsort import Config, Simulation
 from patchsort.experiments.placement import placed
 from patchsort.layouts import layout_overrides
+from patchsort.simulation import SectionClock
 from patchsort.world.arena import wall_distance
 
 #: name -> physics overrides; "reference" is the previous default
-CHIPMUNK = {"physics.collision_bias": (1.0 - 0.1) ** 60, "physics.collision_slop": 0.1}
+CHIPMUNK = {"physics.collision_bias": (1.0 - 0.1) ** 60, "physics.collision_slop": 0.1,
+            "physics.broadphase": "tree"}
+HASH = {"physics.broadphase": "hash", "physics.hash_cell": 10.0, "physics.hash_cells": 500}
 SETTINGS: dict[str, dict[str, float]] = {
     "1 substep, Chipmunk's bias and slop": {"physics.engine_substeps": 1, **CHIPMUNK},
     "1 substep, bias 1e-4, slop 0.05": {
@@ -44,6 +46,14 @@ SETTINGS: dict[str, dict[str, float]] = {
         "physics.engine_substeps": 2, "physics.collision_bias": 1e-4,
         "physics.collision_slop": 0.05},
     "3 substeps, Chipmunk's bias and slop": {"physics.engine_substeps": 3, **CHIPMUNK},
+    "2 substeps, spatial hash of 10 cm cells": {
+        "physics.engine_substeps": 2, **CHIPMUNK, **HASH},
+    "2 substeps, spatial hash of 15 cm cells": {
+        "physics.engine_substeps": 2, **CHIPMUNK, **HASH, "physics.hash_cell": 15.0},
+    "2 substeps, spatial hash of 10 cm cells, 5 iterations": {
+        "physics.engine_substeps": 2, **CHIPMUNK, **HASH, "physics.iterations": 5},
+    "1 substep, spatial hash of 10 cm cells": {
+        "physics.engine_substeps": 1, **CHIPMUNK, **HASH},
 }
 
 SCENES: dict[str, dict[str, object]] = {
@@ -72,18 +82,14 @@ def run(name: str, scene: str, seed: int, steps: int) -> tuple[str, str, list[fl
                                               "experiment.seed": seed})
         config = placed(sorted_start, seed, "clear")
     sim = Simulation(config, seed=seed)
+    sim.clock = SectionClock()  # the physics time of the trial's own steps
     pp, pw = [], []
-    physics = 0.0
     for _ in range(steps):
         sim.step(1)
         a, b = overlaps(sim)
         pp.append(a)
         pw.append(b)
-    w = sim.world
-    t = time.perf_counter()
-    for _ in range(300 * config.physics.substeps):
-        w.step()
-    physics = (time.perf_counter() - t) / 300
+    physics = sim.clock.totals["physics"] / steps
     return name, scene, pp, pw, physics
 
 
@@ -93,15 +99,21 @@ def main() -> None:
     ap.add_argument("--seeds", type=int, default=2)
     ap.add_argument("--workers", type=int, default=2)
     ap.add_argument("--out", default=None)
+    ap.add_argument("--only", action="append", default=None, metavar="TEXT",
+                    help="run only the settings whose name contains TEXT (repeatable)")
     a = ap.parse_args()
-    jobs = [(n, s, seed, a.steps) for n in SETTINGS for s in SCENES for seed in range(a.seeds)]
+    names = [n for n in SETTINGS if a.only is None or any(t in n for t in a.only)]
+    if not names:
+        ap.error(f"--only: no setting matches {a.only}; settings: {', '.join(SETTINGS)}")
+    jobs = [(n, s, seed, a.steps) for n in names for s in SCENES for seed in range(a.seeds)]
     results: dict[tuple[str, str], list[tuple[list[float], list[float], float]]] = {}
     with ProcessPoolExecutor(a.workers) as pool:
         for name, scene, pp, pw, cost in pool.map(run, *zip(*jobs, strict=True)):
             results.setdefault((name, scene), []).append((pp, pw, cost))
     lines = [f"Contact study: {a.steps} control steps x {a.seeds} seeds per scene; overlap "
              "in cm (max / 99.9th percentile over every step); physics time per control "
-             "step (3 physics steps), us, on one core while the other runs the next job.",
+             "step (3 physics steps) over the trial's own steps, median of the seeds, us, "
+             "on one core while the other runs the next job.",
              "", "| setting | scene | puck-puck max | p99.9 | puck-rim max | p99.9 | physics us |",
              "|---|---|---|---|---|---|---|"]
     for (name, scene), runs in results.items():

@@ -20,18 +20,29 @@ from patchsort.world.protocol import World
 from patchsort.world.state import WorldState
 
 #: SHA-256 of ``{"rows", "layouts"}`` of ``run_trial`` (300 steps, 3 robots, seed 11, the
-#: paper config), recorded with the code at commit 10b049e, before the tick was split into
-#: phases. The config's TOML is left out of the pin so that new config fields do not move it;
-#: the metrics series and the puck layouts are the trial's whole outcome.
-GOLDEN = {
+#: paper config) with Chipmunk's bounding-box tree as the broadphase (the default before
+#: 2026-12-22): the paper's three recorded with the code at commit 10b049e, before the tick
+#: was split into phases; the authors' later baselines at commit a40ec1f, before their
+#: state-machine base, the one set of label codes and the sensor facts. The config's TOML
+#: is left out of the pin so that new config fields do not move it; the metrics series and
+#: the puck layouts are the trial's whole outcome.
+GOLDEN_TREE = {
     "seeker": "3f631351ae60e3818464448870651f6ab09856a11f0a4fcf7d4ac03b3d0279f5",
     "proximal": "bd38b1251910cd0dcdd9dfed8c55d45093a7c47a0572af6f55aa02707a98c6fb",
     "wander": "12e8350bd125d9df4394e5acac3f0dbd646aacf3bb6618806406a1d6878d99b4",
-    # the authors' later baselines, recorded with the code at commit a40ec1f, before their
-    # state-machine base, the one set of label codes and the sensor facts
     "bhd": "bf5824346afb030abd38f2ae8db1b2d3d12f7f9b046f520eb61551672ccb74c7",
     "probseek": "94eafe5888413f1398263c1540ff0f257733410c739fabd852b4fe1c7f9a11ef",
     "cachecons": "ff50a93835bba9ff0a6bf7d092c984af75cc6baa0bec75e616da12a4cbb3c68e",
+}
+#: the same trials with today's default broadphase, Chipmunk's spatial hash (the contact
+#: study, docs/fidelity/physics.md), recorded at the commit that made it the default
+GOLDEN = {
+    "seeker": "b7197eba276fb7d7f0828d3291fb87173695ce0a8e913c44a0e1dbd7c404a92b",
+    "proximal": "fa311df4c682ec2172a6da38c61866b08e2dd90c799c6ed22344161c81efe025",
+    "wander": "ce501492af54fb97d4ee8c52f1c615464e020684b80d045b5cb015cea0a4fa78",
+    "bhd": "5a7d88e7014ebd561c3d442b6be3e447fc94d346a99e46cff0ce79cac86823f8",
+    "probseek": "e13f505dbe877068c87c22bee896bbb59027813c75e2899313c0ee64b7ec66a1",
+    "cachecons": "7112b858682cdef84715eaea34da22be0519eba5bc010d504aaa71c79548b91e",
 }
 
 
@@ -49,10 +60,16 @@ def _same_trial(a: Simulation, b: Simulation) -> None:
     assert a.behaviours() == b.behaviours()
 
 
+@pytest.mark.parametrize("broadphase", ["hash", "tree"])
 @pytest.mark.parametrize("controller", sorted(GOLDEN))
-def test_trials_are_bit_identical_to_the_code_before_the_phases(controller: str) -> None:
-    r = run_trial(_config(controller, **{"experiment.steps": 300}), 11).to_dict()
-    assert checksum({"rows": r["rows"], "layouts": r["layouts"]}) == GOLDEN[controller]
+def test_trials_are_bit_identical_to_their_pinned_checksums(controller: str,
+                                                            broadphase: str) -> None:
+    """Today's default (the hash) and, with ``physics.broadphase = "tree"``, the trials of
+    the code before the phases: the old default stays reachable bit for bit."""
+    pins = GOLDEN if broadphase == "hash" else GOLDEN_TREE
+    r = run_trial(_config(controller, **{"experiment.steps": 300,
+                                         "physics.broadphase": broadphase}), 11).to_dict()
+    assert checksum({"rows": r["rows"], "layouts": r["layouts"]}) == pins[controller]
 
 
 @pytest.mark.parametrize("controller", ["seeker", "wander"])

@@ -82,8 +82,10 @@ def test_the_benchmark_is_a_spec_of_the_engine() -> None:
 def test_the_figures_of_the_benchmark_before_it_joined_the_engine(
         tmp_path: Path, placement: str, ends: list[float], took: list[int]) -> None:
     """The numbers ``patchsort bench --stability`` gave for these seeds when it had its own
-    process pool (measured on 3a729fa): the same trials, bit for bit."""
-    plan = StabilityPlan(controllers=("wander",), seeds=2, steps=300, placement=placement)
+    process pool (measured on 3a729fa, with the broadphase of then, Chipmunk's tree): the
+    same trials, bit for bit."""
+    plan = StabilityPlan(controllers=("wander",), seeds=2, steps=300, placement=placement,
+                         sets={"physics.broadphase": "tree"})
     wander = run(plan.spec(), tmp_path)["controllers"]["wander"]
     assert wander["completion"]["per_seed"] == ends
     assert wander["start_completion"] == [100.0, 100.0]

@@ -245,6 +245,17 @@ class PhysicsConfig(_Section):
         "correction (Chipmunk's default; the contact study found smaller values no help)")
     collision_slop: float = Field(0.1, ge=0, description="Chipmunk: overlap allowed, cm "
                                   "(Chipmunk's default)")
+    broadphase: Literal["tree", "hash"] = Field(
+        "hash", description="Chipmunk's index of the shapes that finds candidate contacts: "
+        "its spatial hash of hash_cell cells or its bounding-box tree (pymunk's default, "
+        "used before 2026-12-22); the same contacts in another order, the hash's engine step "
+        "30 % cheaper with the same overlap (ours: the contact study, "
+        "docs/fidelity/physics.md)")
+    hash_cell: float = Field(10.0, gt=0, le=200.0, description="cm: cell of the spatial "
+                             "hash (ours: the contact study; cells of 10 to 20 cm time "
+                             "alike, 5 cm is slower)")
+    hash_cells: int = Field(500, ge=1, le=1_000_000, description="cells of the spatial "
+                            "hash table (ours: the contact study)")
     sleep_time: float = Field(
         0.0, ge=0,
         description="s a body must stay idle before it sleeps; 0 (the default) never: the "

@@ -42,8 +42,9 @@ def test_the_competitors_spin_while_inside_and_are_gone_after() -> None:
     from patchsort.bench.steps import competitors
 
     me = psutil.Process()
+    before = {c.pid for c in me.children()}  # earlier tests' helpers (a pool's tracker)
     with competitors(2) as n:
-        spinning = [c for c in me.children() if c.is_running()]
+        spinning = [c for c in me.children() if c.is_running() and c.pid not in before]
         assert n == 2 and len(spinning) == 2
         assert all(c.cpu_percent(interval=0.2) > 20 for c in spinning)
     assert not any(c.is_running() and c.status() != psutil.STATUS_ZOMBIE for c in spinning)

@@ -325,6 +325,26 @@ def test_batch_snapshot_equals_body_by_body_reads() -> None:
             assert np.array_equal(getattr(fast, name), getattr(slow, name)), name
 
 
+@pytest.mark.parametrize("overrides", [{}, {"physics.engine_substeps": 1},
+                                       {"physics.angular_damping": 6.0}])
+def test_direct_chipmunk_step_equals_the_step_through_pymunks_wrappers(
+        overrides: dict[str, object]) -> None:
+    """``step`` calls Chipmunk directly; ``step_wrapped`` makes the same calls through
+    pymunk's Python API: two worlds of one trial, driven alike, stay equal bit for bit."""
+    cfg = wander_config(**{"robots.count": 3, **overrides})
+    fast, slow = _physics(Simulation(cfg, seed=4)), _physics(Simulation(cfg, seed=4))
+    rng = np.random.default_rng(0)
+    for k in range(120):
+        commands = rng.uniform(-1.2, 1.2, (3, 2)) if k % 10 else np.zeros((3, 2))
+        for world in (fast, slow):
+            world.set_drive(commands)
+        fast.step()
+        slow.step_wrapped()
+    a, b = fast.snapshot(0), slow.snapshot(0)
+    assert np.array_equal(a.puck_xy, b.puck_xy) and np.array_equal(a.robot_xy, b.robot_xy)
+    assert np.array_equal(fast.robot_velocities(), slow.robot_velocities())
+
+
 def test_sleeping_is_off_by_default() -> None:
     """As in the code (World(gravity, false), allowSleep = false): no body ever sleeps."""
     sim = Simulation(wander_config(**{"robots.count": 3}), seed=5)

@@ -31,6 +31,7 @@ from collections.abc import Sequence
 import numpy as np
 import pymunk
 import pymunk.batch as pbatch
+from pymunk.batch import lib as _cp  # Chipmunk's C functions, as pymunk's wrappers call them
 
 from patchsort.config import Config
 from patchsort.world.arena import StartPositions, rim_polyline
@@ -46,6 +47,7 @@ PUCK_MASK = CAT_WALL | CAT_PUCK | CAT_ROBOT
 BOW_MASK = CAT_WALL | CAT_ROBOT | CAT_BOW
 _POSE = pbatch.BodyFields.BODY_ID | pbatch.BodyFields.POSITION | pbatch.BodyFields.ANGLE
 _POSE_LAYOUT = pbatch.get_body_layout(_POSE)
+_ORIGIN = (0.0, 0.0)
 _POS_COL = _POSE_LAYOUT[pbatch.BodyFields.POSITION][0]
 _ANGLE_COL = _POSE_LAYOUT[pbatch.BodyFields.ANGLE][0]
 
@@ -86,6 +88,8 @@ class PhysicsWorld:
         self._space.iterations = ph.iterations
         self._space.collision_bias = ph.collision_bias
         self._space.collision_slop = ph.collision_slop
+        if ph.broadphase == "hash":  # one index for the rim and one for the moving shapes
+            self._space.use_spatial_hash(ph.hash_cell, ph.hash_cells)
         if ph.sleep_time > 0.0:  # resting pucks cost nothing until something touches them
             self._space.sleep_time_threshold = ph.sleep_time
             self._space.idle_speed_threshold = ph.sleep_speed
@@ -116,6 +120,11 @@ class PhysicsWorld:
                           for b in self._robots]
         self.max_torque = [self._settling_torque(b, config.robots.max_turn_rate)
                            for b in self._robots]
+        # the C handles ``step`` calls directly: pymunk's Python wrappers (Space.step's
+        # bookkeeping, Body's checked attribute setter) cost more than the calls themselves
+        self._c_space = self._space._space
+        self._c_robots = [b._body for b in self._robots]
+        self._checked = False  # the first step goes through Space.step (its body checks)
         self.set_drive(np.zeros((len(self._robots), 2)))
 
     # ---- construction --------------------------------------------------------
@@ -185,24 +194,55 @@ class PhysicsWorld:
         """Commands (N, 2): forward and turn, clipped to [-1, 1], held until changed.
 
         The force and torque per robot are computed here as plain floats, once per command
-        rather than per step (a list of pairs is taken as it is: numpy would cost more than
-        the arithmetic for a few robots)."""
+        rather than per step, already multiplied by ``engine_substeps`` (the whole impulse
+        goes into the first Chipmunk step); a list of pairs is taken as it is: numpy would
+        cost more than the arithmetic for a few robots."""
         rows = commands.tolist() if isinstance(commands, np.ndarray) else commands
-        self._pushes = [(b, _clip(float(f)) * fm, _clip(float(t)) * tm) for b, (f, t), fm, tm
-                        in zip(self._robots, rows, self.max_force, self.max_torque,
-                               strict=True)]
+        n = self.engine_substeps
+        self._pushes = [(b, (_clip(float(f)) * fm * n, 0.0), _clip(float(t)) * tm * n)
+                        for b, (f, t), fm, tm in zip(self._c_robots, rows, self.max_force,
+                                                     self.max_torque, strict=True)]
 
     def step(self) -> None:
         """One physics step of ``dt`` with the current drive commands: ``engine_substeps``
         Chipmunk steps, the damping and the drive's whole impulse in the first (with the
         force calibrated to the settled speed, the same recurrence as JBox2D's force then
         damping), the others only resolving contacts, so a settled robot keeps its settled
-        speed through every substep."""
-        n = self.engine_substeps
+        speed through every substep.
+
+        Chipmunk is called directly (``_cp``), the calls pymunk's ``apply_force_at_local_point``,
+        ``torque``, ``damping`` and ``Space.step`` make (``step_wrapped`` is the same step
+        through them: the oracle); the first step goes through ``Space.step`` for its checks
+        of the bodies' masses."""
+        if not self._checked:
+            self.step_wrapped()
+            self._checked = True
+            return
+        space, dt = self._c_space, self.engine_dt
         for body, force, torque in self._pushes:  # Chipmunk clears forces every step
-            if force != 0.0:
-                body.apply_force_at_local_point((force * n, 0.0), (0.0, 0.0))
-            body.torque = torque * n
+            if force[0] != 0.0:
+                _cp.cpBodyApplyForceAtLocalPoint(body, force, _ORIGIN)
+            _cp.cpBodySetTorque(body, torque)
+        n = self.engine_substeps
+        if n == 1:
+            _cp.cpSpaceStep(space, dt)
+            return
+        _cp.cpSpaceSetDamping(space, self._damping)
+        self._ang_ratio = self._ang_keep / self._lin_keep
+        _cp.cpSpaceStep(space, dt)
+        _cp.cpSpaceSetDamping(space, 1.0)
+        self._ang_ratio = 1.0
+        for _ in range(n - 1):
+            _cp.cpSpaceStep(space, dt)
+
+    def step_wrapped(self) -> None:
+        """``step`` through pymunk's Python API (its oracle; slower by the wrappers)."""
+        for body, force, torque in zip(self._robots, (p[1] for p in self._pushes),
+                                       (p[2] for p in self._pushes), strict=True):
+            if force[0] != 0.0:
+                body.apply_force_at_local_point(force, (0.0, 0.0))
+            body.torque = torque
+        n = self.engine_substeps
         if n == 1:
             self._space.step(self.engine_dt)
             return
