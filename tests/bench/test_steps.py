@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import pytest
 
-from patchsort.bench.steps import Figure, format_table
+from patchsort.bench.steps import Figure, floors, format_table
 from patchsort.cli import main
 
 
@@ -16,7 +16,8 @@ def test_bench_quick_prints_the_whole_table(capsys: pytest.CaptureFixture[str]) 
                    "under load (", "under load / quiet, default threads",
                    "cost per step", "| physics |",
                    "| render |", "| vision |", "| behaviours |", "| metrics |",
-                   "full SEEKER / physics-only ceiling", "start-up"):
+                   "full SEEKER / physics-only ceiling", "start-up", "part / floor",
+                   "Floors: physics, the engine's own steps"):
         assert needle in out
 
 
@@ -48,3 +49,29 @@ def test_the_competitors_spin_while_inside_and_are_gone_after() -> None:
         assert n == 2 and len(spinning) == 2
         assert all(c.cpu_percent(interval=0.2) > 20 for c in spinning)
     assert not any(c.is_running() and c.status() != psutil.STATUS_ZOMBIE for c in spinning)
+
+
+def test_floors_time_the_engine_steps_of_the_trial_and_a_pass_over_its_frames() -> None:
+    from patchsort.config import Config
+    from patchsort.simulation import Simulation
+
+    config = Config.paper()
+    got = floors(config, 30, seed=2)
+    assert set(got) == {"physics", "render", "vision"} and all(v > 0 for v in got.values())
+    # the timed engine steps are the trial's own: the same trial as one stepped plainly
+    plain = Simulation(config, seed=2)
+    plain.step(50)
+    timed = Simulation(config, seed=2)
+    world = timed.world
+    world.step = lambda: world.step_engine_timed()  # type: ignore[method-assign, attr-defined]
+    timed.step(50)
+    assert timed.log == plain.log and timed.behaviours() == plain.behaviours()
+
+
+def test_the_split_shows_each_floor_and_the_part_over_it() -> None:
+    split = {"physics": Figure("physics", "us/step", [300.0]),
+             "rest": Figure("rest", "us/step", [50.0])}
+    floor = {"physics": Figure("physics floor", "us/step", [200.0])}
+    table = format_table([], split, [], floor)
+    assert "| physics | 300.0 | 300.0 - 300.0 | us/step | 86 % | 200.0 | 1.5x |" in table
+    assert "| rest | 50.0 | 50.0 - 50.0 | us/step | 14 % | | |" in table

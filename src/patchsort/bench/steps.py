@@ -26,6 +26,10 @@ from patchsort.config import Config
 from patchsort.simulation import SectionClock, Simulation
 
 SECTIONS = ("physics", "render", "vision", "behaviours", "metrics", "snapshot", "rest")
+#: the parts of a step with a floor (``floors``), and what the floor is
+FLOORS = {"physics": "the engine's own steps, no Python around them",
+          "render": "one write per pixel of every frame",
+          "vision": "one read per pixel of every frame"}
 
 
 @dataclass
@@ -85,6 +89,37 @@ def physics_steps_per_second(config: Config, steps: int, seed: int = 1) -> float
     return steps / (time.perf_counter() - t0)
 
 
+def floors(config: Config, steps: int, seed: int = 1, warmup: int = 20) -> dict[str, float]:
+    """Each part's floor, us per control step, in a trial of ``config``: physics, the
+    engine's own steps (``PhysicsWorld.step_engine_timed``: Chipmunk alone, none of the
+    Python around it); render, one write per pixel of every frame the trial rendered (a copy
+    of the static background); vision, one read per pixel of them (their maximum)."""
+    import numpy as np
+
+    from patchsort.world.physics import PhysicsWorld
+
+    sim = Simulation(config, seed=seed)
+    sim.step(warmup)
+    world = sim.world
+    if not isinstance(world, PhysicsWorld):
+        raise TypeError("floors: the trial's world is not the pymunk world")
+    engine: list[float] = []
+    world.step = lambda: engine.append(world.step_engine_timed())  # type: ignore[method-assign]
+    skipped = sim.frames_skipped
+    sim.step(steps)
+    frames = sim.config.robots.count * steps - (sim.frames_skipped - skipped)
+    base = sim.sensor.tables.base
+    scratch = np.empty((max(1, frames), base.shape[0]), dtype=np.uint8)
+    scratch.fill(1)  # its pages touched before the timing, as a renderer's buffers are
+    t0 = time.perf_counter()
+    scratch[:] = base
+    t1 = time.perf_counter()
+    scratch.max()
+    t2 = time.perf_counter()
+    return {"physics": sum(engine) / steps * 1e6, "render": (t1 - t0) / steps * 1e6,
+            "vision": (t2 - t1) / steps * 1e6}
+
+
 def enki_figure(fig: Figure, robots: int, steps: int, repeats: int) -> str | None:
     """Fill ``fig`` with the Enki peer's steps per second; None, or why it was not measured
     (no script, no interpreter with the bindings and the command to install them, a
@@ -140,8 +175,9 @@ def _repeat(fig: Figure, repeats: int, fn: Callable[[], float | None]) -> Figure
 
 
 def run_bench(plan: BenchPlan, progress: Callable[[str], None] = lambda s: None
-              ) -> tuple[list[Figure], dict[str, Figure], list[str]]:
-    """Measure everything; returns the main figures, the step split and the ratio lines."""
+              ) -> tuple[list[Figure], dict[str, Figure], list[str], dict[str, Figure]]:
+    """Measure everything; returns the main figures, the step split, the ratio lines and
+    the floors of the parts that have one (``floors``)."""
     seeker = _config("seeker")
     progress("physics only")
     phys = _repeat(Figure("physics only (3 robots, 30 pucks; the ceiling)", "steps/s"),
@@ -158,6 +194,11 @@ def run_bench(plan: BenchPlan, progress: Callable[[str], None] = lambda s: None
         full.values.append(steps_per_second(seeker, plan.steps, seed=1 + rep, clock=clock))
         for name in SECTIONS:
             split[name].values.append(clock.totals.get(name, 0.0) / plan.steps * 1e6)
+    progress("floors")
+    floor = {name: Figure(f"{name} floor", "us/step") for name in FLOORS}
+    for rep in range(plan.repeats):
+        for name, value in floors(seeker, plan.steps, seed=1 + rep).items():
+            floor[name].values.append(value)
     progress("sleeping bodies")
     sleepy = seeker.with_overrides({"physics.sleep_time": 0.5})
     slept = Figure("full SEEKER with sleeping bodies (opt-in; the code never sleeps)",
@@ -204,7 +245,7 @@ def run_bench(plan: BenchPlan, progress: Callable[[str], None] = lambda s: None
     else:
         ratios.append(f"Enki peer: not measured ({enki_missing})")
     ratios += scaling_lines(costs, plan)
-    return figures, split, ratios
+    return figures, split, ratios, floor
 
 
 def _all_threads(config: Config, steps: int) -> float:
@@ -287,14 +328,24 @@ def scaling_lines(costs: dict[str, dict[str, float]], plan: BenchPlan) -> list[s
     return lines
 
 
-def format_table(figures: list[Figure], split: dict[str, Figure], ratios: list[str]) -> str:
-    """The bench table as Markdown."""
+def format_table(figures: list[Figure], split: dict[str, Figure], ratios: list[str],
+                 floor: dict[str, Figure] | None = None) -> str:
+    """The bench table as Markdown; ``floor``: the parts' floors (``floors``), as columns
+    of the split and a key below it."""
+    floor = floor or {}
     lines = ["| figure | median | min - max | unit |", "|---|---|---|---|"]
     lines += [f.row() for f in figures]
     total = sum(f.median for f in split.values())
-    lines += ["", "| part of a SEEKER step | median | min - max | unit | share |",
-              "|---|---|---|---|---|"]
-    for f in split.values():
-        lines.append(f"{f.row()} {100 * f.median / total:.0f} % |" if total else f.row())
+    lines += ["", "| part of a SEEKER step | median | min - max | unit | share | floor "
+              "| part / floor |", "|---|---|---|---|---|---|---|"]
+    for name, f in split.items():
+        share = f" {100 * f.median / total:.0f} % |" if total else " |"
+        low = floor.get(name)
+        extra = (f" {low.median:,.1f} | {f.median / low.median:,.1f}x |"
+                 if low is not None and low.values and low.median > 0 else " | |")
+        lines.append(f"{f.row()}{share}{extra}")
+    if floor:
+        lines += ["", "Floors: " + "; ".join(f"{name}, {what}" for name, what in FLOORS.items()
+                                             if name in floor) + "."]
     lines += ["", *(f"- {r}" for r in ratios)]
     return "\n".join(lines)

@@ -106,9 +106,9 @@ def _steps(args: argparse.Namespace) -> tuple[str, list[str]]:
     """The step table: physics ceiling, full SEEKER, its split, Enki, scaling, start-up."""
     plan = _sized(BenchPlan.quick() if args.quick else BenchPlan(), args)
     plan.steps = args.steps or plan.steps
-    figures, split, ratios = run_bench(plan, _progress)
+    figures, split, ratios, floor = run_bench(plan, _progress)
     return (f"({'quick' if args.quick else 'full'}; {plan.repeats} repetitions, "
-            f"{plan.steps} steps each)", [format_table(figures, split, ratios)])
+            f"{plan.steps} steps each)", [format_table(figures, split, ratios, floor)])
 
 
 def _env(args: argparse.Namespace) -> tuple[str, list[str]]:

@@ -26,6 +26,7 @@ option that changes trajectories.
 from __future__ import annotations
 
 import math
+import time
 from collections.abc import Sequence
 
 import numpy as np
@@ -218,12 +219,31 @@ class PhysicsWorld:
             self.step_wrapped()
             self._checked = True
             return
-        space, dt = self._c_space, self.engine_dt
-        for body, force, torque in self._pushes:  # Chipmunk clears forces every step
+        self._push()
+        self._engine_steps()
+
+    def step_engine_timed(self) -> float:
+        """``step``, returning the seconds spent in Chipmunk's steps alone (the engine's own
+        cost, without the Python around it: ``patchsort bench``'s floor of physics)."""
+        if not self._checked:
+            self.step_wrapped()
+            self._checked = True
+            return 0.0
+        self._push()
+        t0 = time.perf_counter()
+        self._engine_steps()
+        return time.perf_counter() - t0
+
+    def _push(self) -> None:
+        """The drive's force and torque on every robot (Chipmunk clears them every step)."""
+        for body, force, torque in self._pushes:
             if force[0] != 0.0:
                 _cp.cpBodyApplyForceAtLocalPoint(body, force, _ORIGIN)
             _cp.cpBodySetTorque(body, torque)
-        n = self.engine_substeps
+
+    def _engine_steps(self) -> None:
+        """The physics step's Chipmunk steps, the damping in the first only."""
+        space, dt, n = self._c_space, self.engine_dt, self.engine_substeps
         if n == 1:
             _cp.cpSpaceStep(space, dt)
             return
