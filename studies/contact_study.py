@@ -40,13 +40,13 @@ SETTINGS: dict[str, dict[str, float]] = {
     "1 substep, bias 1e-4, slop 0.05, 20 iterations": {
         "physics.engine_substeps": 1, "physics.collision_bias": 1e-4,
         "physics.collision_slop": 0.05, "physics.iterations": 20},
-    "2 substeps, Chipmunk's bias and slop (the default)": {
+    "2 substeps, Chipmunk's bias and slop, tree (the default before 2026-12-22)": {
         "physics.engine_substeps": 2, **CHIPMUNK},
     "2 substeps, bias 1e-4, slop 0.05": {
         "physics.engine_substeps": 2, "physics.collision_bias": 1e-4,
         "physics.collision_slop": 0.05},
     "3 substeps, Chipmunk's bias and slop": {"physics.engine_substeps": 3, **CHIPMUNK},
-    "2 substeps, spatial hash of 10 cm cells": {
+    "2 substeps, spatial hash of 10 cm cells (the default)": {
         "physics.engine_substeps": 2, **CHIPMUNK, **HASH},
     "2 substeps, spatial hash of 15 cm cells": {
         "physics.engine_substeps": 2, **CHIPMUNK, **HASH, "physics.hash_cell": 15.0},
@@ -113,7 +113,8 @@ def main() -> None:
     lines = [f"Contact study: {a.steps} control steps x {a.seeds} seeds per scene; overlap "
              "in cm (max / 99.9th percentile over every step); physics time per control "
              "step (3 physics steps) over the trial's own steps, median of the seeds, us, "
-             "on one core while the other runs the next job.",
+             + ("one trial at a time." if a.workers == 1 else
+                f"{a.workers} trials at a time (timings shared the cores)."),
              "", "| setting | scene | puck-puck max | p99.9 | puck-rim max | p99.9 | physics us |",
              "|---|---|---|---|---|---|---|"]
     for (name, scene), runs in results.items():

@@ -56,8 +56,9 @@ def test_floors_time_the_engine_steps_of_the_trial_and_a_pass_over_its_frames() 
     from patchsort.simulation import Simulation
 
     config = Config.paper()
-    got = floors(config, 30, seed=2)
-    assert set(got) == {"physics", "render", "vision"} and all(v > 0 for v in got.values())
+    rate, got = floors(config, 30, seed=2)
+    assert rate > 0 and set(got) == {"physics", "render", "vision"}
+    assert all(v > 0 for v in got.values())
     # the timed engine steps are the trial's own: the same trial as one stepped plainly
     plain = Simulation(config, seed=2)
     plain.step(50)

@@ -89,11 +89,15 @@ def physics_steps_per_second(config: Config, steps: int, seed: int = 1) -> float
     return steps / (time.perf_counter() - t0)
 
 
-def floors(config: Config, steps: int, seed: int = 1, warmup: int = 20) -> dict[str, float]:
-    """Each part's floor, us per control step, in a trial of ``config``: physics, the
-    engine's own steps (``PhysicsWorld.step_engine_timed``: Chipmunk alone, none of the
-    Python around it); render, one write per pixel of every frame the trial rendered (a copy
-    of the static background); vision, one read per pixel of them (their maximum)."""
+def floors(config: Config, steps: int, seed: int = 1, warmup: int = 20,
+           clock: SectionClock | None = None) -> tuple[float, dict[str, float]]:
+    """A trial of ``config`` (its steps per second, as ``steps_per_second``, split by
+    ``clock``) and, in the same steps, each part's floor in us per control step: physics,
+    the engine's own steps (``PhysicsWorld.step_engine_timed``: Chipmunk alone, none of the
+    Python around it; timing them adds two clock reads per physics step); render, one write
+    per pixel of every frame the trial rendered (a copy of the static background); vision,
+    one read per pixel of them (their maximum). The same steps, so the host's drift between
+    runs cannot put a floor above its part."""
     import numpy as np
 
     from patchsort.world.physics import PhysicsWorld
@@ -106,7 +110,12 @@ def floors(config: Config, steps: int, seed: int = 1, warmup: int = 20) -> dict[
     engine: list[float] = []
     world.step = lambda: engine.append(world.step_engine_timed())  # type: ignore[method-assign]
     skipped = sim.frames_skipped
+    if clock is not None:
+        clock.restart()
+        sim.clock = clock
+    t0 = time.perf_counter()
     sim.step(steps)
+    rate = steps / (time.perf_counter() - t0)
     frames = sim.config.robots.count * steps - (sim.frames_skipped - skipped)
     base = sim.sensor.tables.base
     scratch = np.empty((max(1, frames), base.shape[0]), dtype=np.uint8)
@@ -116,8 +125,8 @@ def floors(config: Config, steps: int, seed: int = 1, warmup: int = 20) -> dict[
     t1 = time.perf_counter()
     scratch.max()
     t2 = time.perf_counter()
-    return {"physics": sum(engine) / steps * 1e6, "render": (t1 - t0) / steps * 1e6,
-            "vision": (t2 - t1) / steps * 1e6}
+    return rate, {"physics": sum(engine) / steps * 1e6, "render": (t1 - t0) / steps * 1e6,
+                  "vision": (t2 - t1) / steps * 1e6}
 
 
 def enki_figure(fig: Figure, robots: int, steps: int, repeats: int) -> str | None:
@@ -188,16 +197,15 @@ def run_bench(plan: BenchPlan, progress: Callable[[str], None] = lambda s: None
                     plan.repeats, lambda: physics_steps_per_second(paper_step, plan.steps))
     progress("full SEEKER")
     split = {name: Figure(name, "us/step") for name in SECTIONS}
+    floor = {name: Figure(f"{name} floor", "us/step") for name in FLOORS}
     full = Figure("full SEEKER trial (3 robots, 160 x 120)", "steps/s")
     for rep in range(plan.repeats):
         clock = SectionClock()
-        full.values.append(steps_per_second(seeker, plan.steps, seed=1 + rep, clock=clock))
+        rate, low = floors(seeker, plan.steps, seed=1 + rep, clock=clock)
+        full.values.append(rate)
         for name in SECTIONS:
             split[name].values.append(clock.totals.get(name, 0.0) / plan.steps * 1e6)
-    progress("floors")
-    floor = {name: Figure(f"{name} floor", "us/step") for name in FLOORS}
-    for rep in range(plan.repeats):
-        for name, value in floors(seeker, plan.steps, seed=1 + rep).items():
+        for name, value in low.items():
             floor[name].values.append(value)
     progress("sleeping bodies")
     sleepy = seeker.with_overrides({"physics.sleep_time": 0.5})

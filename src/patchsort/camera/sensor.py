@@ -70,6 +70,7 @@ class Sensor:
         self._counts = self._new_counts(0)
         self._spans = np.zeros((0, self.calibration.height, 4), dtype=np.int32)
         self._depth = np.zeros((0, self.calibration.height * self.calibration.width))
+        self._pose = np.zeros((0, 3))
         self._frames = self.labels
         self._last = self.labels  # the frames of the last render (``labels`` or a subset)
 
@@ -90,7 +91,10 @@ class Sensor:
             self._counts = self._new_counts(n)
             self._spans = np.empty((n, cal.height, 4), dtype=np.int32)
             self._depth = np.empty((n, cal.height * cal.width))
-        pose = np.column_stack([state.robot_xy, state.robot_heading])
+            self._pose = np.empty((n, 3))
+        pose = self._pose  # (x, y, heading) per robot, filled in place: no new array a step
+        pose[:, :2] = state.robot_xy
+        pose[:, 2] = state.robot_heading
         if which is None or len(which) == n and list(which) == list(range(n)):
             self._last = self.labels
             obs, obs_self = pose, np.arange(n)
@@ -162,7 +166,7 @@ class Sensor:
             fields = {
                 "bz": bz[m], "wall_left": row[ms.C_WALL_L], "wall_right": row[ms.C_WALL_R],
                 "robot_left": row[ms.C_ROBOT_L], "robot_right": row[ms.C_ROBOT_R],
-                "robot_fraction": counts[m, ms.C_ROBOT] / active if active else 0.0,
+                "robot_fraction": row[ms.C_ROBOT] / active if active else 0.0,
                 "carrying": carrying, "blobs": found[first:first + n]}
             if maps is not None:
                 fields["local_map"] = maps[m]
