@@ -28,12 +28,19 @@ ARGS = ["reproduce", "--controllers", "wander", "--robots", "1,2", "--trials", "
         "--steps", str(STEPS), "--quiet"]
 
 
+def _sigint_as_in_a_terminal() -> None:
+    """In the child before exec: SIGINT back to its default, as for a command typed in a
+    terminal. A suite started as a background job of a script inherits SIGINT ignored
+    (POSIX), Python then keeps it ignored, and Ctrl-C could not be tested."""
+    signal.signal(signal.SIGINT, signal.SIG_DFL)
+
+
 def cli(*args: str) -> subprocess.Popen[str]:
     """``patchsort ARGS`` in its own process group (so a signal reaches its workers too, as
-    Ctrl-C in a terminal does)."""
+    Ctrl-C in a terminal does), with SIGINT at its default."""
     return subprocess.Popen([sys.executable, "-m", "patchsort.cli", *args], text=True,
                             stdout=subprocess.PIPE, stderr=subprocess.PIPE,
-                            start_new_session=True)
+                            start_new_session=True, preexec_fn=_sigint_as_in_a_terminal)
 
 
 def wait_for(predicate: Any, proc: subprocess.Popen[str] | None = None,
