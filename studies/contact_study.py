@@ -50,6 +50,12 @@ SETTINGS: dict[str, dict[str, float]] = {
         "physics.engine_substeps": 2, **CHIPMUNK, **HASH},
     "2 substeps, spatial hash of 15 cm cells": {
         "physics.engine_substeps": 2, **CHIPMUNK, **HASH, "physics.hash_cell": 15.0},
+    "2 substeps, spatial hash of 5 cm cells": {
+        "physics.engine_substeps": 2, **CHIPMUNK, **HASH, "physics.hash_cell": 5.0},
+    "2 substeps, spatial hash of 20 cm cells": {
+        "physics.engine_substeps": 2, **CHIPMUNK, **HASH, "physics.hash_cell": 20.0},
+    "2 substeps, spatial hash of 10 cm cells, 2000 in the table": {
+        "physics.engine_substeps": 2, **CHIPMUNK, **HASH, "physics.hash_cells": 2000},
     "2 substeps, spatial hash of 10 cm cells, 5 iterations": {
         "physics.engine_substeps": 2, **CHIPMUNK, **HASH, "physics.iterations": 5},
     "1 substep, spatial hash of 10 cm cells": {

@@ -248,14 +248,15 @@ class PhysicsConfig(_Section):
     broadphase: Literal["tree", "hash"] = Field(
         "hash", description="Chipmunk's index of the shapes that finds candidate contacts: "
         "its spatial hash of hash_cell cells or its bounding-box tree (pymunk's default, "
-        "used before 2026-12-22); the same contacts in another order, the hash's engine step "
-        "30 % cheaper with the same overlap (ours: the contact study, "
-        "docs/fidelity/physics.md)")
+        "used before 2026-12-22); the same contacts in another order, the hash's physics "
+        "22-26 % cheaper with the same overlap (ours: the contact study, "
+        "docs/fidelity/physics.md, Broadphase)")
     hash_cell: float = Field(10.0, gt=0, le=200.0, description="cm: cell of the spatial "
-                             "hash (ours: the contact study; cells of 10 to 20 cm time "
-                             "alike, 5 cm is slower)")
+                             "hash (ours: the contact study, docs/fidelity/physics.md; "
+                             "cells of 10 to 20 cm time alike, 5 cm is slower)")
     hash_cells: int = Field(500, ge=1, le=1_000_000, description="cells of the spatial "
-                            "hash table (ours: the contact study)")
+                            "hash table (ours: the contact study, docs/fidelity/physics.md; "
+                            "2,000 is no faster)")
     sleep_time: float = Field(
         0.0, ge=0,
         description="s a body must stay idle before it sleeps; 0 (the default) never: the "

@@ -62,14 +62,24 @@ def _config(controller: str, robots: int = 3, pucks_per_colour: int = 10,
 def steps_per_second(config: Config, steps: int, seed: int = 1, warmup: int = 20,
                      clock: SectionClock | None = None) -> float:
     """Control steps per second of a trial (after a short warm-up that compiles kernels)."""
+    return _timed_trial(config, steps, seed, warmup, clock)[0]
+
+
+def _timed_trial(config: Config, steps: int, seed: int, warmup: int,
+                 clock: SectionClock | None,
+                 prepare: Callable[[Simulation], None] | None = None
+                 ) -> tuple[float, Simulation]:
+    """``steps_per_second`` and the trial; ``prepare`` is called after the warm-up."""
     sim = Simulation(config, seed=seed)
     sim.step(warmup)
+    if prepare is not None:
+        prepare(sim)
     if clock is not None:
         clock.restart()
         sim.clock = clock
     t0 = time.perf_counter()
     sim.step(steps)
-    return steps / (time.perf_counter() - t0)
+    return steps / (time.perf_counter() - t0), sim
 
 
 def physics_steps_per_second(config: Config, steps: int, seed: int = 1) -> float:
@@ -102,21 +112,18 @@ def floors(config: Config, steps: int, seed: int = 1, warmup: int = 20,
 
     from patchsort.world.physics import PhysicsWorld
 
-    sim = Simulation(config, seed=seed)
-    sim.step(warmup)
-    world = sim.world
-    if not isinstance(world, PhysicsWorld):
-        raise TypeError("floors: the trial's world is not the pymunk world")
     engine: list[float] = []
-    world.step = lambda: engine.append(world.step_engine_timed())  # type: ignore[method-assign]
-    skipped = sim.frames_skipped
-    if clock is not None:
-        clock.restart()
-        sim.clock = clock
-    t0 = time.perf_counter()
-    sim.step(steps)
-    rate = steps / (time.perf_counter() - t0)
-    frames = sim.config.robots.count * steps - (sim.frames_skipped - skipped)
+    skipped: list[int] = []
+
+    def time_the_engine(sim: Simulation) -> None:
+        world = sim.world
+        if not isinstance(world, PhysicsWorld):
+            raise TypeError("floors: the trial's world is not the pymunk world")
+        world.step = lambda: engine.append(world.step_engine_timed())  # type: ignore[method-assign]
+        skipped.append(sim.frames_skipped)
+
+    rate, sim = _timed_trial(config, steps, seed, warmup, clock, time_the_engine)
+    frames = sim.config.robots.count * steps - (sim.frames_skipped - skipped[0])
     base = sim.sensor.tables.base
     scratch = np.empty((max(1, frames), base.shape[0]), dtype=np.uint8)
     scratch.fill(1)  # its pages touched before the timing, as a renderer's buffers are

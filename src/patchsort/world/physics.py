@@ -226,8 +226,7 @@ class PhysicsWorld:
         """``step``, returning the seconds spent in Chipmunk's steps alone (the engine's own
         cost, without the Python around it: ``patchsort bench``'s floor of physics)."""
         if not self._checked:
-            self.step_wrapped()
-            self._checked = True
+            PhysicsWorld.step(self)  # the class's: a bench may have replaced the instance's
             return 0.0
         self._push()
         t0 = time.perf_counter()
