@@ -8,6 +8,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, field, fields, is_dataclass
+from typing import NamedTuple
 
 import numpy as np
 
@@ -31,9 +32,12 @@ def _same(a: object, b: object) -> bool:
     return bool(a == b)
 
 
-@dataclass(frozen=True)
-class Blob:
+class Blob(NamedTuple):
     """One 8-connected component of one puck colour in the label image.
+
+    A named tuple rather than a dataclass: a frame may hold a hundred blobs, and a tuple is
+    built in one call from a row of the blob table (``camera.sensor``), a fifth of the
+    cost of a frozen dataclass's ``__init__``. Fields are read by name, as before.
 
     Attributes:
         colour: colour code (index into the config's colours).
@@ -59,15 +63,19 @@ class Blob:
     touches_gripper: bool
 
     # Value equality with NaN equal to NaN, so two renders of one frame compare equal
-    # (the environment's seed checks compare the percepts it hands out in ``info``).
+    # (the environment's seed checks compare the percepts it hands out in ``info``); only
+    # with another Blob, never with a plain tuple of the same values.
     def __eq__(self, other: object) -> bool:
         if other.__class__ is not self.__class__:
             return NotImplemented
-        return all(_same(getattr(self, f.name), getattr(other, f.name)) for f in fields(self))
+        return all(_same(a, b) for a, b in zip(self, other, strict=True))  # type: ignore[call-overload]
+
+    def __ne__(self, other: object) -> bool:
+        eq = self.__eq__(other)
+        return eq if eq is NotImplemented else not eq
 
     def __hash__(self) -> int:
-        return hash(tuple(None if isinstance(v, float) and math.isnan(v) else v
-                          for v in (getattr(self, f.name) for f in fields(self))))
+        return hash(tuple(None if isinstance(v, float) and math.isnan(v) else v for v in self))
 
 
 @dataclass(frozen=True)

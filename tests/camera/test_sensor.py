@@ -190,3 +190,33 @@ def test_no_robots_no_percepts_and_a_robot_subset_is_measured_in_order() -> None
     sub = Sensor(sim.config)
     assert sub.sense(sim.state(), []) == []
     assert repr(sub.sense(sim.state(), [3, 1])) == repr([full[3], full[1]])
+
+
+def test_sensor_render_matches_render_labels_and_follows_changed_colours() -> None:
+    """The sensor calls the kernel directly with the arrays it keeps; its frames are
+    ``render_labels``' for every robot and for a subset, and a state whose colours are a
+    writable array changed in place between renders is drawn with the new colours (only a
+    read-only array, as a trial's snapshots share, is taken to stay the same)."""
+    from patchsort.camera.render import render_labels
+
+    sim = Simulation(Config.paper().with_overrides({"controller.name": "wander"}), seed=5)
+    sim.step(40)
+    st = sim.state()
+    assert not st.puck_colour.flags.writeable and st.puck_colour is sim.state().puck_colour
+    sensor = Sensor(sim.config)
+
+    def reference(state: WorldState, which: list[int]) -> np.ndarray:
+        pose = np.column_stack([state.robot_xy, state.robot_heading])
+        return render_labels(sensor.tables, pose[which], np.array(which), state.puck_xy,
+                             state.puck_colour, pose)
+
+    assert np.array_equal(sensor.render(st), reference(st, [0, 1, 2]))
+    assert np.array_equal(sensor.render(st, [2, 0])[[2, 0]], reference(st, [2, 0]))
+    colours = st.puck_colour.copy()  # writable
+    mine = WorldState(st.step, st.puck_xy, colours, st.robot_xy, st.robot_heading,
+                      st.colours)
+    before = sensor.render(mine).copy()
+    colours[:] = (colours + 1) % len(st.colours)
+    after = sensor.render(mine)
+    assert np.array_equal(after, reference(mine, [0, 1, 2]))
+    assert not np.array_equal(after, before)

@@ -32,6 +32,7 @@ How it is fast (SPEC asks for a frame to cost little more than touching its pixe
 from __future__ import annotations
 
 import math
+from typing import Any
 
 import numba as nb
 import numpy as np
@@ -534,13 +535,25 @@ def render_labels(tables: RenderTables, obs_pose: np.ndarray, obs_self: np.ndarr
         spans = np.empty((m, t.height, 4), dtype=np.int32)
     if depth is None or depth.shape != (m, npx):
         depth = np.empty((m, npx))
-    render_frames(out.reshape(m, npx),
+    # (mypy counts the starred static tables as too many arguments)
+    render_frames(out.reshape(m, npx),  # type: ignore[call-arg]
                   np.ascontiguousarray(obs_pose, dtype=float).reshape(-1, 3),
                   np.ascontiguousarray(obs_self, dtype=np.int64),
                   np.ascontiguousarray(puck_xy, dtype=float).reshape(-1, 2),
-                  (np.asarray(puck_colour) + PUCK0).astype(np.uint8),
+                  puck_labels(puck_colour),
                   np.ascontiguousarray(robot_pose, dtype=float).reshape(-1, 3),
-                  t.boxes, t.spheres, t.kind, t.base, t.far_order, t.tiles, t.up_index,
-                  t.ray, t.ground, t.grho, t.zones, t.param_record, t.coef, brute, counts, spans,
-                  depth)
+                  *static_args(t), brute, counts, spans, depth)
     return out
+
+
+def puck_labels(puck_colour: np.ndarray) -> np.ndarray:
+    """The label (uint8) each puck is drawn with, from its colour code."""
+    return (np.asarray(puck_colour) + PUCK0).astype(np.uint8)
+
+
+def static_args(tables: RenderTables) -> tuple[Any, ...]:
+    """``render_frames``' arguments that are the camera's static tables, in its order (a
+    caller that renders every step keeps this tuple)."""
+    t = tables
+    return (t.boxes, t.spheres, t.kind, t.base, t.far_order, t.tiles, t.up_index, t.ray,
+            t.ground, t.grho, t.zones, t.param_record, t.coef)

@@ -23,7 +23,7 @@ see. What each field means is the paper's (section II):
 from __future__ import annotations
 
 import math
-from typing import TypeVar
+from typing import Any, TypeVar
 
 import numpy as np
 
@@ -31,7 +31,7 @@ from patchsort.camera import measure as ms
 from patchsort.camera.cache import Camera, camera_for
 from patchsort.camera.calibration import Calibration
 from patchsort.camera.occupancy import LocalMapTables, build_local_maps
-from patchsort.camera.render import render_labels
+from patchsort.camera.render import puck_labels, render_frames, static_args
 from patchsort.camera.render_tables import RenderTables
 from patchsort.config import Config
 from patchsort.localmap import LocalMap
@@ -65,14 +65,12 @@ class Sensor:
         self.tables: RenderTables = self.camera.render_tables
         self.map_tables: LocalMapTables | None = self.camera.map_tables if local_map else None
         self.n_colours = len(config.pucks.colours)
-        self.labels = np.zeros((0, *self.calibration.shape), dtype=np.uint8)
         self._blobs = np.zeros((0, ms.N_BLOB))
-        self._counts = self._new_counts(0)
-        self._spans = np.zeros((0, self.calibration.height, 4), dtype=np.int32)
-        self._depth = np.zeros((0, self.calibration.height * self.calibration.width))
-        self._pose = np.zeros((0, 3))
-        self._frames = self.labels
+        self._allocate(0)
         self._last = self.labels  # the frames of the last render (``labels`` or a subset)
+        self._static: tuple[Any, ...] = static_args(self.tables)
+        self._colour_of: np.ndarray | None = None  # the read-only colours _puck_lab is of
+        self._puck_lab = np.zeros(0, dtype=np.uint8)
 
     def _new_counts(self, n: int) -> np.ndarray:
         return np.zeros((n, ms.N_FIXED + 2 * self.n_colours), dtype=np.int64)
@@ -82,34 +80,53 @@ class Sensor:
 
         ``which``: render only these robots' frames (in ``labels``, the others keep the
         frame they last rendered); ``perceive`` then measures just these, in this order.
+
+        The kernel is called directly with arrays kept from step to step (the static
+        tables, the poses, the flat frames, the pucks' labels while the state's colours
+        are the same read-only array, as a trial's snapshots share it): ``render_labels``
+        would convert and check them all again, every step.
         """
         n = state.n_robots
-        cal = self.calibration
         if self.labels.shape[0] != n:
-            self.labels = np.zeros((n, *cal.shape), dtype=np.uint8)
-            self._frames = np.empty((n, *cal.shape), dtype=np.uint8)
-            self._counts = self._new_counts(n)
-            self._spans = np.empty((n, cal.height, 4), dtype=np.int32)
-            self._depth = np.empty((n, cal.height * cal.width))
-            self._pose = np.empty((n, 3))
+            self._allocate(n)
         pose = self._pose  # (x, y, heading) per robot, filled in place: no new array a step
         pose[:, :2] = state.robot_xy
         pose[:, 2] = state.robot_heading
-        if which is None or len(which) == n and list(which) == list(range(n)):
+        if which is None or len(which) == n and list(which) == self._all:
             self._last = self.labels
-            obs, obs_self = pose, np.arange(n)
+            obs, obs_self, flat = pose, self._arange, self._flat_labels
         else:
             m = len(which)
             self._last = self._frames[:m]
             obs_self = np.asarray(which, dtype=np.int64)
-            obs = pose[obs_self]
+            obs, flat = pose[obs_self], self._flat_frames[:m]
         m = len(obs)
-        render_labels(self.tables, obs, obs_self, state.puck_xy, state.puck_colour, pose,
-                      out=self._last, counts=self._counts[:m], spans=self._spans[:m],
-                      depth=self._depth[:m])
+        colour = state.puck_colour
+        if colour is not self._colour_of:
+            self._puck_lab = puck_labels(colour)
+            self._colour_of = None if colour.flags.writeable else colour
+        # (mypy counts the starred static tables as too many arguments)
+        render_frames(flat, obs, obs_self,  # type: ignore[call-arg]
+                      np.ascontiguousarray(state.puck_xy, dtype=float).reshape(-1, 2),
+                      self._puck_lab, pose, *self._static, False, self._counts[:m],
+                      self._spans[:m], self._depth[:m])
         if self._last is not self.labels:
             self.labels[obs_self] = self._last
         return self.labels
+
+    def _allocate(self, n: int) -> None:
+        """The frames and scratch arrays of ``n`` robots."""
+        cal = self.calibration
+        self.labels = np.zeros((n, *cal.shape), dtype=np.uint8)
+        self._frames = np.empty((n, *cal.shape), dtype=np.uint8)
+        self._flat_labels = self.labels.reshape(n, cal.height * cal.width)
+        self._flat_frames = self._frames.reshape(n, cal.height * cal.width)
+        self._counts = self._new_counts(n)
+        self._spans = np.empty((n, cal.height, 4), dtype=np.int32)
+        self._depth = np.empty((n, cal.height * cal.width))
+        self._pose = np.empty((n, 3))
+        self._arange = np.arange(n, dtype=np.int64)
+        self._all = list(range(n))
 
     def sense(self, state: WorldState, which: list[int] | None = None) -> list[Percept]:
         """Render robots' views of ``state`` (all, or ``which``) and turn each into a
@@ -153,9 +170,10 @@ class Sensor:
         cal = self.calibration
         n_grip = len(cal.gripper_centre)
         bz = counts[:, ms.N_FIXED:ms.N_FIXED + nc] / max(1, len(cal.bz_index))
-        found = _blobs(blobs[:int(counts[:, ms.C_BLOBS].sum())])
+        rows = counts.tolist()
+        found = _blobs(blobs[:sum(row[ms.C_BLOBS] for row in rows)])
         out = []
-        for m, row in enumerate(counts.tolist()):
+        for m, row in enumerate(rows):
             grip = row[ms.N_FIXED + nc:ms.N_FIXED + 2 * nc]
             carrying = None
             if nc and n_grip:
@@ -194,17 +212,17 @@ assert (ms.B_COLOUR, ms.B_PIXELS, ms.B_AREA, ms.B_ROW, ms.B_COL, ms.B_NEAR, ms.B
 def _blobs(table: np.ndarray) -> tuple[Blob, ...]:
     """The ``Blob`` of every row of the frames' blob table (a frame may have a hundred).
 
-    The table is converted to Python floats in one call, so each blob costs one dict and
-    one object (a dozen numpy calls per step cost more than the few blobs' conversions).
+    The table is converted to Python numbers in one call, so each blob costs one tuple
+    (a dozen numpy calls per step cost more than the few blobs' conversions).
     """
-    out = []
-    for colour, pixels, area, row, col, near, grip, bearing, dist in table[:, :9].tolist():
-        b = _new(Blob)
-        _set(b, "__dict__", {"colour": int(colour), "pixels": int(pixels), "area": area,
-                             "row": row, "col": col, "bearing": bearing, "distance": dist,
-                             "near_robot": near != 0.0, "touches_gripper": grip != 0.0})
-        out.append(b)
-    return tuple(out)
+    make = _tuple_new
+    return tuple([make(Blob, (int(colour), int(pixels), area, row, col, bearing, dist,
+                              near != 0.0, grip != 0.0))
+                  for colour, pixels, area, row, col, near, grip, bearing, dist
+                  in table[:, :9].tolist()])
+
+
+_tuple_new = tuple.__new__
 
 
 def percept_dict(p: Percept, colours: tuple[str, ...] | list[str]) -> dict[str, object]:

@@ -51,6 +51,7 @@ _POSE_LAYOUT = pbatch.get_body_layout(_POSE)
 _ORIGIN = (0.0, 0.0)
 _POS_COL = _POSE_LAYOUT[pbatch.BodyFields.POSITION][0]
 _ANGLE_COL = _POSE_LAYOUT[pbatch.BodyFields.ANGLE][0]
+_POSE_STRIDE = _POSE_LAYOUT.float_stride  # a computed property: read once, not every step
 
 
 def _clip(x: float) -> float:
@@ -106,7 +107,10 @@ class PhysicsWorld:
         self._space.damping = self._damping
         self._add_walls()
         self._pucks = [self._add_puck(x, y) for x, y in layout.puck_xy]
+        # read-only, and shared by every snapshot (colours never change in a trial; a
+        # consumer that writes to a snapshot's colours fails instead of changing the world)
         self.puck_colour = np.asarray(layout.puck_colour, dtype=np.int64).copy()
+        self.puck_colour.setflags(write=False)
         self._robots = [self._add_robot(x, y, h) for x, y, h in layout.robots]
         self.colours = tuple(config.pucks.colours)
         # Chipmunk damps linear and angular velocity alike; a differing angular damping is
@@ -275,20 +279,20 @@ class PhysicsWorld:
 
     # ---- reading -------------------------------------------------------------
     def snapshot(self, step: int) -> WorldState:
-        """Positions and headings as plain arrays (fresh), read in one ``pymunk.batch`` call
-        (instead of three attribute reads per body) and gathered in one compiled call."""
+        """Positions and headings as plain arrays (fresh; the colours are the world's own
+        read-only array), read in one ``pymunk.batch`` call (instead of three attribute
+        reads per body) and gathered in one compiled call."""
         buf = self._batch
         buf.clear()
         pbatch.get_space_bodies(self._space, _POSE, buf)
         table = np.frombuffer(buf.float_buf(), dtype=np.float64)
         puck_xy, robot_xy, heading, ok = gather_poses(
             np.frombuffer(buf.int_buf(), dtype=np.uintp),
-            table.reshape(-1, _POSE_LAYOUT.float_stride), _POS_COL, _ANGLE_COL,
+            table.reshape(-1, _POSE_STRIDE), _POS_COL, _ANGLE_COL,
             self._our_ids, len(self._pucks))
         if not ok:
             raise RuntimeError("pymunk.batch did not list every body of this world")
-        return WorldState(step, puck_xy, self.puck_colour.copy(), robot_xy, heading,
-                          self.colours)
+        return WorldState(step, puck_xy, self.puck_colour, robot_xy, heading, self.colours)
 
     def snapshot_slow(self, step: int) -> WorldState:
         """The same snapshot read body by body: the oracle of ``snapshot``."""
@@ -296,7 +300,7 @@ class PhysicsWorld:
         rob = np.array([(b.position.x, b.position.y, b.angle) for b in self._robots],
                        dtype=float).reshape(-1, 3)
         heading = np.mod(rob[:, 2] + math.pi, 2 * math.pi) - math.pi
-        return WorldState(step, pucks, self.puck_colour.copy(), rob[:, :2].copy(), heading,
+        return WorldState(step, pucks, self.puck_colour, rob[:, :2].copy(), heading,
                           self.colours)
 
     def robot_poses(self) -> np.ndarray:
