@@ -99,7 +99,8 @@ import inspect
 import warnings
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
-from functools import partial
+from functools import lru_cache, partial
+from pathlib import Path
 
 import numpy as np
 
@@ -119,6 +120,13 @@ from patchsort.percept import NO_FACTS, SensorFacts
 
 #: the entry point group installed packages declare their controllers in
 ENTRY_POINT_GROUP = "patchsort.controllers"
+
+#: ``evolved:PATH`` names the evolved controller with the genome file PATH
+EVOLVED_SCHEME = "evolved:"
+#: the evolved controller whose genome is the config's [controller.evolved] section
+#: (``patchsort evolve``'s trials); not in ``controller_names``, since it does nothing
+#: without a genome (a comparison of "every controller" must not pick it)
+EVOLVED = "evolved"
 
 #: built-in controllers: name -> "module:attr" of a Controller class or a behaviour list
 BUILTINS: dict[str, str] = {
@@ -243,6 +251,8 @@ def controller_params(name: str) -> type[ControllerParams] | None:
     Raises:
         ConfigError: the plugin fails to load or declares unusable parameters.
     """
+    if name == EVOLVED:
+        return _evolved().params
     entry = _registry().get(name)
     if entry is None or isinstance(entry, _Pending) and not entry.plugin:
         return None
@@ -250,15 +260,59 @@ def controller_params(name: str) -> type[ControllerParams] | None:
 
 
 def _loaded(name: str) -> _Loaded:
-    """The registration of ``name``, importing a pending one."""
+    """The registration of ``name``, importing a pending one; ``evolved:PATH`` reads the
+    genome file ``PATH`` (``_genome_factory``)."""
+    if name.startswith(EVOLVED_SCHEME):
+        return _Loaded(_genome_factory(name.removeprefix(EVOLVED_SCHEME)))
+    if name == EVOLVED:
+        return _evolved()
     reg = _registry()
     if name not in reg:
         raise ConfigError(f"controller.name: {name!r} is not a registered controller "
-                          f"(choose from {', '.join(sorted(reg))})")
+                          f"(choose from {', '.join(sorted(reg))}, or evolved:PATH for "
+                          "a genome file)")
     entry = reg[name]
     if isinstance(entry, _Pending):
         entry = reg[name] = _factory_of(name, entry)
     return entry
+
+
+def check_controller(name: str, flag: str = "controller.name") -> None:
+    """Refuse a name that builds no controller: not registered, a plugin that does not
+    load, or ``evolved:PATH`` with a missing or malformed genome file (one line naming
+    ``flag``)."""
+    try:
+        controller_factory(name)
+    except ConfigError as err:
+        raise ConfigError(flag + str(err).removeprefix("controller.name")) from None
+
+
+@lru_cache(maxsize=1)
+def _evolved() -> _Loaded:
+    """The registration of ``evolved`` (imported on its first lookup, as a built-in)."""
+    from patchsort.control.evolved import EvolvedParams, NeuralController
+
+    return _Loaded(NeuralController, EvolvedParams)
+
+
+def _genome_factory(path: str) -> ControllerFactory:
+    """What builds the controllers of ``evolved:PATH``: the genome read once per state of
+    the file (its path, size and modification time), so the robots of a trial, and the
+    trials of one process, share one read."""
+    p = Path(path)
+    try:
+        st = p.stat()
+        stamp = (str(p.resolve()), st.st_size, st.st_mtime_ns)
+    except OSError:
+        stamp = (path, -1, -1)  # load_genome says what is wrong
+    return _genome_factory_of(path, stamp)
+
+
+@lru_cache(maxsize=32)
+def _genome_factory_of(path: str, stamp: tuple[str, int, int]) -> ControllerFactory:
+    from patchsort.control.evolved import NeuralController, load_genome
+
+    return partial(NeuralController, genome=load_genome(path))
 
 
 def make_controller(config: Config, rng: np.random.Generator,

@@ -23,7 +23,7 @@ from dataclasses import dataclass
 from typing import Any
 
 from patchsort.config import Config, ConfigError, parse_value
-from patchsort.control.registry import controller_names
+from patchsort.control.registry import EVOLVED_SCHEME, check_controller, controller_names
 from patchsort.experiments.placement import PLACEMENTS, placed
 from patchsort.outputs import fmt
 
@@ -109,18 +109,24 @@ def check_axes(base: Config, axes: list[Axis], flags: dict[str, str] | None = No
     """
     flags = flags or {}
     names = controller_names()
+    if base.controller.name.startswith(EVOLVED_SCHEME):
+        check_controller(base.controller.name)
     for axis in axes:
         flag = flags.get(axis.field, f"--grid {axis.name}")
         for value in axis.values:
             if axis.field == "controller.name" and value not in names:
-                raise ConfigError(f"{flag}: {value!r} is not a registered controller "
-                                  f"(choose from {', '.join(names)})")
+                if not str(value).startswith(EVOLVED_SCHEME):
+                    raise ConfigError(f"{flag}: {value!r} is not a registered controller "
+                                      f"(choose from {', '.join(names)})")
+                check_controller(str(value), flag)
             try:
                 base.with_overrides({axis.field: value})
             except ConfigError as err:
                 msg = str(err).removeprefix("flags: ")
                 raise ConfigError(f"{flag}={value_text(value)}: {msg}") from None
-    if not any(a.field == "controller.name" for a in axes) and base.controller.name not in names:
+    if (not any(a.field == "controller.name" for a in axes)
+            and base.controller.name not in names
+            and not base.controller.name.startswith(EVOLVED_SCHEME)):
         raise ConfigError(f"controller.name: {base.controller.name!r} is not a registered "
                           f"controller (choose from {', '.join(names)})")
 
