@@ -29,6 +29,7 @@ COMMANDS = {
     "verify": "verify",
     "view": "view",
     "bench": "bench",
+    "evolve": "evolve",
 }
 
 
