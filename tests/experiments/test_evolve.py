@@ -165,3 +165,17 @@ def test_fitness_measures() -> None:
     assert trial_fitness(columns, rows, "twc") == pytest.approx(
         (100 * 30 + 200 * 60 + 300 * 50) / 600)
     assert trial_fitness(columns, rows, "end") == 50.0
+
+
+def test_the_readme_commands_run_as_shown(tmp_path: Path, capsys: pytest.CaptureFixture[str],
+                                          monkeypatch: pytest.MonkeyPatch) -> None:
+    readme = (Path(__file__).resolve().parents[2] / "README.md").read_text()
+    block = readme.split("## Evolving a controller", 1)[1].split("```bash\n", 1)[1]
+    block = block.split("```", 1)[0].replace("\\\n", " ")
+    monkeypatch.chdir(tmp_path)
+    lines = [line.strip() for line in block.splitlines() if line.strip()]
+    for command, shown in zip(lines[::2], lines[1::2], strict=True):
+        argv = command.split()[1:]
+        assert argv[0] in ("evolve", "run")
+        assert main([*argv, "--quiet"]) == 0
+        assert capsys.readouterr().out.strip() == shown.removeprefix("# ")
