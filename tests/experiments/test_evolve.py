@@ -63,6 +63,13 @@ def test_a_run_writes_its_generations_and_best_genome(reference: Path) -> None:
     assert len(list((reference / "trials" / "0002" / "trials").glob("*.json"))) == 4
 
 
+def test_verify_checks_a_generations_store(reference: Path,
+                                           capsys: pytest.CaptureFixture[str]) -> None:
+    capsys.readouterr()
+    assert main(["verify", str(reference / "trials" / "0001")]) == 0
+    assert "4 of 4 trials stored and checked; no problems" in capsys.readouterr().out
+
+
 def test_same_seeds_give_bit_identical_generations(reference: Path, tmp_path: Path) -> None:
     np.random.seed(12345)  # numpy's global generator is no input of the run
     assert evolve(tmp_path / "again", 3) == 0

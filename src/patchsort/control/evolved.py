@@ -152,10 +152,10 @@ class Genome:
         object.__setattr__(self, "weights", w)
         want = genome_length(self.n_colours, self.hidden)
         if w.ndim != 1 or len(w) != want:
-            raise ValueError(f"has {w.size} weights; {self.n_colours} colours and "
+            raise ValueError(f"the genome has {w.size} weights; {self.n_colours} colours and "
                              f"{self.hidden} hidden units need {want}")
         if not np.isfinite(w).all():
-            raise ValueError("has a weight that is not a finite number")
+            raise ValueError("the genome has a weight that is not a finite number")
 
     def to_dict(self) -> dict[str, Any]:
         """The genome file's content (``GENOME_FORMAT``)."""
@@ -233,7 +233,7 @@ class NeuralController(Controller):
             try:
                 genome = Genome(n, params.hidden, np.array(params.weights, dtype=np.float64))
             except ValueError as err:
-                raise ConfigError(f"controller.evolved.weights: the genome {err}") from None
+                raise ConfigError(f"controller.evolved.weights: {err}") from None
         elif genome.n_colours != n:
             raise ConfigError(f"controller.name: the genome reads {genome.n_colours} puck "
                               f"colours; this config has {n}")

@@ -159,6 +159,15 @@ class GenerationSpec(ExperimentSpec):
                           "genomes": [list(g) for g in self.genomes]}
         return data
 
+    @classmethod
+    def from_manifest(cls, data: dict[str, Any]) -> GenerationSpec:
+        """The generation a store's manifest describes (``Store.spec``: verify reads it)."""
+        spec = ExperimentSpec.from_manifest(data)
+        gen = data["evolve"]
+        return cls(base_toml=spec.base_toml, axes=spec.axes, trials=spec.trials,
+                   seed_base=spec.seed_base, generation=int(gen["generation"]),
+                   genomes=tuple(tuple(float(v) for v in g) for g in gen["genomes"]))
+
 
 @dataclass(frozen=True)
 class Generation:

@@ -421,7 +421,12 @@ class Store:
 
     def spec(self) -> ExperimentSpec:
         try:
-            return ExperimentSpec.from_manifest(self.manifest())
+            manifest = self.manifest()
+            if "evolve" in manifest:  # a generation of ``patchsort evolve``
+                from patchsort.experiments.evolve import GenerationSpec
+
+                return GenerationSpec.from_manifest(manifest)
+            return ExperimentSpec.from_manifest(manifest)
         except (KeyError, TypeError) as err:
             raise OutputError(f"{self.root / MANIFEST}: missing field {err}") from None
         except ValueError as err:
