@@ -50,7 +50,7 @@ import math
 import sys
 import tomllib
 from collections.abc import Callable, Iterator
-from dataclasses import dataclass, field, fields
+from dataclasses import dataclass, fields
 from pathlib import Path
 from typing import Any
 
@@ -60,7 +60,7 @@ import tomli_w
 from patchsort._version import __version__
 from patchsort.config import Config, ConfigError
 from patchsort.control.evolved import EvolvedParams, Genome, genome_length
-from patchsort.experiments.grid import ExperimentSpec, Task
+from patchsort.experiments.generation import GenerationSpec
 from patchsort.experiments.runner import run_experiment
 from patchsort.experiments.store import Store, flatten
 from patchsort.metrics import time_weighted_completion
@@ -126,47 +126,6 @@ class EvolveSettings:
         base = Config.from_toml(tomli_w.dumps(data["config"]), source=SETTINGS)
         return cls(base_toml=base.to_toml(), **{f.name: data[f.name] for f in fields(cls)
                                                 if f.name != "base_toml"})
-
-
-@dataclass(frozen=True)
-class GenerationSpec(ExperimentSpec):
-    """One generation's trials as an experiment: every genome on every training seed.
-
-    The genomes go into each task's config (``controller.evolved.weights``), so a trial
-    file repeats its trial on its own; task keys name the generation, the genome's index
-    and the seed (``g0003_c07_s1``), not the weights.
-    """
-
-    generation: int = 0
-    genomes: tuple[tuple[float, ...], ...] = field(default=())
-
-    def tasks(self) -> list[Task]:
-        base, out = self.base, []
-        for k, genome in enumerate(self.genomes):
-            cell = base.with_overrides({"controller.evolved.weights": list(genome)})
-            params = (("controller", cell.controller.name), ("robots", cell.robots.count),
-                      ("genome", k))
-            for i in range(self.trials):
-                seed = self.seed_base + i
-                config = cell.with_overrides({"experiment.seed": seed})
-                out.append(Task(key=f"g{self.generation:04d}_c{k:03d}_s{seed}", params=params,
-                                seed=seed, config_toml=config.to_toml()))
-        return out
-
-    def manifest(self) -> dict[str, Any]:
-        data = super().manifest()
-        data["evolve"] = {"generation": self.generation,
-                          "genomes": [list(g) for g in self.genomes]}
-        return data
-
-    @classmethod
-    def from_manifest(cls, data: dict[str, Any]) -> GenerationSpec:
-        """The generation a store's manifest describes (``Store.spec``: verify reads it)."""
-        spec = ExperimentSpec.from_manifest(data)
-        gen = data["evolve"]
-        return cls(base_toml=spec.base_toml, axes=spec.axes, trials=spec.trials,
-                   seed_base=spec.seed_base, generation=int(gen["generation"]),
-                   genomes=tuple(tuple(float(v) for v in g) for g in gen["genomes"]))
 
 
 @dataclass(frozen=True)

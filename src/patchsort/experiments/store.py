@@ -423,7 +423,7 @@ class Store:
         try:
             manifest = self.manifest()
             if "evolve" in manifest:  # a generation of ``patchsort evolve``
-                from patchsort.experiments.evolve import GenerationSpec
+                from patchsort.experiments.generation import GenerationSpec
 
                 return GenerationSpec.from_manifest(manifest)
             return ExperimentSpec.from_manifest(manifest)
