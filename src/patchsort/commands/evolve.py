@@ -8,10 +8,10 @@ completed generation (a larger ``--generations`` extends a finished run); other 
 an existing folder are refused.
 
 The default budget, 60 generations x 16 genomes x 3 seeds of 2,000 steps with 3 robots,
-is 2,880 trials, 5.76 million robot-steps of trial time: at the ~600 steps/s per core we
-measured for a 3-robot trial of this controller on a shared 2-core machine (1.5-1.8 s of CPU
-per 1,000 steps) that is 4,800 core-seconds, 80 minutes on 2 cores (44 minutes at the
-~1,100 steps/s of an unshared core), under two hours either way.
+is 2,880 trials, 5.76 million control steps. A 3-robot trial of this controller measured
+1.5-1.8 s of CPU per 1,000 steps (about 600 steps/s) on a shared 2-core machine: 9,600
+core-seconds, 4,800 s = 80 minutes on 2 cores; at the ~1,100 steps/s of an unshared core,
+5,240 core-seconds, 44 minutes. Under two hours either way.
 """
 
 from __future__ import annotations

@@ -109,7 +109,8 @@ def check_axes(base: Config, axes: list[Axis], flags: dict[str, str] | None = No
     """
     flags = flags or {}
     names = controller_names()
-    if base.controller.name.startswith(EVOLVED_SCHEME):
+    if (base.controller.name.startswith(EVOLVED_SCHEME)
+            and not any(a.field == "controller.name" for a in axes)):
         check_controller(base.controller.name)
     for axis in axes:
         flag = flags.get(axis.field, f"--grid {axis.name}")
