@@ -5,6 +5,14 @@
   the same for every agent; an episode's rewards sum to its completion gain.
 - ``"clusters"``: the decrease in the number of clusters over all colours since the last
   step (two clusters merging: +1), the same for every agent.
+- ``"shaped"``: ``completion_delta`` plus ``SHAPED_CLUSTER_WEIGHT`` (0.5) times the cluster
+  count's decrease as a fraction of all pucks (two clusters merging: +0.5/P), the same for
+  every agent. Completion moves only when a puck joins its colour's *largest* cluster;
+  merging two smaller same-colour clusters (two lone pucks pushed together) is progress it
+  does not see, and this term rewards it, at half a completion step. Both terms are
+  differences of a function of the layout, so an episode's rewards sum to its completion
+  gain plus 0.5 x (clusters at the start - clusters at the end) / P: no loop of splits and
+  merges earns anything, and the best episode is still the one that ends best sorted.
 - a callable ``reward(previous, current) -> float | Sequence[float]`` of two
   ``WorldState``: one value for every agent, or one per robot in agent order.
 
@@ -24,7 +32,10 @@ from patchsort.metrics import cluster_sizes
 from patchsort.world.state import WorldState
 
 RewardFn = Callable[[WorldState, WorldState], "float | Sequence[float]"]
-NAMES = ("completion_delta", "clusters")
+NAMES = ("completion_delta", "clusters", "shaped")
+
+#: ``"shaped"``: the weight of the cluster-count decrease (per puck) next to completion's
+SHAPED_CLUSTER_WEIGHT = 0.5
 
 
 class ClusterTracker:
@@ -88,12 +99,10 @@ class Reward:
         """The rewards of the step that led from the last state to ``state``."""
         assert self._last is not None, "reset first"
         previous, self._last = self._last, state
-        if self.spec == "completion_delta" or self.spec == "clusters":
+        if isinstance(self.spec, str):
             before = self.tracker.value
             after = self.tracker(state)
-            value = (after[0] - before[0] if self.spec == "completion_delta"
-                     else float(before[1] - after[1]))
-            return [value] * self.n
+            return [named_reward(self.spec, before, after, state.n_pucks)] * self.n
         assert callable(self.spec)
         got = self.spec(previous, state)
         if isinstance(got, int | float | np.floating | np.integer):
@@ -103,3 +112,17 @@ class Reward:
             raise ValueError(f"reward: the callable gave {len(values)} values for "
                              f"{self.n} agents")
         return values
+
+
+def named_reward(name: str, before: tuple[float, int], after: tuple[float, int],
+                 n_pucks: int) -> float:
+    """The reward ``name`` of a step from the layout ``before`` to ``after``, each given as
+    (completion as a fraction, cluster count) (``ClusterTracker``)."""
+    completion = after[0] - before[0]
+    merged = float(before[1] - after[1])
+    if name == "completion_delta":
+        return completion
+    if name == "clusters":
+        return merged
+    assert name == "shaped", name
+    return completion + SHAPED_CLUSTER_WEIGHT * merged / max(n_pucks, 1)
