@@ -10,6 +10,10 @@ the same way through entry points in the group ``patchsort.controllers``, found 
 first lookup: a plugin that takes a built-in's name replaces it with a warning, and a
 plugin that does not load fails only its own lookup, with a ``ConfigError`` naming it.
 
+A name can also be a prefix and a path (``PREFIXED``): ``"sb3:ppo/model.zip"`` is the
+PPO policy saved there (``patchsort.env.sb3policy``), loaded on its first lookup. Such names
+are not listed by ``controller_names`` (they are files, not registrations).
+
 What a controller is built with: the config, the robot's generator and, for a class or
 factory that declares a ``facts`` parameter, the ``SensorFacts`` the simulation derives from
 the camera (``base.build_with_facts``); one of the two-argument form is built as before.
@@ -128,6 +132,13 @@ BUILTINS: dict[str, str] = {
     "bhd": "patchsort.control.bhd:BHDController",
     "probseek": "patchsort.control.probseek:ProbSeekController",
     "cachecons": "patchsort.control.cachecons:CacheConsController",
+}
+
+#: controllers named by a prefix and a path: ``"sb3:ppo/model.zip"``. Each prefix maps to
+#: the ``"module:attr"`` of a function ``factory_for(path) -> ControllerFactory``, imported
+#: when such a name is first looked up; one factory per name, kept for the process
+PREFIXED: dict[str, str] = {
+    "sb3:": "patchsort.env.sb3policy:sb3_factory",
 }
 
 
@@ -249,9 +260,27 @@ def controller_params(name: str) -> type[ControllerParams] | None:
     return _loaded(name).params
 
 
+_BY_PREFIX: dict[str, _Loaded] = {}
+
+
+def _prefixed(name: str) -> _Loaded | None:
+    """The factory of a name with a ``PREFIXED`` prefix (made on its first lookup), or None.
+    Kept apart from the registry: ``controller_names`` lists registered names, not files."""
+    if name not in _BY_PREFIX:
+        source = next((s for p, s in PREFIXED.items() if name.startswith(p)), None)
+        if source is None:
+            return None
+        factory_for = _import(source)
+        _BY_PREFIX[name] = _Loaded(factory_for(name.partition(":")[2]))  # type: ignore[operator]
+    return _BY_PREFIX[name]
+
+
 def _loaded(name: str) -> _Loaded:
     """The registration of ``name``, importing a pending one."""
     reg = _registry()
+    prefixed = None if name in reg else _prefixed(name)
+    if prefixed is not None:
+        return prefixed
     if name not in reg:
         raise ConfigError(f"controller.name: {name!r} is not a registered controller "
                           f"(choose from {', '.join(sorted(reg))})")

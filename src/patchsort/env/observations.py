@@ -107,6 +107,14 @@ class PerceptVector:
         self.space = spaces.Box(np.array(low, dtype=np.float32),
                                 np.array(high, dtype=np.float32), dtype=np.float32)
 
+    def unit(self, v: np.ndarray) -> np.ndarray:
+        """``v`` scaled to [0, 1] by the space's bounds, float32: what a learner observes
+        (blob areas reach 5e4 cm^2; unscaled, they saturate a policy's tanh units). The same
+        arithmetic as SuperSuit's ``normalize_obs_v0``, which examples/train_ppo.py trains
+        through, so a policy trained there reads this (tests/env/test_env_sb3policy.py)."""
+        low, high = self.space.low, self.space.high
+        return (v - low) / (high - low) * 1.0 + 0.0
+
     def __call__(self, p: Percept) -> np.ndarray:
         """The vector of one percept."""
         c = len(self.colours)

@@ -18,7 +18,7 @@ from pathlib import Path
 from typing import Any
 
 from patchsort.config import Config, ConfigError, parse_sets
-from patchsort.control.registry import controller_names
+from patchsort.control.registry import controller_factory
 from patchsort.env.observations import parse_obs
 from patchsort.env.rewards import RewardFn
 
@@ -74,10 +74,7 @@ def resolve(config: Config | str | Path | None = None, *, robots: int | None = N
     cfg = base.with_overrides(changes) if changes else base
     if cfg.robots.count < 1:
         raise ConfigError("robots.count: an environment needs at least one robot (agent)")
-    names = controller_names()
-    if cfg.controller.name not in names:
-        raise ConfigError(f"controller.name: {cfg.controller.name!r} is not a registered "
-                          f"controller (choose from {', '.join(names)})")
+    controller_factory(cfg.controller.name)  # a registered name or "sb3:PATH", or ConfigError
     cycles = cfg.experiment.steps if max_cycles is None else int(max_cycles)
     if cycles < 1:
         raise ValueError(f"max_cycles: {max_cycles} must be at least 1")
