@@ -1,15 +1,18 @@
 """The README's training example (examples/train_ppo.py) works.
 
 The default suite runs its SuperSuit vectorisation without torch: the env copied after its
-reset, the vector env reset and stepped through an episode end. The slow test runs the SB3
-path where SB3 is installed (the ``train`` extra, see the example's docstring), e.g.
-``python -m pytest -m slow tests/env/test_env_example.py`` in that virtualenv.
+reset, the vector env reset and stepped through an episode end. Where SB3 is installed, a
+tiny run checks the run folder (same seed, same curve and weights; a rerun continues the
+count), and the slow test runs the default SB3 path (the ``train`` extra, see the
+example's docstring), e.g. ``python -m pytest -m slow tests/env/test_env_example.py`` in
+that virtualenv.
 """
 
 from __future__ import annotations
 
 import importlib.util
 import re
+import zipfile
 from collections.abc import Iterator
 from pathlib import Path
 from types import ModuleType
@@ -101,18 +104,60 @@ def test_random_mode_runs_the_pipeline_without_torch(example: ModuleType,
 
 
 @pytest.mark.slow
-def test_ppo_trains_saves_and_the_reloaded_model_drives_the_robots(
+def test_ppo_trains_saves_and_the_policy_drives_the_robots_as_a_controller(
         example: ModuleType, keep_torch_threads: None, tmp_path: Path,
         capsys: pytest.CaptureFixture[str]) -> None:
     pytest.importorskip("stable_baselines3")
-    out = tmp_path / "ppo.zip"
+    out = tmp_path / "ppo"
     argv = ["--timesteps", "2048", "--out", str(out), "--episode-steps", "30"]
     assert example.main(argv) == 0
     text = capsys.readouterr().out
     # 3 robots x 2 copies x 128 steps a rollout: 2,048 agent-steps take 3 rollouts
-    assert "trained 2304 agent-steps (3 rollouts and updates)" in text and out.is_file()
-    assert re.search(r"reloaded model drove 3 robots for 30 steps \(trial 1000\) in [\d.]+ s: "
-                     r"completion [\d.]+ % -> [\d.]+ %", text)
+    assert "trained 2304 agent-steps in" in text and (out / "model.zip").is_file()
+    assert re.search(r"controller sb3:\S+model.zip drove 3 robots for 30 steps \(trial 1000\) "
+                     r"in [\d.]+ s: completion [\d.]+ % -> [\d.]+ %", text)
+
+
+TINY = ["--robots", "2", "--copies", "1", "--max-cycles", "20", "--n-steps", "8",
+        "--checkpoint-every", "16", "--episode-steps", "5"]
+
+
+def learnt(out: Path) -> list[tuple[float, ...]]:
+    """A run's curve without its clocks (wall time and fps differ run to run)."""
+    from patchsort.env.training import read_curve
+
+    return [(r["agent_steps"], r["episodes"], r["mean_return"], r["mean_completion"])
+            for r in read_curve(out / "curve.csv")]
+
+
+def weights(path: Path) -> bytes:
+    with zipfile.ZipFile(path) as z:
+        return z.read("policy.pth")
+
+
+def test_same_seed_same_run_and_a_rerun_continues_the_count(
+        example: ModuleType, keep_torch_threads: None, tmp_path: Path,
+        capsys: pytest.CaptureFixture[str]) -> None:
+    """A tiny run (seconds): needs SB3, skipped without it."""
+    pytest.importorskip("stable_baselines3")
+    from stable_baselines3 import PPO
+
+    a, b = tmp_path / "a", tmp_path / "b"
+    assert example.main([*TINY, "--timesteps", "48", "--out", str(a)]) == 0
+    assert example.main([*TINY, "--timesteps", "48", "--out", str(b)]) == 0
+    assert learnt(a) == learnt(b) and len(learnt(a)) == 3
+    assert weights(a / "model.zip") == weights(b / "model.zip")
+
+    assert example.main([*TINY, "--timesteps", "80", "--out", str(a), "--resume"]) == 0
+    assert "resuming" in capsys.readouterr().out
+    assert [r[0] for r in learnt(a)] == [16, 32, 48, 64, 80]  # on from 48, not from 0
+    assert sorted(p.name for p in (a / "checkpoints").iterdir()) == [
+        "step_16.zip", "step_32.zip", "step_48.zip", "step_64.zip", "step_80.zip"]
+    assert PPO.load(a / "model.zip").num_timesteps == 80
+
+    assert example.main([*TINY, "--timesteps", "80", "--out", str(a), "--seed", "1"]) == 2
+    err = capsys.readouterr().err.strip()
+    assert err.count("\n") == 0 and "other settings (seed: 0 there, 1 now)" in err
 
 
 def test_readme_documents_the_example_command() -> None:

@@ -6,6 +6,7 @@ missing ``train`` extra. The policy is a freshly initialised tiny one: nothing i
 from __future__ import annotations
 
 import sys
+from collections.abc import Iterator
 from pathlib import Path
 
 import numpy as np
@@ -21,8 +22,9 @@ from tests.env.env_helpers import LIGHT, light_config  # noqa: E402
 
 
 @pytest.fixture(scope="module")
-def saved_policy(tmp_path_factory: pytest.TempPathFactory) -> Path:
-    """A tiny PPO, untrained, on the percept observation scaled as train_ppo.py scales it."""
+def saved_policy(tmp_path_factory: pytest.TempPathFactory) -> Iterator[Path]:
+    """A tiny PPO, untrained, on the percept observation scaled as train_ppo.py scales it
+    (torch's thread count restored after the module: the controller sets it to 1)."""
     pytest.importorskip("stable_baselines3")
     import supersuit as ss
     import torch
@@ -30,7 +32,7 @@ def saved_policy(tmp_path_factory: pytest.TempPathFactory) -> Path:
 
     from patchsort.env import parallel_env
 
-    torch.set_num_threads(1)
+    threads = torch.get_num_threads()
     env = ss.normalize_obs_v0(parallel_env(config=light_config(), max_cycles=10))
     env.reset(seed=0)
     venv = ss.concat_vec_envs_v1(ss.pettingzoo_env_to_vec_env_v1(env), 1, num_cpus=1,
@@ -41,7 +43,8 @@ def saved_policy(tmp_path_factory: pytest.TempPathFactory) -> Path:
     path = tmp_path_factory.mktemp("sb3") / "model.zip"
     model.save(path)
     venv.close()
-    return path
+    yield path
+    torch.set_num_threads(threads)
 
 
 def test_the_controller_gives_the_trial_of_the_policy_driving_the_env(saved_policy: Path
