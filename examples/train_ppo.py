@@ -4,8 +4,23 @@ Every robot is an agent with the same policy (parameter sharing): SuperSuit turn
 ParallelEnv into a vector env of its agents (``--copies`` trials x ``--robots`` agents) and
 Stable-Baselines3's PPO learns on the ``"percept"`` observation (backup-zone proportions,
 zone counts, carried colour, the largest blobs; scaled to [0, 1] by its bounds) with the
-completion-delta reward. The model is saved, loaded back, and drives the robots of a fresh
-trial for one episode (``--episode-steps``), which prints the completion it reached.
+reward ``--reward`` (``completion_delta``, ``clusters`` or ``shaped``:
+patchsort.env.rewards). Everything of a run is in its folder ``--out DIR``
+(patchsort.env.training): ``settings.json``, ``checkpoints/step_N.zip`` (every
+``--checkpoint-every`` agent-steps, after the next rollout's update), ``curve.csv`` (per
+rollout: agent_steps, wall_s, episodes ended, their mean return per agent, their mean
+completion at the end (%), agent-steps/s), ``model.zip`` and, with ``--plot``,
+``curve.png``. The same command again continues from the last checkpoint (SB3's count goes
+on: ``reset_num_timesteps=False``; ``--timesteps`` is the total, so a larger one trains
+further); other settings on DIR exit 2 with one line, writing nothing. At the end the
+policy drives every robot of trial ``--episode-seed`` for ``--episode-steps`` as the
+controller ``sb3:DIR/model.zip`` (what ``patchsort run --controller sb3:DIR/model.zip``
+runs), which prints the completion it reached.
+
+Seeds: ``--seed`` seeds the trials (copy i starts on trial seed + i, its later episodes
+from its own stream) and SB3 (torch, the action sampling); the same settings give the same
+curve and weights. A continued run reseeds both from (seed, agent-steps of the
+checkpoint): fresh trials, the same on every rerun, but not the uninterrupted run's steps.
 
 Install from the checkout root, in a virtualenv of its own (the ``train`` extra: SB3,
 SuperSuit and torch, which the lock pins to 2.13.0: the CPU build on this project's machines,
@@ -14,25 +29,22 @@ where it lies on disk; elsewhere see the README's "Versions")::
     python3 -m venv .venv-train && . .venv-train/bin/activate
     pip install -c requirements/lock.txt pip
     pip install -c requirements/lock.txt -e ".[train]"
-    python examples/train_ppo.py --timesteps 20000 --out ppo_patchsort.zip
+    python examples/train_ppo.py --out runs/ppo --plot          # the budget, 600,000 steps
 
-Measured 2026-12-22 on 2 cores (AMD EPYC, torch 2.13.0+cpu, SB3 2.9.2, SuperSuit 3.11.0)
-shared with other work, with the defaults (3 robots, 2 trials, 128 steps a rollout, torch
-and the camera on one thread); two sittings, at ``uptime`` load averages 3.9-4.7 and
-5.8-6.5 (more work than 2 cores: a quiet machine runs faster):
+Budget: ``BUDGET`` = 600,000 agent-steps, the default ``--timesteps`` (782 rollouts of 768
+= 600,576, 100 episodes of 1,000 steps per trial copy). Measured 2026-12-22 on the 2 shared
+cores below, defaults otherwise (3 robots, 2 copies, 128 steps a rollout, one thread):
+40,704 agent-steps in 85.4 s, 477/s (load 2.7-3.4), and a resumed run's 36,096 in 58.2 s,
+620/s. 600,576 / 477 = 1,259 s = 21 min, / 620 = 16 min, and / 330 (the busiest sitting
+below) = 30 min; plus about 10 s to start and 4 s for the final 1,000-step episode.
+docs/learning/README.md has the short run's curve and the commands.
 
-- the install above into a new virtualenv (torch's wheel on the local disk, load 1.3-2.8):
-  2 min 9 s;
-- ``--timesteps 2048``: 2,304 agent-steps (3 rollouts and updates of 768), trained in
-  3.2 s / 7.0 s (711 / 330 agent-steps/s); the reloaded model's 1,000-step episode
-  2.6 s / 6.1 s; 16 s / 32 s wall in all, about 10 s / 18 s of it importing torch and SB3
-  and building the model;
-- ``--timesteps 20000``: 20,736 agent-steps (27 rollouts), 49 s / 66 s (423 / 314
-  agent-steps/s); 68 s / 90 s wall.
-
-Neither learns to sort yet (completion on trial 1000: 13.3 % -> 16.7 % after 2,048,
-13.3 % -> 13.3 % after 20,000; a random policy: 13.3 % -> 16.7 %): they show that the
-route works, not a policy.
+Earlier figures (the same machine, two sittings at ``uptime`` load averages 3.9-4.7 and
+5.8-6.5; torch 2.13.0+cpu, SB3 2.9.2, SuperSuit 3.11.0): the install above into a new
+virtualenv 2 min 9 s; 2,304 agent-steps trained in 3.2 s / 7.0 s (711 / 330 agent-steps/s),
+20,736 in 49 s / 66 s (423 / 314); about 10 s / 18 s of a run is importing torch and SB3
+and building the model. Such short runs learn nothing (completion on trial 1000 stays
+13.3 % -> 13.3-16.7 %, as a random policy's): they show that the route works.
 
 ``--random`` runs the same pipeline without torch or SB3: the SuperSuit vector env is built
 (the env copied after its reset), reset and stepped with random actions, then a random
@@ -57,7 +69,7 @@ from patchsort.env import parallel_env
 from patchsort.metrics import sorting_metrics
 
 #: the documented budget, agent-steps (module docstring: "Budget")
-BUDGET = 400_000
+BUDGET = 600_000
 
 #: PPO's step size (SB3's default), one of the run's settings
 LEARNING_RATE = 3e-4
@@ -392,7 +404,7 @@ def main(argv: list[str] | None = None) -> int:
                    help="the env's trial seeds and SB3's seed")
     p.add_argument("--reward", choices=NAMES, default="completion_delta",
                    help="the env's reward (patchsort.env.rewards)")
-    p.add_argument("--out", default="ppo_run", metavar="DIR",
+    p.add_argument("--out", default="runs/ppo", metavar="DIR",
                    help="the run's folder: settings.json, checkpoints/, curve.csv, model.zip")
     p.add_argument("--resume", action="store_true",
                    help="continue DIR's run from its last checkpoint (a rerun on DIR with "
