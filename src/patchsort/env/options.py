@@ -74,7 +74,8 @@ def resolve(config: Config | str | Path | None = None, *, robots: int | None = N
     cfg = base.with_overrides(changes) if changes else base
     if cfg.robots.count < 1:
         raise ConfigError("robots.count: an environment needs at least one robot (agent)")
-    check_controller(cfg.controller.name)  # a registered name, or evolved:PATH that loads
+    # a registered name, or evolved:PATH / sb3:PATH that loads; else a ConfigError
+    check_controller(cfg.controller.name)
     cycles = cfg.experiment.steps if max_cycles is None else int(max_cycles)
     if cycles < 1:
         raise ValueError(f"max_cycles: {max_cycles} must be at least 1")
