@@ -269,6 +269,22 @@ class PhysicsConfig(_Section):
         "tolerance, 0.01 world units/s)")
 
 
+class ColourModelConfig(_Section):
+    """Colour segmentation of real photos (``camera.segment``): Lab centroids per class.
+
+    Not read by a simulated trial (the renderer gives labels directly); ``patchsort
+    perceive`` reads it, ``patchsort fit-colours`` writes it.
+    """
+
+    centroids: dict[str, tuple[float, float, float]] = Field(
+        description="CIELAB (D65) centroid per class: floor, wall, robot or a puck colour "
+        "of pucks.colours (ours: fit by patchsort fit-colours)")
+    tolerance: float = Field(gt=0, le=300, description="Delta E (CIE76) within which a "
+                             "pixel takes its nearest centroid's class (chosen by the fit)")
+    fallback: Literal["floor", "wall", "masked"] = Field(
+        "floor", description="class of a pixel no centroid is within tolerance of")
+
+
 class CameraConfig(_Section):
     """The forward fisheye camera (SPEC 2: fit to the public SRV-1 calibration data)."""
 
@@ -291,6 +307,9 @@ class CameraConfig(_Section):
         "column kept on the image centre); None: the image centre")
     gripper_sample_radius: float = Field(
         0.5, gt=0, le=3.0, description="cm on a held puck's top sampled for the carried colour")
+    colour_model: ColourModelConfig | None = Field(
+        None, description="colour model of real photos (patchsort perceive); None: the "
+        "renderer's labels, no photos")
 
     @model_validator(mode="after")
     def _aspect(self) -> CameraConfig:
@@ -816,6 +835,17 @@ class Config(_Section):
             raise ValueError("physics.linear_damping and angular_damping times physics.dt "
                              "must be below 1 under damping_law jbox2d_2_1 (the damping "
                              "would stop every body in one step)")
+        return self
+
+    @model_validator(mode="after")
+    def _colour_classes(self) -> Config:
+        """A colour model's classes are floor, wall, robot and the config's puck colours."""
+        model = self.camera.colour_model
+        allowed = ("floor", "wall", "robot", *self.pucks.colours)
+        for name in model.centroids if model is not None else ():
+            if name not in allowed:
+                raise ValueError(f"camera.colour_model.centroids: {name!r} is not one of "
+                                 f"{', '.join(allowed)}")
         return self
 
     @model_validator(mode="after")

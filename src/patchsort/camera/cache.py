@@ -54,9 +54,12 @@ def camera_key(config: Config) -> str:
     sections of its config (a trial's seed, length or controller name do not change it).
     """
     c = config.controller
-    parts = [config.camera, config.robots, config.pucks, config.table, c.colour_back_up,
+    parts = [config.robots, config.pucks, config.table, c.colour_back_up,
              c.steer_away, c.colour_seek, c.vfh]
-    return "|".join(p.model_dump_json() for p in parts)
+    # the colour model of photos changes no table of the camera: configs differing only
+    # in it share one Camera (and the keys of configs without one are as they were)
+    camera = config.camera.model_dump_json(exclude={"colour_model"})
+    return "|".join([camera, *(p.model_dump_json() for p in parts)])
 
 
 class Camera:

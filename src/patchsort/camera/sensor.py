@@ -49,6 +49,9 @@ class Sensor:
         config: the trial's configuration.
         local_map: also give each percept its ``local_map`` (for controllers that steer
             with VFH+; off for the paper's, which never read one).
+        calibration: per-pixel tables to measure label images with instead of the
+            camera's (a real robot's masks on our lens: ``segment.with_masks``); such a
+            sensor only measures label images (``percepts``) and must not ``render``.
 
     Attributes:
         camera: the config's camera (``camera_for(config)``).
@@ -58,10 +61,12 @@ class Sensor:
         map_tables: the local-map kernel's tables, or None when maps are not built.
     """
 
-    def __init__(self, config: Config, local_map: bool = False) -> None:
+    def __init__(self, config: Config, local_map: bool = False,
+                 calibration: Calibration | None = None) -> None:
         self.config = config
         self.camera: Camera = camera_for(config)
-        self.calibration: Calibration = self.camera.calibration
+        self.calibration: Calibration = (self.camera.calibration if calibration is None
+                                         else calibration)
         self.tables: RenderTables = self.camera.render_tables
         self.map_tables: LocalMapTables | None = self.camera.map_tables if local_map else None
         self.n_colours = len(config.pucks.colours)
