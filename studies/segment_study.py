@@ -8,6 +8,7 @@ with the authors' ``grid_<W>x<H>.jpg``, ``phase1_<W>x<H>.csv`` and
 (BOTSlab/PuckSwarm ``data/srv1/grid_calib/192.168.0.11{3,4,5,6}``):
 
     python studies/segment_study.py /path/to/srv1_grid_calib [--res 160x120 320x240 640x480]
+        [--model-out photos.toml]
 
 What the photos hold (read, not remembered): a 4 x 7 grid of air-hockey pucks, white sides
 and red or green tops, at floor points 10.16 cm apart (``phase1_*.csv``: columns xi, yi,
@@ -131,6 +132,9 @@ def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     ap.add_argument("data", type=Path, help="folder of the robots' grid_calib folders")
     ap.add_argument("--res", nargs="+", default=["160x120", "320x240", "640x480"])
+    ap.add_argument("--model-out", type=Path, metavar="FILE",
+                    help="write the model fitted to all four robots (the first --res) as "
+                    "a config for patchsort perceive")
     args = ap.parse_args()
     for res in args.res:
         w, h = (int(v) for v in res.split("x"))
@@ -152,6 +156,11 @@ def main() -> None:
                   f"carried {carried} (held: green); tolerance {model.tolerance:.1f} "
                   f"(knee {report.knee:g}), example pixels {report.pixels.tolist()}, "
                   f"spread95 {np.round(report.spread, 1).tolist()}")
+        if args.model_out is not None and res == args.res[0]:
+            model, _ = fit_colour_model(list(examples.values()))
+            config.camera.colour_model = model.to_config(COLOURS)
+            config.save(args.model_out)
+            print(f"model of the four robots -> {args.model_out}")
 
 
 if __name__ == "__main__":

@@ -52,7 +52,8 @@ class Field:
     @property
     def kind(self) -> str:
         """``bool``, ``int``, ``float``, ``str``, ``literal``, ``str_list``, ``float_list``,
-        ``pair``, ``pucks``, ``poses``: what a right-typed value looks like."""
+        ``pair``, ``pucks``, ``poses``, ``lab_map`` (class name -> Lab triple): what a
+        right-typed value looks like."""
         ann = _strip_none(self.annotation)
         if typing.get_origin(ann) is typing.Literal:
             return "literal"
@@ -62,6 +63,8 @@ class Field:
             return ann.__name__
         if typing.get_origin(ann) is tuple:
             return "pair"
+        if typing.get_origin(ann) is dict:
+            return "lab_map"
         if typing.get_origin(ann) is list:
             (item,) = typing.get_args(ann)
             if item is str:
@@ -90,8 +93,9 @@ def config_fields(model: type[BaseModel] = Config, prefix: str = "") -> list[Fie
     out: list[Field] = []
     for name, info in model.model_fields.items():
         ann = info.annotation
-        if isinstance(ann, type) and issubclass(ann, BaseModel):
-            out += config_fields(ann, f"{prefix}{name}.")
+        section = _strip_none(ann)  # an optional section too (camera.colour_model)
+        if isinstance(section, type) and issubclass(section, BaseModel):
+            out += config_fields(section, f"{prefix}{name}.")
             continue
         bounds: dict[str, Any] = {}
         for m in info.metadata:

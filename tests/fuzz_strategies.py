@@ -66,6 +66,10 @@ def in_range(f: Field) -> st.SearchStrategy[Any]:
         return st.lists(_WORDS, min_size=f.min_length or 0, max_size=f.max_length or 8)
     if kind == "pair":
         return st.tuples(st.floats(-200, 200), st.floats(-200, 200))
+    if kind == "lab_map":
+        names = st.sampled_from(["floor", "wall", "robot", "red", "green", "pink", "blue"])
+        lab = st.tuples(st.floats(0, 100), st.floats(-128, 127), st.floats(-128, 127))
+        return st.dictionaries(names, lab, min_size=1, max_size=4)
     coord = st.floats(-100, 100)
     if kind == "pucks":
         return st.lists(st.tuples(coord, coord, st.sampled_from(["red", "green", "pink"])),

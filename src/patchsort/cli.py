@@ -29,6 +29,8 @@ COMMANDS = {
     "verify": "verify",
     "view": "view",
     "bench": "bench",
+    "perceive": "perceive",
+    "fit-colours": "fit_colours",
 }
 
 

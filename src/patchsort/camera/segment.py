@@ -98,7 +98,7 @@ class ColourModel:
         names = {code: name for name, code in BACKGROUND.items()}
         names.update({PUCK0 + k: c for k, c in enumerate(colours)})
         fallback = {code: name for name, code in FALLBACK.items()}[self.fallback]
-        cents = {names[int(c)]: tuple(round(float(v), 2) for v in lab)
+        cents = {names[int(c)]: tuple(round(float(v), 2) + 0.0 for v in lab)
                  for c, lab in zip(self.codes, self.centroids, strict=True)}
         return ColourModelConfig(centroids=cents, tolerance=float(self.tolerance),
                                  fallback=fallback)  # type: ignore[arg-type]

@@ -3,11 +3,15 @@
 from __future__ import annotations
 
 from collections.abc import Sequence
+from typing import TYPE_CHECKING
 
 import numpy as np
 from matplotlib import colors as mcolors
 
 from patchsort.labels import FLOOR, PUCK0, ROBOT, WALL
+
+if TYPE_CHECKING:
+    from patchsort.camera.segment import ColourModel
 
 RGB = tuple[int, int, int]
 
@@ -65,3 +69,19 @@ def label_palette(colours: Sequence[str]) -> np.ndarray:
     for k, name in enumerate(colours):
         pal[PUCK0 + k] = puck_rgb(name, k)
     return pal
+
+
+def palette_colour_model(colours: Sequence[str]) -> ColourModel:
+    """The colour model of our own colour view (``label_palette``): one centroid per
+    floor, wall, robot and puck colour at its palette colour, the tolerance half the
+    smallest Delta E between two of them (no pixel is within it of two). What ``patchsort
+    perceive`` reads a picture with when the config has no ``camera.colour_model``: it
+    recovers the labels of a render's colour view exactly."""
+    from patchsort.camera.segment import ColourModel, srgb_to_lab
+
+    codes = np.array([FLOOR, WALL, ROBOT, *(PUCK0 + k for k in range(len(colours)))],
+                     dtype=np.uint8)
+    lab = srgb_to_lab(label_palette(colours)[codes])
+    d = np.linalg.norm(lab[:, None] - lab[None], axis=-1)
+    tol = float(d[~np.eye(len(codes), dtype=bool)].min()) / 2
+    return ColourModel(codes, lab, tol, FLOOR)

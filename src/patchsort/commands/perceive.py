@@ -1,0 +1,201 @@
+"""``patchsort perceive IMAGE...``: the robot's perception of photos (issue 22, part 4).
+
+Each picture is segmented into our label image (``camera.segment``, with the config's
+``[camera.colour_model]``; without one, the colours of our own renders' colour view, so
+a picture of a render reads back as its labels), measured by the very sensor a trial
+uses (``Sensor.percepts``) and shown to a controller. Per picture, ``DIR/<name>.json``
+holds the percept (``percept_dict``), the behaviour the controller (SEEKER unless
+``--controller``) would choose and the blob colour-seek would pick; ``DIR/<name>.png``
+shows them (``draw.perception``).
+
+The controller is built fresh for every picture, from ``--seed``'s robot generator, and
+asked once: its state is the initial one (no cycle under way, no last target), so the
+behaviour is what a robot that has just started would do on this frame.
+
+Every input is checked before anything is written: a missing or unreadable picture, one
+of another size than the camera, a mask of another size, two pictures of one name, an
+output that exists without ``--force``: one line naming it, exit status 2.
+"""
+
+from __future__ import annotations
+
+import argparse
+import io
+from pathlib import Path
+from typing import TYPE_CHECKING
+
+import numpy as np
+
+from patchsort.commands.common import load_config, with_sets
+from patchsort.config import Config, ConfigError, parse_sets
+from patchsort.outputs import OutputError, atomic_write, json_text
+
+if TYPE_CHECKING:
+    from patchsort.control.base import Controller
+    from patchsort.percept import Blob, Percept
+
+HELP = ("segment photos into label images and write each one's percept, the behaviour "
+        "SEEKER would choose and an annotated picture")
+
+
+def add_arguments(p: argparse.ArgumentParser) -> None:
+    p.add_argument("images", nargs="+", metavar="IMAGE", help="pictures (PNG, JPEG, ...)")
+    p.add_argument("--out", required=True, metavar="DIR", help="output folder (created)")
+    p.add_argument("--force", action="store_true", help="overwrite existing outputs")
+    p.add_argument("--config", metavar="FILE",
+                   help="TOML config: camera, [camera.colour_model], controller parameters")
+    p.add_argument("--set", action="append", default=[], metavar="FIELD=VALUE",
+                   help="override any config field (repeatable)")
+    p.add_argument("--calibration", metavar="FILE",
+                   help="an OCamCalib calib_results.txt of your camera (sets camera.model)")
+    p.add_argument("--body-mask", metavar="PNG",
+                   help="mask of the own gripper body (non-zero blue = body), as the "
+                   "authors' gripperBody images")
+    p.add_argument("--hole-mask", metavar="PNG",
+                   help="mask of the gripper hole a held puck covers (the carried-colour "
+                   "sample), as the authors' gripperHole images")
+    p.add_argument("--controller", default="seeker", metavar="NAME",
+                   help="controller asked for its behaviour (default seeker)")
+    p.add_argument("--seed", type=int, default=0, help="the controller's seed (default 0)")
+    p.add_argument("--magnify", type=int, default=0, metavar="K",
+                   help="pixel size of the pictures (default: 640 px wide panels)")
+
+
+def _config(args: argparse.Namespace) -> Config:
+    config = load_config(args.config) if args.config else Config.paper()
+    overrides = parse_sets(args.set)
+    if args.calibration:
+        if not Path(args.calibration).is_file():
+            raise ConfigError(f"--calibration: no such file: {args.calibration}")
+        overrides.update({"camera.model": "ocamcalib",
+                          "camera.ocamcalib_file": str(args.calibration)})
+    if args.seed < 0:
+        raise ConfigError(f"--seed: must be >= 0 (got {args.seed})")
+    overrides.update({"controller.name": args.controller, "experiment.seed": args.seed})
+    return with_sets(config, overrides)
+
+
+def read_rgb(path: Path, flag: str) -> np.ndarray:
+    """(H, W, 3) uint8 of a picture; a missing or unreadable one is one line naming ``flag``."""
+    from PIL import Image, UnidentifiedImageError
+
+    if not path.is_file():
+        raise ConfigError(f"{flag}: no such file: {path}")
+    try:
+        with Image.open(path) as im:
+            return np.asarray(im.convert("RGB"))
+    except (UnidentifiedImageError, OSError, ValueError) as err:
+        raise ConfigError(f"{flag}: {path}: not a picture ({type(err).__name__})") from None
+
+
+def _mask(path: str | None, shape: tuple[int, int], flag: str) -> np.ndarray | None:
+    if path is None:
+        return None
+    rgb = read_rgb(Path(path), flag)
+    if rgb.shape[:2] != shape:
+        raise ConfigError(f"{flag}: {path} is {rgb.shape[1]} x {rgb.shape[0]}, the camera "
+                          f"{shape[1]} x {shape[0]}")
+    return rgb[..., 2] > 0  # GridCalibration.java reads a mask pixel by its blue byte
+
+
+def run(args: argparse.Namespace) -> int:
+    from PIL import Image
+
+    from patchsort.camera.cache import camera_for
+    from patchsort.camera.segment import ColourModel, segment, with_masks
+    from patchsort.camera.sensor import Sensor, blob_ids, percept_dict
+    from patchsort.draw.palette import palette_colour_model
+    from patchsort.draw.perception import draw_perception
+    from patchsort.labels import FLOOR, MASKED, PUCK0, ROBOT, WALL
+
+    config = _config(args)
+    if not 0 <= args.magnify <= 16:
+        raise ConfigError(f"--magnify: must be 1..16, or 0 for the default (got {args.magnify})")
+    cal = camera_for(config).calibration  # a bad lens or calibration file fails here
+    shape = cal.shape
+    cal = with_masks(cal, _mask(args.body_mask, shape, "--body-mask"),
+                     _mask(args.hole_mask, shape, "--hole-mask"))
+    colours = tuple(config.pucks.colours)
+    section = config.camera.colour_model
+    model = (palette_colour_model(colours) if section is None
+             else ColourModel.from_config(section, colours))
+    pictures: list[tuple[Path, np.ndarray]] = []
+    names: dict[str, Path] = {}
+    for name in args.images:
+        path = Path(name)
+        rgb = read_rgb(path, "IMAGE")
+        if rgb.shape[:2] != shape:
+            raise ConfigError(f"IMAGE: {path} is {rgb.shape[1]} x {rgb.shape[0]}, the camera "
+                              f"{cal.width} x {cal.height} (set camera.width and "
+                              "camera.height, or give a --calibration of that size)")
+        if path.stem in names:
+            raise ConfigError(f"IMAGE: {path} and {names[path.stem]} would write the same "
+                              f"outputs ({path.stem}.json)")
+        names[path.stem] = path
+        pictures.append((path, rgb))
+    out = Path(args.out)
+    if out.exists() and not out.is_dir():
+        raise OutputError(f"--out: {out} exists and is not a folder")
+    for path, _ in pictures:
+        for ext in (".json", ".png"):
+            written = out / f"{path.stem}{ext}"
+            if written.exists() and not args.force:
+                raise OutputError(f"--out: {written} exists; pass --force to overwrite it")
+    sensor = Sensor(config, calibration=cal)
+    magnify = args.magnify or max(1, 640 // cal.width)
+    legend = {"FLOOR": FLOOR, "WALL": WALL, "ROBOT": ROBOT, "MASKED": MASKED,
+              **{f"PUCK_{c}": PUCK0 + k for k, c in enumerate(colours)}}
+    results = []
+    for path, rgb in pictures:  # everything is made before anything is written
+        labels = segment(rgb, model, cal)
+        percept = sensor.percepts(labels[None])[0]
+        behaviour, target = decide(config, percept)
+        index = next((k for k, b in enumerate(percept.blobs) if b is target), None)
+        data = {"image": str(path), "width": cal.width, "height": cal.height,
+                "colour_model": "palette" if section is None else "config",
+                "controller": config.controller.name, "seed": args.seed,
+                "behaviour": behaviour, "target": index, "n_blobs": len(percept.blobs),
+                "labels": legend,
+                **percept_dict(percept, colours)}
+        ids = blob_ids(labels[None], cal)[0]
+        picture = draw_perception(rgb, labels, cal, percept, ids, behaviour=behaviour,
+                                  target=target, magnify=magnify)
+        buf = io.BytesIO()
+        Image.fromarray(picture).save(buf, format="PNG")
+        results.append((path, data, buf.getvalue()))
+    for path, data, png in results:
+        atomic_write(out / f"{path.stem}.json", json_text(data))
+        atomic_write(out / f"{path.stem}.png", png)
+        print(f"{path}: {data['n_blobs']} blobs, carrying {data['carrying'] or 'nothing'}, "
+              f"{data['controller']} would choose {data['behaviour']} -> "
+              f"{out / path.stem}.json, .png")
+    return 0
+
+
+def decide(config: Config, percept: Percept) -> tuple[str, Blob | None]:
+    """(behaviour, colour-seek's target) of a fresh controller of ``config`` on one percept.
+
+    The controller is built from the robot generator of ``config.experiment.seed`` and acts
+    once: its state is the initial one. The target is asked of another fresh controller's
+    colour-seek layer, so it is the blob colour-seek would pick whichever behaviour wins
+    the arbitration (None without a colour-seek layer or a candidate blob).
+    """
+    from patchsort.control.arbiter import Subsumption
+    from patchsort.control.behaviours import ColourSeek
+    from patchsort.control.registry import make_controller
+    from patchsort.simulation import controller_facts, trial_generators
+
+    facts = controller_facts(config)
+
+    def fresh() -> Controller:
+        rng = trial_generators(config.experiment.seed, 1)[2][0]
+        return make_controller(config, rng, facts)
+
+    ctl = fresh()
+    ctl.act(percept)
+    other = fresh()
+    target = None
+    if isinstance(other, Subsumption):
+        seek = next((b for b in other.layers if isinstance(b, ColourSeek)), None)
+        target = None if seek is None else seek.choose(percept)
+    return ctl.behaviour, target

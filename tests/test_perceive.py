@@ -1,0 +1,152 @@
+"""``patchsort perceive`` and ``patchsort fit-colours`` on pictures of our renders."""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import numpy as np
+import pytest
+from PIL import Image
+
+from patchsort import Config, Simulation
+from patchsort.camera.sensor import Sensor, percept_dict
+from patchsort.cli import main
+from patchsort.draw.palette import label_palette
+
+
+@pytest.fixture(scope="module")
+def renders(tmp_path_factory: pytest.TempPathFactory) -> tuple[Path, np.ndarray, list[str]]:
+    """A seeded trial's first frames as colour-view PNGs and .npy labels, and the
+    behaviours its fresh controllers chose on them."""
+    folder = tmp_path_factory.mktemp("renders")
+    sim = Simulation(Config.paper(), seed=5)
+    sim.step(150)  # laden robots and blobs in view
+    labels = sim.sensor.labels.copy()
+    pal = label_palette(sim.config.pucks.colours)
+    for i, lab in enumerate(labels):
+        Image.fromarray(pal[lab]).save(folder / f"robot{i}.png")
+        np.save(folder / f"robot{i}.npy", lab)
+    first = Simulation(Config.paper(), seed=5)
+    sensed = first.sense()
+    first.decide(sensed)
+    Image.fromarray(pal[first.sensor.labels[0]]).save(folder / "start0.png")
+    return folder, labels, first.behaviours()
+
+
+def perceive(*args: str) -> int:
+    return main(["perceive", *args])
+
+
+def test_perceive_gives_the_percept_of_the_render(renders: tuple[Path, np.ndarray, list[str]],
+                                                  tmp_path: Path) -> None:
+    folder, labels, _ = renders
+    out = tmp_path / "out"
+    images = [str(folder / f"robot{i}.png") for i in range(len(labels))]
+    assert perceive(*images, "--out", str(out)) == 0
+    config = Config.paper()
+    want = Sensor(config).percepts(labels)
+    for i, p in enumerate(want):
+        data = json.loads((out / f"robot{i}.json").read_text())
+        expect = percept_dict(p, config.pucks.colours)
+        assert {k: data[k] for k in expect} == expect
+        assert data["colour_model"] == "palette" and data["controller"] == "seeker"
+        assert isinstance(data["behaviour"], str) and data["behaviour"] != "none"
+        if data["target"] is not None:  # colour-seek's rule: unladen smallest, laden largest
+            areas = [b["area"] for b in data["blobs"] if not b["near_robot"]
+                     and (p.carrying is None or b["colour"] == data["carrying"])]
+            pick = data["blobs"][data["target"]]["area"]
+            assert pick == (min(areas) if p.carrying is None else max(areas))
+        assert Image.open(out / f"robot{i}.png").size == (2 * 640, 480 + 16)
+    assert any(json.loads((out / f"robot{i}.json").read_text())["carrying"] for i in range(3))
+
+
+def test_the_behaviour_is_a_fresh_controllers(renders: tuple[Path, np.ndarray, list[str]],
+                                              tmp_path: Path) -> None:
+    """On a trial's first frame, perceive with the trial's seed chooses what robot 0's
+    controller chose (same generator, initial state)."""
+    folder, _, behaviours = renders
+    out = tmp_path / "first"
+    assert perceive(str(folder / "start0.png"), "--seed", "5", "--out", str(out)) == 0
+    assert json.loads((out / "start0.json").read_text())["behaviour"] == behaviours[0]
+
+
+def test_fit_colours_then_perceive(renders: tuple[Path, np.ndarray, list[str]],
+                                   tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    folder, labels, _ = renders
+    fragment = tmp_path / "model.toml"
+    assert main(["fit-colours", "--example", str(folder / "robot0.png"),
+                 str(folder / "robot0.npy"), "--example", str(folder / "robot1.png"),
+                 str(folder / "robot1.png"), "--out", str(fragment)]) == 0
+    assert "tolerance" in capsys.readouterr().err
+    config = Config.from_toml(fragment.read_text())
+    assert config.camera.colour_model is not None
+    assert set(config.camera.colour_model.centroids) >= {"floor", "wall", "red"}
+    out = tmp_path / "out"
+    assert perceive(str(folder / "robot2.png"), "--config", str(fragment), "--out",
+                    str(out)) == 0
+    data = json.loads((out / "robot2.json").read_text())
+    want = percept_dict(Sensor(config).percepts(labels[2:])[0], config.pucks.colours)
+    assert data["colour_model"] == "config" and data["blobs"] == want["blobs"]
+    # --out exists: refused without --force
+    assert main(["fit-colours", "--example", str(folder / "robot0.png"),
+                 str(folder / "robot0.npy"), "--out", str(fragment)]) == 2
+
+
+def _one_line_exit_2(code: int, capsys: pytest.CaptureFixture[str], *words: str) -> None:
+    err = capsys.readouterr().err
+    assert code == 2
+    assert err.count("\n") == 1 and "Traceback" not in err
+    for w in words:
+        assert w in err
+
+
+def test_bad_pictures_are_one_line_and_write_nothing(renders: tuple[Path, np.ndarray, list[str]],
+                                                     tmp_path: Path,
+                                                     capsys: pytest.CaptureFixture[str]) -> None:
+    folder, _, _ = renders
+    good = str(folder / "robot0.png")
+    out = tmp_path / "out"
+    text = tmp_path / "notes.png"
+    text.write_text("not a picture")
+    small = tmp_path / "small.png"
+    Image.new("RGB", (80, 60)).save(small)
+    other = tmp_path / "b"
+    other.mkdir()
+    Image.open(good).save(other / "robot0.png")
+    cases = [
+        ([str(tmp_path / "missing.png")], ["IMAGE", "no such file"]),
+        ([good, str(text)], ["IMAGE", "not a picture"]),
+        ([good, str(small)], ["IMAGE", "80 x 60", "160 x 120"]),
+        ([good, str(other / "robot0.png")], ["IMAGE", "same outputs"]),
+        ([good, "--body-mask", str(small)], ["--body-mask", "80 x 60"]),
+        ([good, "--calibration", str(tmp_path / "nope.txt")], ["--calibration"]),
+        ([good, "--magnify", "40"], ["--magnify"]),
+        ([good, "--set", "camera.colour_model.tolerance=3"], ["--set"]),
+    ]
+    for flags, words in cases:
+        _one_line_exit_2(perceive(*flags, "--out", str(out)), capsys, *words)
+        assert not out.exists()
+    # outputs are never overwritten without --force
+    assert perceive(good, "--out", str(out)) == 0
+    before = (out / "robot0.json").read_bytes()
+    capsys.readouterr()
+    _one_line_exit_2(perceive(good, "--seed", "9", "--out", str(out)), capsys, "--force")
+    assert (out / "robot0.json").read_bytes() == before
+    assert perceive(good, "--seed", "9", "--out", str(out), "--force") == 0
+
+
+def test_bad_examples_are_one_line(renders: tuple[Path, np.ndarray, list[str]], tmp_path: Path,
+                                   capsys: pytest.CaptureFixture[str]) -> None:
+    folder, _, _ = renders
+    wrong = tmp_path / "wrong.npy"
+    np.save(wrong, np.zeros((10, 10), dtype=np.uint8))
+    floats = tmp_path / "floats.npy"
+    np.save(floats, np.zeros((120, 160)))
+    blank = tmp_path / "blank.png"
+    Image.new("RGB", (160, 120), (1, 2, 3)).save(blank)  # no pixel of a palette colour
+    for labels, words in ((wrong, ["LABELS", "10 x 10"]), (floats, ["LABELS", "uint8"]),
+                          (tmp_path / "none.npy", ["LABELS", "no such file"]),
+                          (blank, ["--example", "no labelled pixels"])):
+        code = main(["fit-colours", "--example", str(folder / "robot0.png"), str(labels)])
+        _one_line_exit_2(code, capsys, *words)
