@@ -150,3 +150,23 @@ def test_bad_examples_are_one_line(renders: tuple[Path, np.ndarray, list[str]], 
                           (blank, ["--example", "no labelled pixels"])):
         code = main(["fit-colours", "--example", str(folder / "robot0.png"), str(labels)])
         _one_line_exit_2(code, capsys, *words)
+
+
+README_COMMANDS = ["snapshot --seed 3 --step 200 --out snaps/",
+                   "perceive snaps/view_1.png --magnify 3 --out seen/",
+                   "fit-colours --example snaps/view_0.png snaps/camera_0.npy"]
+
+
+def test_the_readme_commands_run(tmp_path: Path, monkeypatch: pytest.MonkeyPatch,
+                                 capsys: pytest.CaptureFixture[str]) -> None:
+    readme = (Path(__file__).resolve().parents[1] / "README.md").read_text()
+    monkeypatch.chdir(tmp_path)
+    for command in README_COMMANDS:
+        assert f"patchsort {command}" in readme
+        assert main(command.split()) == 0
+    assert "[camera.colour_model]" in capsys.readouterr().out
+    data = json.loads(Path("seen/view_1.json").read_text())
+    snap = json.loads(Path("snaps/percept_1.json").read_text())
+    assert {k: data[k] for k in ("bz", "carrying", "blobs")} == \
+        {k: snap[k] for k in ("bz", "carrying", "blobs")}
+    assert Image.open("seen/view_1.png").size == (2 * 480, 360 + 16)

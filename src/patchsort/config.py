@@ -308,8 +308,9 @@ class CameraConfig(_Section):
     gripper_sample_radius: float = Field(
         0.5, gt=0, le=3.0, description="cm on a held puck's top sampled for the carried colour")
     colour_model: ColourModelConfig | None = Field(
-        None, description="colour model of real photos (patchsort perceive); None: the "
-        "renderer's labels, no photos")
+        None, description="colour model of photos for patchsort perceive (patchsort "
+        "fit-colours writes one); None: pictures are read in our renders' colour view. "
+        "Trials never read it")
 
     @model_validator(mode="after")
     def _aspect(self) -> CameraConfig:

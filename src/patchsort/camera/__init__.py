@@ -13,6 +13,7 @@
 - ``cache``: ``camera_for(config)``, the one cache: a config's ``Camera`` (calibration,
   tables, thresholds, puck areas, map tables), built once per camera config.
 - ``facts``: the controllers' ``SensorFacts`` (thresholds, lone-puck areas) of a camera.
+- ``segment``: photos -> label images (colour model in CIELAB, the real gripper's masks).
 - ``sensor``: label images -> one ``Percept`` per robot (``Sensor``).
 
 The label codes are ``patchsort.labels`` (shared with the local map, on the ground floor).

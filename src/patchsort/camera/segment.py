@@ -12,7 +12,9 @@ Lab, because its distances follow perceived colour differences much better than 
 one tolerance serves dark and light classes alike; nearest-centroid, because the classes
 are few, well apart and (on the SRV-1 photos) each nearly one colour.
 
-Geometry decides what colour cannot (the rule the renderer follows, SPEC 2):
+Floor and wall are told apart by colour: on the SRV-1 photos the table is cream and its rim
+black (docs/fidelity/segment.md). Geometry decides what colour cannot (the rule the
+renderer follows, SPEC 2; a render's labels above the horizon are only ROBOT or MASKED):
 
 - pixels outside the image circle or on the own hull and gripper body
   (``Calibration.visible`` false) are MASKED;
@@ -23,7 +25,10 @@ Geometry decides what colour cannot (the rule the renderer follows, SPEC 2):
 
 ``fit_colour_model`` fits a model to example images with known labels (our renders, or
 photos with annotated pixels); the tolerance is chosen by measurement on the examples (see
-its docstring). ``python -m``: no; the command is ``patchsort fit-colours``.
+its docstring). ``with_masks`` puts a real robot's gripper masks in place of ours. The
+commands are ``patchsort fit-colours`` and ``patchsort perceive``. Plain vectorised
+numpy: a 160 x 120 frame takes about 10 ms with six classes (measured), little beside a
+photo's own cost, so no compiled kernel.
 """
 
 from __future__ import annotations
@@ -39,9 +44,15 @@ from patchsort.labels import FLOOR, MASKED, PUCK0, ROBOT, WALL
 
 #: label value of an example pixel whose class is unknown (not used by the fit)
 UNLABELLED = 255
-#: class names of the non-puck labels a colour model may hold (puck colours by their names)
-BACKGROUND = {"floor": FLOOR, "wall": WALL, "robot": ROBOT}
-FALLBACK = {"floor": FLOOR, "wall": WALL, "masked": MASKED}
+#: (name, label) of the non-puck classes a colour model may hold (puck colours go by their
+#: names) and of the labels it may fall back to
+BACKGROUND = (("floor", FLOOR), ("wall", WALL), ("robot", ROBOT))
+FALLBACK = (("floor", FLOOR), ("wall", WALL), ("masked", MASKED))
+
+
+def fallback_code(name: str) -> int:
+    """Label of a fallback class name (``floor``, ``wall`` or ``masked``)."""
+    return next(code for n, code in FALLBACK if n == name)
 #: tolerances (Delta E) tried by the fit
 TOLERANCES = np.arange(1.0, 101.0)
 
@@ -91,13 +102,13 @@ class ColourModel:
             codes.append(class_code(name, colours))
             cents.append(lab)
         return cls(np.array(codes, dtype=np.uint8), np.array(cents, dtype=float).reshape(-1, 3),
-                   float(section.tolerance), FALLBACK[section.fallback])
+                   float(section.tolerance), fallback_code(section.fallback))
 
     def to_config(self, colours: Sequence[str]) -> ColourModelConfig:
         """This model as a config section (centroids rounded to 0.01 Delta E)."""
-        names = {code: name for name, code in BACKGROUND.items()}
+        names = {code: name for name, code in BACKGROUND}
         names.update({PUCK0 + k: c for k, c in enumerate(colours)})
-        fallback = {code: name for name, code in FALLBACK.items()}[self.fallback]
+        fallback = next(name for name, code in FALLBACK if code == self.fallback)
         cents = {names[int(c)]: tuple(round(float(v), 2) + 0.0 for v in lab)
                  for c, lab in zip(self.codes, self.centroids, strict=True)}
         return ColourModelConfig(centroids=cents, tolerance=float(self.tolerance),
@@ -106,8 +117,9 @@ class ColourModel:
 
 def class_code(name: str, colours: Sequence[str]) -> int:
     """Label code of a colour-model class name."""
-    if name in BACKGROUND:
-        return BACKGROUND[name]
+    for n, code in BACKGROUND:
+        if n == name:
+            return code
     if name in colours:
         return PUCK0 + list(colours).index(name)
     raise ValueError(f"camera.colour_model.centroids: {name!r} is neither floor, wall, robot "

@@ -69,7 +69,7 @@ def read_labels(path: Path, shape: tuple[int, int], colours: tuple[str, ...]) ->
 
 
 def run(args: argparse.Namespace) -> int:
-    from patchsort.camera.segment import FALLBACK, fit_colour_model
+    from patchsort.camera.segment import fallback_code, fit_colour_model
 
     config = load_config(args.config) if args.config else Config.paper()
     colours = tuple(config.pucks.colours)
@@ -81,7 +81,7 @@ def run(args: argparse.Namespace) -> int:
         rgb = read_rgb(Path(image), "IMAGE")
         examples.append((rgb, read_labels(Path(labels), rgb.shape[:2], colours)))
     try:
-        model, report = fit_colour_model(examples, FALLBACK[args.fallback])
+        model, report = fit_colour_model(examples, fallback_code(args.fallback))
     except ValueError as err:
         raise ConfigError(f"--example: {err}") from None
     section = model.to_config(colours)

@@ -2,7 +2,9 @@
 
 Runs a trial to ``--step`` and writes ``world.png`` (top view, robots numbered) and, per
 robot i, ``camera_<i>.png`` (colour view with BZ, avoidance zones and blobs, as in the
-paper's figures 1, 3 and 4), ``camera_<i>.npy`` (the label image) and ``percept_<i>.json``.
+paper's figures 1, 3 and 4), ``camera_<i>.npy`` (the label image), ``view_<i>.png`` (the
+plain colour view, one pixel per camera pixel: a picture ``patchsort perceive`` and
+``fit-colours`` read like a photo) and ``percept_<i>.json``.
 """
 
 from __future__ import annotations
@@ -48,6 +50,7 @@ def _npy(a: np.ndarray) -> bytes:
 def run(args: argparse.Namespace) -> int:
     from patchsort.camera.sensor import blob_ids, percept_dict
     from patchsort.draw.camera import draw_camera
+    from patchsort.draw.palette import label_palette
     from patchsort.draw.world import draw_world
 
     if args.step < 0:
@@ -68,6 +71,7 @@ def run(args: argparse.Namespace) -> int:
     behaviours = sim.behaviours()
     atomic_write(out / "world.png", _png(draw_world(state, config, behaviours=behaviours)))
     colours = state.colours
+    palette = label_palette(colours)
     legend = {"FLOOR": FLOOR, "WALL": WALL, "ROBOT": ROBOT, "MASKED": MASKED,
               **{f"PUCK_{c}": PUCK0 + k for k, c in enumerate(colours)}}
     for i, p in enumerate(percepts):
@@ -75,6 +79,7 @@ def run(args: argparse.Namespace) -> int:
                      _png(draw_camera(labels[i], sensor.calibration, p, magnify=args.magnify,
                                       ids=ids[i])))
         atomic_write(out / f"camera_{i}.npy", _npy(labels[i]))
+        atomic_write(out / f"view_{i}.png", _png(palette[labels[i]]))
         data = {"robot": i, "step": state.step, "behaviour": behaviours[i],
                 "pose": {"x": float(state.robot_xy[i, 0]), "y": float(state.robot_xy[i, 1]),
                          "heading": float(state.robot_heading[i])},
