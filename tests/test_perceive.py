@@ -170,3 +170,21 @@ def test_the_readme_commands_run(tmp_path: Path, monkeypatch: pytest.MonkeyPatch
     assert {k: data[k] for k in ("bz", "carrying", "blobs")} == \
         {k: snap[k] for k in ("bz", "carrying", "blobs")}
     assert Image.open("seen/view_1.png").size == (2 * 480, 360 + 16)
+
+
+def test_a_users_calibration_and_another_controller(
+        renders: tuple[Path, np.ndarray, list[str]], tmp_path: Path) -> None:
+    """``--calibration`` reads an OCamCalib file (here: our lens written as one), and a
+    controller that steers on a local map (bhd) is given one."""
+    from patchsort.camera.lens import lens_for, ocamcalib_from_kannala_brandt, write_ocamcalib
+
+    folder, _, _ = renders
+    calib = tmp_path / "calib_results.txt"
+    lens = lens_for(Config.paper().camera)
+    write_ocamcalib(ocamcalib_from_kannala_brandt(lens), calib)  # type: ignore[arg-type]
+    out = tmp_path / "out"
+    assert perceive(str(folder / "robot1.png"), "--calibration", str(calib), "--controller",
+                    "bhd", "--out", str(out)) == 0
+    data = json.loads((out / "robot1.json").read_text())
+    assert data["controller"] == "bhd" and data["target"] is None
+    assert data["carrying"] is not None and data["blobs"]

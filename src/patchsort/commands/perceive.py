@@ -5,8 +5,8 @@ Each picture is segmented into our label image (``camera.segment``, with the con
 a picture of a render reads back as its labels), measured by the very sensor a trial
 uses (``Sensor.percepts``) and shown to a controller. Per picture, ``DIR/<name>.json``
 holds the percept (``percept_dict``), the behaviour the controller (SEEKER unless
-``--controller``) would choose and the blob colour-seek would pick; ``DIR/<name>.png``
-shows them (``draw.perception``).
+``--controller``) would choose and the blob colour-seek would pick (``target``: its index
+in ``blobs``); ``DIR/<name>.png`` shows them (``draw.perception``).
 
 The controller is built fresh for every picture, from ``--seed``'s robot generator, and
 asked once: its state is the initial one (no cycle under way, no last target), so the
@@ -31,6 +31,8 @@ from patchsort.config import Config, ConfigError, parse_sets
 from patchsort.outputs import OutputError, atomic_write, json_text
 
 if TYPE_CHECKING:
+    from patchsort.camera.segment import ColourModel
+    from patchsort.camera.sensor import Sensor
     from patchsort.control.base import Controller
     from patchsort.percept import Blob, Percept
 
@@ -98,71 +100,67 @@ def _mask(path: str | None, shape: tuple[int, int], flag: str) -> np.ndarray | N
     return rgb[..., 2] > 0  # GridCalibration.java reads a mask pixel by its blue byte
 
 
-def run(args: argparse.Namespace) -> int:
-    from PIL import Image
-
-    from patchsort.camera.cache import camera_for
-    from patchsort.camera.segment import ColourModel, segment, with_masks
-    from patchsort.camera.sensor import Sensor, blob_ids, percept_dict
-    from patchsort.draw.palette import palette_colour_model
-    from patchsort.draw.perception import draw_perception
-    from patchsort.labels import FLOOR, MASKED, PUCK0, ROBOT, WALL
-
-    config = _config(args)
-    if not 0 <= args.magnify <= 16:
-        raise ConfigError(f"--magnify: must be 1..16, or 0 for the default (got {args.magnify})")
-    cal = camera_for(config).calibration  # a bad lens or calibration file fails here
-    shape = cal.shape
-    cal = with_masks(cal, _mask(args.body_mask, shape, "--body-mask"),
-                     _mask(args.hole_mask, shape, "--hole-mask"))
-    colours = tuple(config.pucks.colours)
-    section = config.camera.colour_model
-    model = (palette_colour_model(colours) if section is None
-             else ColourModel.from_config(section, colours))
+def _pictures(images: list[str], shape: tuple[int, int]) -> list[tuple[Path, np.ndarray]]:
+    """The pictures, read and checked: each of the camera's size, no two of one name."""
     pictures: list[tuple[Path, np.ndarray]] = []
     names: dict[str, Path] = {}
-    for name in args.images:
+    for name in images:
         path = Path(name)
         rgb = read_rgb(path, "IMAGE")
         if rgb.shape[:2] != shape:
             raise ConfigError(f"IMAGE: {path} is {rgb.shape[1]} x {rgb.shape[0]}, the camera "
-                              f"{cal.width} x {cal.height} (set camera.width and "
+                              f"{shape[1]} x {shape[0]} (set camera.width and "
                               "camera.height, or give a --calibration of that size)")
         if path.stem in names:
             raise ConfigError(f"IMAGE: {path} and {names[path.stem]} would write the same "
                               f"outputs ({path.stem}.json)")
         names[path.stem] = path
         pictures.append((path, rgb))
-    out = Path(args.out)
+    return pictures
+
+
+def _check_out(out: Path, pictures: list[tuple[Path, np.ndarray]], force: bool) -> None:
+    """``--out`` must be a folder (or not yet exist) holding none of the outputs, unless
+    ``force``."""
     if out.exists() and not out.is_dir():
         raise OutputError(f"--out: {out} exists and is not a folder")
     for path, _ in pictures:
         for ext in (".json", ".png"):
             written = out / f"{path.stem}{ext}"
-            if written.exists() and not args.force:
+            if written.exists() and not force:
                 raise OutputError(f"--out: {written} exists; pass --force to overwrite it")
-    sensor = Sensor(config, calibration=cal)
+
+
+def run(args: argparse.Namespace) -> int:
+    from patchsort.camera.cache import camera_for
+    from patchsort.camera.segment import ColourModel, with_masks
+    from patchsort.camera.sensor import Sensor
+    from patchsort.control.base import wants_local_map
+    from patchsort.draw.palette import palette_colour_model
+
+    config = _config(args)
+    if not 0 <= args.magnify <= 16:
+        raise ConfigError(f"--magnify: must be 1..16, or 0 for the default (got {args.magnify})")
+    cal = camera_for(config).calibration  # a bad lens or calibration file fails here
+    cal = with_masks(cal, _mask(args.body_mask, cal.shape, "--body-mask"),
+                     _mask(args.hole_mask, cal.shape, "--hole-mask"))
+    colours = tuple(config.pucks.colours)
+    section = config.camera.colour_model
+    model = (palette_colour_model(colours) if section is None
+             else ColourModel.from_config(section, colours))
+    pictures = _pictures(args.images, cal.shape)
+    out = Path(args.out)
+    _check_out(out, pictures, args.force)
+    # the code's later controllers steer on a local map: build it for them
+    sensor = Sensor(config, local_map=wants_local_map(fresh_controller(config)),
+                    calibration=cal)
     magnify = args.magnify or max(1, 640 // cal.width)
-    legend = {"FLOOR": FLOOR, "WALL": WALL, "ROBOT": ROBOT, "MASKED": MASKED,
-              **{f"PUCK_{c}": PUCK0 + k for k, c in enumerate(colours)}}
-    results = []
-    for path, rgb in pictures:  # everything is made before anything is written
-        labels = segment(rgb, model, cal)
-        percept = sensor.percepts(labels[None])[0]
-        behaviour, target = decide(config, percept)
-        index = next((k for k, b in enumerate(percept.blobs) if b is target), None)
-        data = {"image": str(path), "width": cal.width, "height": cal.height,
-                "colour_model": "palette" if section is None else "config",
-                "controller": config.controller.name, "seed": args.seed,
-                "behaviour": behaviour, "target": index, "n_blobs": len(percept.blobs),
-                "labels": legend,
-                **percept_dict(percept, colours)}
-        ids = blob_ids(labels[None], cal)[0]
-        picture = draw_perception(rgb, labels, cal, percept, ids, behaviour=behaviour,
-                                  target=target, magnify=magnify)
-        buf = io.BytesIO()
-        Image.fromarray(picture).save(buf, format="PNG")
-        results.append((path, data, buf.getvalue()))
+    # everything is made before anything is written
+    results = [(path, *_perceive(config, sensor, model, rgb, magnify,
+                                 {"image": str(path), "width": cal.width,
+                                  "height": cal.height,
+                                  "colour_model": "palette" if section is None else "config"}))
+               for path, rgb in pictures]
     for path, data, png in results:
         atomic_write(out / f"{path.stem}.json", json_text(data))
         atomic_write(out / f"{path.stem}.png", png)
@@ -172,28 +170,59 @@ def run(args: argparse.Namespace) -> int:
     return 0
 
 
-def decide(config: Config, percept: Percept) -> tuple[str, Blob | None]:
-    """(behaviour, colour-seek's target) of a fresh controller of ``config`` on one percept.
+def _perceive(config: Config, sensor: Sensor, model: ColourModel, rgb: np.ndarray,
+              magnify: int, head: dict[str, object]) -> tuple[dict[str, object], bytes]:
+    """(the JSON data, the PNG bytes) of one picture."""
+    from PIL import Image
 
-    The controller is built from the robot generator of ``config.experiment.seed`` and acts
-    once: its state is the initial one. The target is asked of another fresh controller's
-    colour-seek layer, so it is the blob colour-seek would pick whichever behaviour wins
-    the arbitration (None without a colour-seek layer or a candidate blob).
-    """
-    from patchsort.control.arbiter import Subsumption
-    from patchsort.control.behaviours import ColourSeek
+    from patchsort.camera.segment import segment
+    from patchsort.camera.sensor import blob_ids, percept_dict
+    from patchsort.draw.perception import draw_perception
+    from patchsort.labels import FLOOR, MASKED, PUCK0, ROBOT, WALL
+
+    cal, colours = sensor.calibration, tuple(config.pucks.colours)
+    labels = segment(rgb, model, cal)
+    percept = sensor.percepts(labels[None])[0]
+    behaviour, target = decide(config, percept)
+    legend = {"FLOOR": FLOOR, "WALL": WALL, "ROBOT": ROBOT, "MASKED": MASKED,
+              **{f"PUCK_{c}": PUCK0 + k for k, c in enumerate(colours)}}
+    data = {**head, "controller": config.controller.name, "seed": config.experiment.seed,
+            "behaviour": behaviour,
+            "target": next((k for k, b in enumerate(percept.blobs) if b is target), None),
+            "n_blobs": len(percept.blobs), "labels": legend,
+            **percept_dict(percept, colours)}
+    picture = draw_perception(rgb, labels, cal, percept, blob_ids(labels[None], cal)[0],
+                              behaviour=behaviour, target=target, magnify=magnify)
+    buf = io.BytesIO()
+    Image.fromarray(picture).save(buf, format="PNG")
+    return data, buf.getvalue()
+
+
+def fresh_controller(config: Config) -> Controller:
+    """A new controller of ``config`` with the generator robot 0 of a trial of
+    ``config.experiment.seed`` would have, and the camera's facts: the initial state."""
     from patchsort.control.registry import make_controller
     from patchsort.simulation import controller_facts, trial_generators
 
-    facts = controller_facts(config)
+    rng = trial_generators(config.experiment.seed, 1)[2][0]
+    return make_controller(config, rng, controller_facts(config))
 
-    def fresh() -> Controller:
-        rng = trial_generators(config.experiment.seed, 1)[2][0]
-        return make_controller(config, rng, facts)
 
-    ctl = fresh()
+def decide(config: Config, percept: Percept) -> tuple[str, Blob | None]:
+    """(behaviour, colour-seek's target) of a fresh controller of ``config`` on one percept.
+
+    The controller (``fresh_controller``) acts once: its state is the initial one, and the
+    behaviour is what robot 0 of a trial of that seed would choose on its first frame. The
+    target is asked of another fresh controller's colour-seek layer, so it is the blob
+    colour-seek would pick whichever behaviour wins the arbitration (None without a
+    colour-seek layer or a candidate blob).
+    """
+    from patchsort.control.arbiter import Subsumption
+    from patchsort.control.behaviours import ColourSeek
+
+    ctl = fresh_controller(config)
     ctl.act(percept)
-    other = fresh()
+    other = fresh_controller(config)
     target = None
     if isinstance(other, Subsumption):
         seek = next((b for b in other.layers if isinstance(b, ColourSeek)), None)
