@@ -115,6 +115,13 @@ def test_real_gripper_masks_replace_ours(frames: tuple[Config, np.ndarray]) -> N
     assert all(b.row < 100 for b in p.blobs)  # a laden robot's blobs stop at its gripper rows
     with pytest.raises(ValueError, match="mask is"):
         with_masks(cal, body[:-1])
+    # our own body mask given as the real one gives back our calibration's pixels
+    ours = with_masks(cal, cal.valid & ~cal.visible)
+    assert np.array_equal(ours.visible, cal.visible)
+    assert np.array_equal(ours.has_ground, cal.has_ground)
+    assert np.array_equal(ours.ground_area, cal.ground_area)
+    assert np.array_equal(ours.ground, cal.ground, equal_nan=True)
+    assert (~cal.has_ground & masked.has_ground).any()  # what our model hid is floor now
 
 
 def test_fit_refuses_examples_without_labels() -> None:

@@ -156,15 +156,19 @@ def with_masks(calibration: Calibration, body: np.ndarray | None = None,
 
     Our own-gripper mask is the code's 2-D pocket; the real gripper is wider and arches
     over the held puck (docs/fidelity/camera.md, section 2), so on a photo its blue body
-    shows outside our mask and the held puck partly inside it. Given masks, ``body``
-    pixels (but the hole) are the masked ones instead of our pocket's, every other pixel
-    of the image circle whose ray points down and ahead has its ground point (for a pixel
-    our mask had hidden, its ground area is the Jacobian of its neighbours' ground points),
-    the gripper rows (where a laden robot's blobs stop) start at the first row of body or
-    hole, as the code's ``gripperHeight``, and ``hole`` pixels are the carried-colour sample
+    shows outside our mask and the held puck partly inside it. Given masks, they replace
+    our whole own-body model, hull and pocket: ``body`` pixels (but the hole) are the
+    masked ones, and every other pixel of the image circle whose ray points down and ahead
+    has its ground point (for a pixel our model had hidden, its ground area is the Jacobian
+    of its neighbours' ground points). The authors' calibration hides nothing but the
+    masks (``GridCalibration.java`` lines 90-113), and their photos show floor that our
+    hull, which hides the floor behind its front edge across the whole image, would hide:
+    the near grid pucks, 5.08 cm ahead of the camera, lie partly there (keeping our hull
+    loses a near puck on robot 115 at every resolution: ``docs/fidelity/segment.md``).
+    The gripper rows
+    (where a laden robot's blobs stop) start at the first row of body or hole, as the
+    code's ``gripperHeight``, and ``hole`` pixels are the carried-colour sample
     (the code reads the carried puck off the hole, ``LocalMap.java`` line 300).
-    On the default lens no pixel of the image sees the own hull behind its front edge, so
-    our pocket is the only own-body mask replaced.
     """
     cal = calibration
     own = np.zeros(cal.shape, dtype=bool)
@@ -177,11 +181,11 @@ def with_masks(calibration: Calibration, body: np.ndarray | None = None,
     if not own.any():
         return cal
     hole = np.zeros_like(own) if hole is None else hole
-    visible = cal.valid & ~(own & ~hole)
     ray = cal.ray
     ahead = (ray[..., 2] < 0) & (ray[..., 0] > 0)
     t = np.where(ahead, cal.camera_height / np.where(ahead, -ray[..., 2], 1.0), np.nan)
     g = np.stack([cal.camera_x + t * ray[..., 0], t * ray[..., 1]], axis=-1)
+    visible = cal.valid & (ray[..., 0] > 0) & ~(own & ~hole)
     has_ground = visible & ahead
     ground = np.where(has_ground[..., None], g, np.nan)
     (xr, xc), (yr, yc) = np.gradient(g[..., 0]), np.gradient(g[..., 1])
