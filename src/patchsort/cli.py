@@ -30,6 +30,8 @@ COMMANDS = {
     "view": "view",
     "bench": "bench",
     "evolve": "evolve",
+    "perceive": "perceive",
+    "fit-colours": "fit_colours",
 }
 
 
