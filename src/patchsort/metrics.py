@@ -10,8 +10,10 @@ gives the first step at a level (the paper's time to 40 %, the authors' code's s
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
+import numba as nb
 import numpy as np
 from scipy import ndimage
 from scipy.sparse import coo_matrix
@@ -89,19 +91,81 @@ class SortingMetrics:
 
 def cluster_sizes(xy: np.ndarray, colour: np.ndarray, n_colours: int, config: Config
                   ) -> list[np.ndarray]:
-    """Per colour, the sizes of its clusters (in pucks), largest first."""
-    out = []
+    """Per colour, the sizes of its clusters (in pucks), largest first.
+
+    The grid rule is counted by a compiled union-find over the pucks (``grid_cluster_sizes``:
+    the sizes ``grid_clusters`` gives, which ``scipy.ndimage.label`` computes and the tests
+    compare against), since the environment's rewards ask for them whenever a puck changes
+    cell, and scipy's call costs more than the few pucks' arithmetic.
+    """
     d = config.pucks.diameter
+    if config.metrics.rule == "grid":
+        sizes, per_colour = grid_cluster_sizes(
+            np.ascontiguousarray(xy, dtype=np.float64).reshape(-1, 2),
+            np.ascontiguousarray(colour, dtype=np.int64), n_colours, d,
+            -config.table.size_x / 2, -config.table.size_y / 2)
+        ends = np.cumsum(per_colour).tolist()
+        return [sizes[e - c:e] for e, c in zip(ends, per_colour.tolist(), strict=True)]
+    out = []
     for k in range(n_colours):
-        pts = xy[colour == k]
-        if config.metrics.rule == "grid":
-            corner = (-config.table.size_x / 2, -config.table.size_y / 2)
-            labels = grid_clusters(pts, d, corner)
-        else:
-            labels = distance_clusters(pts, link_length(config))
-        sizes = np.bincount(labels) if len(labels) else np.zeros(0, dtype=np.int64)
-        out.append(np.sort(sizes[sizes > 0])[::-1])
+        labels = distance_clusters(xy[colour == k], link_length(config))
+        counts = np.bincount(labels) if len(labels) else np.zeros(0, dtype=np.int64)
+        out.append(np.sort(counts[counts > 0])[::-1])
     return out
+
+
+@nb.njit(cache=True, nogil=True)
+def _root(parent: np.ndarray, a: int) -> int:
+    while parent[a] != a:
+        parent[a] = parent[parent[a]]
+        a = parent[a]
+    return a
+
+
+@nb.njit(cache=True, nogil=True)
+def grid_cluster_sizes(xy: np.ndarray, colour: np.ndarray, n_colours: int, cell: float,
+                       ox: float, oy: float) -> tuple[np.ndarray, np.ndarray]:
+    """The grid rule's cluster sizes of every colour: (sizes, per_colour), the sizes of
+    colour 0's clusters largest first, then colour 1's, ..., and how many each colour has.
+
+    A puck's cell is ``grid_clusters``' (floor of (position - corner) / cell, clamped at 0,
+    the same operations in the same order); two pucks of one colour are in one cluster when
+    a chain of their cells, each equal or 8-adjacent to the next, joins them, which is
+    8-connectivity of the occupied cells.
+    """
+    n = xy.shape[0]
+    ci = np.empty(n, dtype=np.int64)
+    cj = np.empty(n, dtype=np.int64)
+    for a in range(n):
+        ci[a] = max(math.floor((xy[a, 0] - ox) / cell), 0.0)
+        cj[a] = max(math.floor((xy[a, 1] - oy) / cell), 0.0)
+    parent = np.arange(n)
+    for a in range(n):
+        for b in range(a + 1, n):
+            if (colour[a] == colour[b] and abs(ci[a] - ci[b]) <= 1
+                    and abs(cj[a] - cj[b]) <= 1):
+                ra, rb = _root(parent, a), _root(parent, b)
+                if ra != rb:
+                    parent[max(ra, rb)] = min(ra, rb)
+    count = np.zeros(n, dtype=np.int64)
+    for a in range(n):
+        count[_root(parent, a)] += 1
+    per_colour = np.zeros(n_colours, dtype=np.int64)
+    for a in range(n):
+        if count[a] > 0 and 0 <= colour[a] < n_colours:  # other codes are no colour's
+            per_colour[colour[a]] += 1
+    sizes = np.empty(per_colour.sum(), dtype=np.int64)
+    start = np.zeros(n_colours + 1, dtype=np.int64)
+    for k in range(n_colours):
+        start[k + 1] = start[k] + per_colour[k]
+    fill = start[:n_colours].copy()
+    for a in range(n):
+        if count[a] > 0 and 0 <= colour[a] < n_colours:
+            sizes[fill[colour[a]]] = count[a]
+            fill[colour[a]] += 1
+    for k in range(n_colours):
+        sizes[start[k]:start[k + 1]] = np.sort(sizes[start[k]:start[k + 1]])[::-1]
+    return sizes, per_colour
 
 
 def spatial_entropy(xy: np.ndarray, colour: np.ndarray, n_colours: int, cell: float) -> float:

@@ -84,3 +84,26 @@ def test_time_weighted_completion_weighs_late_rows_more() -> None:
 
 def test_time_weighted_completion_of_step_0_alone_is_undefined() -> None:
     assert math.isnan(time_weighted_completion(np.array([0]), np.array([50.0])))
+
+
+def test_compiled_grid_cluster_sizes_agree_with_scipy_labelling() -> None:
+    """``cluster_sizes``' union-find gives, per colour, the sizes of the components
+    ``scipy.ndimage.label`` finds in the occupied grid (``grid_clusters``), on crowded
+    random layouts (shared cells, diagonal chains, pucks past the table's corner) and on
+    a single colour's empty set."""
+    from patchsort.metrics import cluster_sizes
+
+    cfg = wander_config()
+    d, corner = cfg.pucks.diameter, (-cfg.table.size_x / 2, -cfg.table.size_y / 2)
+    rng = np.random.default_rng(11)
+    for trial in range(200):
+        n = int(rng.integers(0, 60))
+        spread = rng.choice([15.0, 40.0, cfg.table.size_x / 2 + 5])
+        xy = rng.uniform(-spread, spread, (n, 2))
+        colour = rng.integers(0, 3 if trial % 7 else 2, n)  # sometimes colour 2 has none
+        got = cluster_sizes(xy, colour, 3, cfg)
+        for k in range(3):
+            labels = grid_clusters(xy[colour == k], d, corner)
+            counts = np.bincount(labels) if len(labels) else np.zeros(0, dtype=np.int64)
+            want = np.sort(counts[counts > 0])[::-1]
+            assert got[k].tolist() == want.tolist(), (trial, k)
