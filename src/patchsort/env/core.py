@@ -19,6 +19,7 @@ as SuperSuit's, replays nothing.
 
 from __future__ import annotations
 
+import math
 from collections.abc import Sequence
 from typing import Any
 
@@ -47,10 +48,11 @@ def command(action: Any) -> tuple[float, float]:
     float32), so a policy that reproduces a controller reproduces its commands exactly.
     """
     a = np.asarray(action, dtype=np.float64).reshape(-1)
-    if a.shape != (2,) or not np.all(np.isfinite(a)):
-        raise ValueError(f"action: expected two finite numbers (forward, turn), got {action!r}")
-    forward, turn = a.tolist()
-    return (min(1.0, max(-1.0, forward)), min(1.0, max(-1.0, turn)))
+    if a.shape == (2,):
+        forward, turn = a.tolist()  # Python floats: math's test costs less than numpy's
+        if math.isfinite(forward) and math.isfinite(turn):
+            return (min(1.0, max(-1.0, forward)), min(1.0, max(-1.0, turn)))
+    raise ValueError(f"action: expected two finite numbers (forward, turn), got {action!r}")
 
 
 def next_trial_seed(seed: int | None, stream: np.random.Generator | None
