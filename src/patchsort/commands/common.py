@@ -51,6 +51,24 @@ def config_from_args(args: argparse.Namespace) -> Config:
     return config.with_overrides(overrides) if overrides else config
 
 
+def own_sets(args: argparse.Namespace, own: dict[str, str], where: str) -> dict[str, Any]:
+    """The ``--set`` overrides of ``args``, refusing any of the fields ``own`` maps to the
+    flag that sets them in this command (``where``: "in a comparison", ...): one line naming
+    the field and the flag to use."""
+    overrides = parse_sets(args.set)
+    for name, flag in own.items():
+        if name in overrides:
+            raise ConfigError(f"--set {name}: set by {flag} {where}; use {flag}")
+    return overrides
+
+
+def base_config(args: argparse.Namespace, own: dict[str, str], where: str) -> Config:
+    """The base config (``--config`` or the paper's) with ``--set`` applied, checked, none of
+    it setting a field that one of the command's own flags sets (``own_sets``)."""
+    config = load_config(args.config) if args.config else Config.paper()
+    return with_sets(config, own_sets(args, own, where))
+
+
 def with_sets(config: Config, overrides: dict[str, Any]) -> Config:
     """``config`` with the ``--set`` overrides applied; a bad one is one ``--set`` line."""
     if not overrides:

@@ -17,9 +17,9 @@ from __future__ import annotations
 import argparse
 from pathlib import Path
 
-from patchsort.commands.common import load_config, with_sets
+from patchsort.commands import common
 from patchsort.commands.experiment import run_and_report
-from patchsort.config import Config, ConfigError, parse_sets
+from patchsort.config import Config, ConfigError
 from patchsort.control.registry import controller_names
 from patchsort.experiments.comparison import ROBOTS, SEEDS, STEPS, compare_spec
 from patchsort.experiments.flags import add_run_flags, int_list, name_list, run_options, whole
@@ -50,12 +50,7 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
 
 def base_config(args: argparse.Namespace) -> Config:
     """The base config (file or the paper's) with ``--set`` applied, checked."""
-    config = load_config(args.config) if args.config else Config.paper()
-    overrides = parse_sets(args.set)
-    for field, flag in OWN.items():
-        if field in overrides:
-            raise ConfigError(f"--set {field}: set by {flag} in a comparison; use {flag}")
-    return with_sets(config, overrides)
+    return common.base_config(args, OWN, "in a comparison")
 
 
 def controllers(text: str | None) -> tuple[str, ...]:

@@ -23,8 +23,8 @@ from pathlib import Path
 
 from tqdm import tqdm
 
-from patchsort.commands.common import load_config, with_sets
-from patchsort.config import Config, ConfigError, parse_sets
+from patchsort.commands.common import base_config
+from patchsort.config import ConfigError
 from patchsort.experiments.evolve import FITNESS, Evolution, EvolveSettings, Generation, note
 from patchsort.experiments.flags import add_run_flags, run_options, whole
 from patchsort.outputs import OutputError
@@ -33,7 +33,7 @@ HELP = ("evolve a neural controller's genome with CMA-ES (one genome for every r
         "writes best.json for --controller evolved:PATH; resumable")
 
 #: defaults (see the module docstring for the budget's arithmetic)
-POPULATION, GENERATIONS, SEEDS, STEPS, ROBOTS, HIDDEN, SIGMA0 = 16, 60, 3, 2000, 3, 4, 0.5
+POPULATION, GENERATIONS, SEEDS, STEPS, ROBOTS, HIDDEN, SIGMA0 = 16, 30, 3, 2000, 3, 4, 0.5
 #: fields the flags set: --set may not set them behind the flags' back
 OWN = {"controller.name": "(evolve's own controller)", "robots.count": "--robots",
        "experiment.steps": "--steps", "experiment.seed": "--seed",
@@ -78,12 +78,7 @@ def positive_float(text: str | None, flag: str, default: float, high: float) -> 
 
 def settings_from_args(args: argparse.Namespace) -> EvolveSettings:
     """The run's settings from the flags, every value checked (one line naming the flag)."""
-    config = load_config(args.config) if args.config else Config.paper()
-    overrides = parse_sets(args.set)
-    for name, flag in OWN.items():
-        if name in overrides:
-            raise ConfigError(f"--set {name}: set by {flag} in evolve")
-    config = with_sets(config, overrides)
+    config = base_config(args, OWN, "in evolve")
     fitness = (args.fitness or "twc").strip()
     if fitness not in FITNESS:
         raise ConfigError(f"--fitness: {fitness!r} is not a fitness measure (choose from "

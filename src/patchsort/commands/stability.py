@@ -13,7 +13,8 @@ import argparse
 import time
 from pathlib import Path
 
-from patchsort.config import ConfigError, parse_sets
+from patchsort.commands.common import own_sets
+from patchsort.config import ConfigError
 from patchsort.experiments.flags import add_run_flags, name_list, run_options, whole
 from patchsort.experiments.grid import ExperimentSpec, check_axes
 from patchsort.experiments.placement import PLACEMENTS
@@ -56,11 +57,7 @@ def spec_from_args(args: argparse.Namespace) -> ExperimentSpec:
     placement = (args.robot_placement or "clear").strip()
     if placement not in PLACEMENTS:
         raise ConfigError(f"--robot-placement: must be clear or random (got {placement!r})")
-    sets = parse_sets(args.set)
-    for name, flag in OWN.items():
-        if name in sets:
-            raise ConfigError(f"--set {name}: set by {flag} in the stability benchmark; "
-                              f"use {flag}")
+    sets = own_sets(args, OWN, "in the stability benchmark")
     plan = StabilityPlan(
         controllers=name_list(args.controllers, "--controllers") or ("seeker", "proximal"),
         seeds=whole(args.seeds, "--seeds", 1, 100_000) or 10,
