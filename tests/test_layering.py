@@ -288,6 +288,7 @@ LAYERS: tuple[frozenset[str], ...] = tuple(frozenset(layer) for layer in (
     {"draw"},
     {"reports"},
     {"env"},
+    {"robot"},  # off the simulator: sources, drivers, the loop over camera/ and control/
     {"bench"},
     {"commands", "cli", "__main__"},  # the command line (bench --video times `run` through it)
 ))

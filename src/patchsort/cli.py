@@ -31,6 +31,7 @@ COMMANDS = {
     "bench": "bench",
     "evolve": "evolve",
     "perceive": "perceive",
+    "drive": "drive",
     "fit-colours": "fit_colours",
 }
 

@@ -90,7 +90,8 @@ def read_rgb(path: Path, flag: str) -> np.ndarray:
         raise ConfigError(f"{flag}: {path}: not a picture ({type(err).__name__})") from None
 
 
-def _mask(path: str | None, shape: tuple[int, int], flag: str) -> np.ndarray | None:
+def read_mask(path: str | None, shape: tuple[int, int], flag: str) -> np.ndarray | None:
+    """A gripper mask PNG of the camera's ``shape`` as (H, W) bool, or None without one."""
     if path is None:
         return None
     rgb = read_rgb(Path(path), flag)
@@ -142,8 +143,8 @@ def run(args: argparse.Namespace) -> int:
     if not 0 <= args.magnify <= 16:
         raise ConfigError(f"--magnify: must be 1..16, or 0 for the default (got {args.magnify})")
     cal = camera_for(config).calibration  # a bad lens or calibration file fails here
-    cal = with_masks(cal, _mask(args.body_mask, cal.shape, "--body-mask"),
-                     _mask(args.hole_mask, cal.shape, "--hole-mask"))
+    cal = with_masks(cal, read_mask(args.body_mask, cal.shape, "--body-mask"),
+                     read_mask(args.hole_mask, cal.shape, "--hole-mask"))
     colours = tuple(config.pucks.colours)
     section = config.camera.colour_model
     model = (palette_colour_model(colours) if section is None
