@@ -5,8 +5,10 @@ from __future__ import annotations
 
 import csv
 import json
+import os
 import re
 import socket
+import subprocess
 import sys
 import threading
 import types
@@ -331,3 +333,34 @@ def test_open_source_reads_a_folder_in_name_order(tmp_path: Path) -> None:
     reds = [int(f[0, 0, 0]) for f in source]  # JPEG is lossy: near its colour
     assert reds == pytest.approx([150, 50, 250], abs=8)
     assert all(f.shape == (3, 4, 3) for f in source)
+
+
+README_EXAMPLE = "python examples/robot_view.py --seed 3 --steps 100 --out view"
+README_DRIVES = ["drive --camera view/frames --seed 3 --out drive.csv",
+                 "drive --camera view/view.mkv --seed 3 --max-frames 3"]
+README_TCP = "drive --camera view/frames --seed 3 --driver tcp:127.0.0.1:9000 --max-frames 5"
+
+
+def test_the_readme_commands_run(tmp_path: Path, monkeypatch: pytest.MonkeyPatch,
+                                 capsys: pytest.CaptureFixture[str]) -> None:
+    """The "Driving a robot" commands, with the outputs its comments show."""
+    root = Path(__file__).resolve().parents[1]
+    readme = (root / "README.md").read_text()
+    monkeypatch.chdir(tmp_path)
+    assert README_EXAMPLE in readme
+    argv = [sys.executable, str(root / README_EXAMPLE.split()[1]), *README_EXAMPLE.split()[2:]]
+    env = {**os.environ, "PYTHONPATH": os.pathsep.join(
+        [str(root / "src"), *filter(None, [os.environ.get("PYTHONPATH")])])}
+    subprocess.run(argv, check=True, capture_output=True, env=env)
+    for command in README_DRIVES:
+        assert f"patchsort {command}" in readme
+        assert main(command.split()) == 0
+    err = capsys.readouterr().err
+    assert "# 100 frames, 12 of them blind steps" in readme and "12 blind steps" in err
+    logged = [",".join(line.split(",")[:4]) for line in
+              Path("drive.csv").read_text().splitlines()]
+    assert logged == Path("view/commands.csv").read_text().splitlines()  # "same"
+    assert f"patchsort {README_TCP}" in readme
+    server = LineServer()
+    assert main(README_TCP.replace("9000", str(server.port)).split()) == 0
+    assert f"# {' / '.join(server.wait())}" in readme
