@@ -29,7 +29,7 @@ from patchsort.robot.record import Recording, record_view, write_folder, write_v
 from patchsort.robot.sources import VideoSource, open_source
 
 SEED, STEPS = 4, 120
-SETS = ["--set", "robots.count=3"]
+SETS = ["--set", "robots.count=3"]  # the trial filmed (the paper's count, said outright)
 
 
 @pytest.fixture(scope="module")
@@ -98,6 +98,26 @@ def test_another_seed_gives_other_commands(recorded: tuple[Recording, Path, Path
     assert main(["drive", "--camera", str(folder), "--seed", str(SEED + 1), "--out",
                  str(log), *SETS]) == 0
     assert [(float(r["forward"]), float(r["turn"])) for r in read_log(log)] != rec.commands
+
+
+def test_the_robot_count_does_not_change_a_robots_controller(
+        recorded: tuple[Recording, Path, Path], tmp_path: Path) -> None:
+    """Robot I's generator is the seed's I-th stream whatever the trial's robot count."""
+    rec, folder, _ = recorded
+    log = tmp_path / "six.csv"
+    assert main(["drive", "--camera", str(folder), "--seed", str(SEED), "--out",
+                 str(log), "--set", "robots.count=6"]) == 0
+    assert [(float(r["forward"]), float(r["turn"])) for r in read_log(log)] == rec.commands
+
+
+def test_robot_one_drives_as_robot_one(tmp_path: Path) -> None:
+    config = Config.paper().with_overrides({"robots.count": 3})
+    rec = record_view(config, SEED, 60, robot=1)
+    write_folder(rec.frames, tmp_path / "frames")
+    log = tmp_path / "one.csv"
+    assert main(["drive", "--camera", str(tmp_path / "frames"), "--seed", str(SEED),
+                 "--robot", "1", "--out", str(log), *SETS]) == 0
+    assert [(float(r["forward"]), float(r["turn"])) for r in read_log(log)] == rec.commands
 
 
 def _fake_cv2(frames: list[np.ndarray]) -> types.ModuleType:
@@ -310,6 +330,10 @@ def test_bad_input_is_one_line(args: list[str], flag: str,
     err = _one_line_error([places.get(a, a) for a in args], capsys)
     assert flag in err
     assert (tmp_path / "exists.csv").read_text() == "keep me\n"
+    if "--out" not in args:  # nothing written: a log named is not created by a refused run
+        assert main(["drive", *[places.get(a, a) for a in args], "--out",
+                     str(tmp_path / "new.csv")]) == 2
+        assert not (tmp_path / "new.csv").exists()
 
 
 def test_a_refused_connection_is_one_line(recorded: tuple[Recording, Path, Path],

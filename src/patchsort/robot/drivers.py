@@ -101,7 +101,8 @@ class LogDriver:
     """One line per frame: CSV (header ``LOG_COLUMNS``) or, for a ``.jsonl`` file, JSON
     lines. Forward and turn are written as Python's shortest round-trip repr, so a log read
     back gives the controller's floats bit for bit; each line is flushed, so a log of a run
-    stopped by Ctrl-C or a crash is whole up to its last frame.
+    stopped by Ctrl-C or a crash is whole up to its last frame. A file is created with the
+    first line: a run refused at its first frame writes none.
 
     Args:
         out: an open text stream (stdout), or a path to create.
@@ -111,28 +112,39 @@ class LogDriver:
     def __init__(self, out: IO[str] | Path, drive: DifferentialDrive) -> None:
         self.drive = drive
         self.json = isinstance(out, Path) and out.suffix == ".jsonl"
-        self._own = isinstance(out, Path)
-        self._out: IO[str] = (out.open("w", encoding="utf-8", newline="")
-                              if isinstance(out, Path) else out)
-        self._csv = None if self.json else csv.writer(self._out, lineterminator="\n")
-        if self._csv is not None:
+        self._path = out if isinstance(out, Path) else None
+        self._stream = None if isinstance(out, Path) else out
+        self._csv: Any = None
+
+    def _open(self) -> IO[str]:
+        """The stream, opened (a file: created) on the first line, so a run that fails
+        before its first command leaves no file behind."""
+        if self._stream is None:
+            assert self._path is not None
+            self._stream = self._path.open("w", encoding="utf-8", newline="")
+        if self._csv is None and not self.json:
+            self._csv = csv.writer(self._stream, lineterminator="\n")
             self._csv.writerow(LOG_COLUMNS)
+        return self._stream
 
     def send(self, forward: float, turn: float, frame: int, behaviour: str) -> None:
+        out = self._open()
         v, omega = self.drive.speeds(forward, turn)
         row = (frame, behaviour, float(forward), float(turn), v, omega,
                *self.drive.wheels(forward, turn))
-        if self._csv is None:
-            self._out.write(json.dumps(dict(zip(LOG_COLUMNS, row, strict=True))) + "\n")
+        if self.json:
+            out.write(json.dumps(dict(zip(LOG_COLUMNS, row, strict=True))) + "\n")
         else:
             self._csv.writerow(row[:2] + tuple(repr(x) for x in row[2:]))
-        self._out.flush()
+        out.flush()
 
     def close(self) -> None:
-        if self._own:
-            self._out.close()
+        if self._stream is None:
+            return
+        if self._path is not None:
+            self._stream.close()
         else:
-            self._out.flush()
+            self._stream.flush()
 
 
 class Link(Protocol):
