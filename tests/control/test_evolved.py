@@ -181,3 +181,26 @@ def test_cli_run_takes_an_evolved_path(tmp_path: Path, capsys: pytest.CaptureFix
     assert err == (f"error: controller.name: evolved:{bad}: the genome has 1 weights; "
                    "3 colours and 4 hidden units need 90\n")
     assert not (tmp_path / "bad_run").exists()
+
+
+def test_compare_takes_controllers_named_by_files(tmp_path: Path,
+                                                  capsys: pytest.CaptureFixture[str]) -> None:
+    """``--controllers`` takes ``evolved:PATH`` and ``sb3:PATH`` as controller names (the
+    learned controllers' route into a comparison): a file name is checked by loading it,
+    so a missing policy is one line about that file, not "not a registered controller"."""
+    from patchsort.experiments.grid import Axis, check_axes
+
+    path = tmp_path / "g.json"
+    genome(4).save(path)
+    base = config()
+    check_axes(base, [Axis("controller.name", ("seeker", f"evolved:{path}"))],
+               {"controller.name": "--controllers"})
+    missing = tmp_path / "nope.zip"
+    assert main(["compare", "--controllers", f"seeker,sb3:{missing}", "--robots", "2",
+                 "--seeds", "1", "--steps", "10", "--out", str(tmp_path / "cmp"),
+                 "--quiet"]) == 2
+    err = capsys.readouterr().err
+    assert err.startswith(f"error: --controllers: 'sb3:{missing}': no such file")
+    assert err.count("\n") == 1
+    assert "not a registered controller" not in err
+    assert not (tmp_path / "cmp").exists()

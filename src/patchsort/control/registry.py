@@ -306,6 +306,12 @@ def _loaded(name: str) -> _Loaded:
     return entry
 
 
+def names_a_file(name: str) -> bool:
+    """Whether ``name`` is a controller named by a file (``evolved:PATH``, or a prefix of
+    ``PREFIXED`` such as ``sb3:PATH``) rather than a registered name."""
+    return name.startswith((EVOLVED_SCHEME, *PREFIXED))
+
+
 def check_controller(name: str, flag: str = "controller.name") -> None:
     """Refuse a name that builds no controller: not registered, a plugin that does not
     load, or ``evolved:PATH`` with a missing or malformed genome file (one line naming

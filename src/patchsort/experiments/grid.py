@@ -23,7 +23,7 @@ from dataclasses import dataclass
 from typing import Any
 
 from patchsort.config import Config, ConfigError, parse_value
-from patchsort.control.registry import EVOLVED_SCHEME, check_controller, controller_names
+from patchsort.control.registry import check_controller, controller_names, names_a_file
 from patchsort.experiments.placement import PLACEMENTS, placed
 from patchsort.outputs import fmt
 
@@ -109,16 +109,17 @@ def check_axes(base: Config, axes: list[Axis], flags: dict[str, str] | None = No
     """
     flags = flags or {}
     names = controller_names()
-    if (base.controller.name.startswith(EVOLVED_SCHEME)
+    if (names_a_file(base.controller.name)
             and not any(a.field == "controller.name" for a in axes)):
         check_controller(base.controller.name)
     for axis in axes:
         flag = flags.get(axis.field, f"--grid {axis.name}")
         for value in axis.values:
             if axis.field == "controller.name" and value not in names:
-                if not str(value).startswith(EVOLVED_SCHEME):
+                if not names_a_file(str(value)):
                     raise ConfigError(f"{flag}: {value!r} is not a registered controller "
-                                      f"(choose from {', '.join(names)})")
+                                      f"(choose from {', '.join(names)}, or evolved:PATH, "
+                                      "sb3:PATH for a file)")
                 check_controller(str(value), flag)
             try:
                 base.with_overrides({axis.field: value})
@@ -127,7 +128,7 @@ def check_axes(base: Config, axes: list[Axis], flags: dict[str, str] | None = No
                 raise ConfigError(f"{flag}={value_text(value)}: {msg}") from None
     if (not any(a.field == "controller.name" for a in axes)
             and base.controller.name not in names
-            and not base.controller.name.startswith(EVOLVED_SCHEME)):
+            and not names_a_file(base.controller.name)):
         raise ConfigError(f"controller.name: {base.controller.name!r} is not a registered "
                           f"controller (choose from {', '.join(names)})")
 
