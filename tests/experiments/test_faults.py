@@ -186,3 +186,59 @@ def test_pool_restarts_are_bounded(tmp_path: Path, monkeypatch: pytest.MonkeyPat
         run_experiment(tiny_spec(steps=STEPS, trials=1, robots=(1, 2)), tmp_path / "p",
                        workers=2, progress=False)
     assert capsys.readouterr().err.count("warning: a pool worker process died") == 1
+
+
+def _children(pid: int) -> list[int]:
+    """Pids of the live processes whose parent is ``pid`` (from /proc)."""
+    out = []
+    for stat in Path("/proc").glob("[0-9]*/stat"):
+        try:
+            fields = stat.read_text().rsplit(")", 1)[1].split()
+        except OSError:
+            continue
+        if int(fields[1]) == pid:
+            out.append(int(stat.parent.name))
+    return out
+
+
+def _gone(pids: list[int]) -> bool:
+    return not any(Path(f"/proc/{p}").exists() and
+                   Path(f"/proc/{p}/stat").read_text().rsplit(")", 1)[1].split()[0] != "Z"
+                   for p in pids)
+
+
+@pytest.mark.skipif(not Path("/proc/self/stat").exists(), reason="reads /proc")
+def test_sigterm_to_the_run_alone_stops_its_pool_workers_too(tmp_path: Path) -> None:
+    """``kill PID`` (or a scheduler's time limit) reaches the run's process only, not its
+    workers: the run stops as on Ctrl-C (exit 143, one line, whole files) and takes its
+    pool workers with it, mid-trial, instead of leaving them to finish or wait forever."""
+    out = tmp_path / "run"
+    long_run = [*ARGS[:-3], "--steps", "40000", "--quiet"]
+    proc = cli(*long_run, "--workers", "2", "--out", str(out))
+    wait_for(lambda: len(_children(proc.pid)) >= 3, proc)  # two workers and the tracker
+    workers = _children(proc.pid)
+    time.sleep(1.0)  # the trials under way
+    os.kill(proc.pid, signal.SIGTERM)
+    _, stderr = proc.communicate(timeout=30)
+    assert proc.returncode == 143 and stderr.strip().splitlines()[-1] == "terminated", stderr
+    wait_for(lambda: _gone(workers), timeout=10)
+    assert verify_store(out).clean
+
+
+@pytest.mark.skipif(not Path("/proc/self/stat").exists(), reason="reads /proc")
+@pytest.mark.parametrize("delay", [0.0, 1.0])  # while the workers import; mid-trial
+def test_pool_workers_of_a_killed_run_exit_instead_of_waiting_forever(
+        tmp_path: Path, delay: float) -> None:
+    """SIGKILL gives the run no chance to stop its workers; each notices its parent is gone
+    and exits (they would wait on their task queue for ever, a core's memory each), also a
+    worker still importing when the run died."""
+    out = tmp_path / "run"
+    long_run = [*ARGS[:-3], "--steps", "40000", "--quiet"]
+    proc = cli(*long_run, "--workers", "2", "--out", str(out))
+    wait_for(lambda: len(_children(proc.pid)) >= 3, proc)
+    workers = _children(proc.pid)
+    time.sleep(delay)
+    os.kill(proc.pid, signal.SIGKILL)
+    proc.communicate(timeout=30)
+    wait_for(lambda: _gone(workers), timeout=10)
+    assert verify_store(out).clean

@@ -122,11 +122,33 @@ def execute_task(task: Task, channel: str = "none") -> TaskOutput:
                       trial_provenance(seconds), time.process_time() - c0)
 
 
-def _init_pool_worker(queue: Any) -> None:
-    """Pool initializer: keep the progress queue; one numba thread per worker process."""
+def _init_pool_worker(queue: Any, parent: int) -> None:
+    """Pool initializer: keep the progress queue; one numba thread per worker process; end
+    the worker when the run that started it (pid ``parent``, passed in: the run may have
+    ended while this worker was still importing) is gone (``_exit_with_parent``)."""
     global _QUEUE
     _QUEUE = queue
     one_thread_per_trial()
+    threading.Thread(target=_exit_with_parent, args=(parent,), daemon=True).start()
+
+
+def _exit_with_parent(parent: int, period: float = 1.0) -> None:
+    """Exit this worker once its parent process has ended (killed, say, with SIGKILL): a
+    pool worker waits on its task queue forever otherwise, an orphan holding a core's
+    memory. The check is the parent's pid changing (the orphan's new parent)."""
+    while os.getppid() == parent:
+        time.sleep(period)
+    os._exit(1)
+
+
+def _stop_workers() -> None:
+    """Terminate the pool's worker processes at once (the run is stopping): a worker in the
+    middle of a trial would otherwise finish it first, and the run wait for it. A trial's
+    file is written whole or not at all, so nothing half-written is left."""
+    import multiprocessing as mp
+
+    for child in mp.active_children():
+        child.terminate()
 
 
 class Progress:
@@ -302,7 +324,7 @@ def _pool_round(tasks: list[Task], workers: int, bar: Progress,
             bar.partial(key, frac)
 
     with ProcessPoolExecutor(max_workers=min(workers, len(tasks)), mp_context=ctx,
-                             initializer=_init_pool_worker, initargs=(q,)) as pool:
+                             initializer=_init_pool_worker, initargs=(q, os.getpid())) as pool:
         pending: dict[Future[TaskOutput], Task] = {
             pool.submit(execute_task, t, "queue"): t for t in tasks}
         try:
@@ -324,6 +346,7 @@ def _pool_round(tasks: list[Task], workers: int, bar: Progress,
                 bar.refresh()
         except BaseException:  # Ctrl-C or a failed trial: finished trials are already saved
             pool.shutdown(wait=False, cancel_futures=True)
+            _stop_workers()
             raise
     for task in lost:
         bar.forget(task.key)
