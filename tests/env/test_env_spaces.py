@@ -212,3 +212,16 @@ def test_gymnasium_finds_the_env_by_id_and_by_module_prefix() -> None:
 def test_the_docstring_examples_run(module: str) -> None:
     failed, tried = doctest.testmod(importlib.import_module(module))
     assert tried > 0 and failed == 0
+
+
+def test_colour_view_is_the_palette_row_of_every_label() -> None:
+    """``draw.palette.colour_view`` (numpy's take, which the rgb observation uses) gives the
+    bytes of plain fancy indexing, for single frames and stacks, every code 0-255."""
+    from patchsort.draw.palette import colour_view, label_palette
+
+    pal = label_palette(("red", "green", "pink"))
+    rng = np.random.default_rng(3)
+    for shape in [(120, 160), (3, 60, 80), (256,)]:
+        labels = rng.integers(0, 256, shape).astype(np.uint8)
+        got = colour_view(labels, pal)
+        assert got.dtype == np.uint8 and np.array_equal(got, pal[labels])

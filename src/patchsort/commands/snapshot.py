@@ -50,7 +50,7 @@ def _npy(a: np.ndarray) -> bytes:
 def run(args: argparse.Namespace) -> int:
     from patchsort.camera.sensor import blob_ids, percept_dict
     from patchsort.draw.camera import draw_camera
-    from patchsort.draw.palette import label_palette
+    from patchsort.draw.palette import colour_view, label_palette
     from patchsort.draw.world import draw_world
 
     if args.step < 0:
@@ -79,7 +79,7 @@ def run(args: argparse.Namespace) -> int:
                      _png(draw_camera(labels[i], sensor.calibration, p, magnify=args.magnify,
                                       ids=ids[i])))
         atomic_write(out / f"camera_{i}.npy", _npy(labels[i]))
-        atomic_write(out / f"view_{i}.png", _png(palette[labels[i]]))
+        atomic_write(out / f"view_{i}.png", _png(colour_view(labels[i], palette)))
         data = {"robot": i, "step": state.step, "behaviour": behaviours[i],
                 "pose": {"x": float(state.robot_xy[i, 0]), "y": float(state.robot_xy[i, 1]),
                          "heading": float(state.robot_heading[i])},

@@ -16,7 +16,7 @@ import numpy as np
 from PIL import Image, ImageDraw, ImageFont
 
 from patchsort.camera.calibration import Calibration
-from patchsort.draw.palette import label_palette
+from patchsort.draw.palette import colour_view, label_palette
 from patchsort.labels import FLOOR, WALL
 from patchsort.percept import Blob, Percept
 
@@ -79,7 +79,7 @@ def draw_camera(labels: np.ndarray, calibration: Calibration, percept: Percept |
         ids: blob numbers of the pixels (``vision.blob_ids``); computed if not given.
     """
     pal = label_palette(calibration.colours)
-    rgb = pal[labels]
+    rgb = colour_view(labels, pal)
     _zones(rgb, labels, calibration)
     img = np.repeat(np.repeat(rgb, magnify, axis=0), magnify, axis=1)
     _hatch(img, calibration.bz, magnify, BZ_RGB, period=8, slope=1)

@@ -24,7 +24,7 @@ import numpy as np
 from PIL import Image, ImageDraw, ImageFont
 
 from patchsort.draw.camera import draw_camera
-from patchsort.draw.palette import BACKGROUND_RGB, MASKED_RGB, label_palette
+from patchsort.draw.palette import BACKGROUND_RGB, MASKED_RGB, colour_view, label_palette
 from patchsort.draw.world import TableView, draw_world
 from patchsort.metrics import sorting_metrics
 from patchsort.simulation import Simulation
@@ -285,7 +285,7 @@ def blob_ground_point(bearing: float, distance: float, camera_x: float) -> tuple
 # ---- the camera panel ---------------------------------------------------------
 def labels_rgb(labels: np.ndarray, colours: Sequence[str], magnify: int = 1) -> np.ndarray:
     """The colour view of a label image, each pixel a ``magnify`` x ``magnify`` square."""
-    rgb = label_palette(colours)[labels]
+    rgb = colour_view(labels, label_palette(colours))
     if magnify > 1:
         rgb = rgb.repeat(magnify, axis=0).repeat(magnify, axis=1)
     return rgb

@@ -71,6 +71,13 @@ def label_palette(colours: Sequence[str]) -> np.ndarray:
     return pal
 
 
+def colour_view(labels: np.ndarray, palette: np.ndarray) -> np.ndarray:
+    """Label images (..., H, W) in a palette's colours, (..., H, W, 3) uint8: the palette's
+    rows taken by label code (``numpy.take``: the bytes of ``palette[labels]`` at a quarter
+    of fancy indexing's cost, which the environment's rgb observation paid every step)."""
+    return np.take(palette, labels, axis=0)
+
+
 def palette_colour_model(colours: Sequence[str]) -> ColourModel:
     """The colour model of our own colour view (``label_palette``): one centroid per
     floor, wall, robot and puck colour at its palette colour, the tolerance half the

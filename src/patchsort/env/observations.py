@@ -168,7 +168,9 @@ class Observer:
 
     def __init__(self, modes: tuple[str, ...], calibration: Calibration, n_blobs: int,
                  config: Config) -> None:
-        from patchsort.draw.palette import label_palette
+        from patchsort.draw.palette import colour_view, label_palette
+
+        self._colour_view = colour_view  # (draw/ imported only when an env is made)
 
         self.modes = modes
         self.vector = PerceptVector(calibration, n_blobs, config)
@@ -188,5 +190,6 @@ class Observer:
                 out[m] = self.vector(percept)
             else:
                 assert labels is not None, "image observations need the label images"
-                out[m] = self.palette[labels] if m == "rgb" else labels.copy()
+                out[m] = (self._colour_view(labels, self.palette) if m == "rgb"
+                          else labels.copy())
         return out[self.modes[0]] if len(self.modes) == 1 else out

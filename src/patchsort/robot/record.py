@@ -17,7 +17,7 @@ from pathlib import Path
 import numpy as np
 
 from patchsort.config import Config
-from patchsort.draw.palette import label_palette
+from patchsort.draw.palette import colour_view, label_palette
 from patchsort.outputs import OutputError
 from patchsort.simulation import Simulation
 
@@ -44,7 +44,7 @@ def record_view(config: Config, seed: int, steps: int, robot: int = 0) -> Record
     for _ in range(steps):
         sensed = sim.sense(None, labels=True)  # every robot: the frame exists every step
         assert sensed.labels is not None
-        frames.append(palette[sensed.labels[robot]])
+        frames.append(colour_view(sensed.labels[robot], palette))
         cmds = sim.decide(sensed)
         commands.append((float(cmds[robot][0]), float(cmds[robot][1])))
         behaviours.append(sim.controllers[robot].behaviour)
