@@ -24,9 +24,8 @@ import sys
 import time
 from pathlib import Path
 
-from patchsort.commands.common import load_config, with_sets
-from patchsort.commands.perceive import read_mask
-from patchsort.config import Config, ConfigError, parse_sets
+from patchsort.commands.perceive import camera_config, read_mask
+from patchsort.config import Config, ConfigError
 from patchsort.outputs import OutputError
 
 HELP = ("drive a robot (or a log) from camera frames with any controller: the simulation's "
@@ -62,20 +61,6 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
                    help="an OCamCalib calib_results.txt of your camera (sets camera.model)")
     p.add_argument("--body-mask", metavar="PNG", help="mask of the own gripper body")
     p.add_argument("--hole-mask", metavar="PNG", help="mask of the gripper hole")
-
-
-def _config(args: argparse.Namespace) -> Config:
-    config = load_config(args.config) if args.config else Config.paper()
-    overrides = parse_sets(args.set)
-    if args.calibration:
-        if not Path(args.calibration).is_file():
-            raise ConfigError(f"--calibration: no such file: {args.calibration}")
-        overrides.update({"camera.model": "ocamcalib",
-                          "camera.ocamcalib_file": str(args.calibration)})
-    if args.seed < 0:
-        raise ConfigError(f"--seed: must be >= 0 (got {args.seed})")
-    overrides.update({"controller.name": args.controller, "experiment.seed": args.seed})
-    return with_sets(config, overrides)
 
 
 def _check_flags(args: argparse.Namespace, config: Config) -> Path | None:
@@ -127,7 +112,7 @@ def run(args: argparse.Namespace) -> int:
     from patchsort.robot.loop import drive, perception_for, robot_controller
     from patchsort.robot.sources import open_source
 
-    config = _config(args)
+    config = camera_config(args)
     log = _check_flags(args, config)
     cal = camera_for(config).calibration  # a bad lens or calibration file fails here
     cal = with_masks(cal, read_mask(args.body_mask, cal.shape, "--body-mask"),

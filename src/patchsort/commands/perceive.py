@@ -63,7 +63,9 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
                    help="pixel size of the pictures (default: 640 px wide panels)")
 
 
-def _config(args: argparse.Namespace) -> Config:
+def camera_config(args: argparse.Namespace) -> Config:
+    """The config of ``--config`` / ``--set`` with ``--calibration``, ``--controller`` and
+    ``--seed`` applied, each checked (shared with ``patchsort drive``)."""
     config = load_config(args.config) if args.config else Config.paper()
     overrides = parse_sets(args.set)
     if args.calibration:
@@ -139,7 +141,7 @@ def run(args: argparse.Namespace) -> int:
     from patchsort.control.base import wants_local_map
     from patchsort.draw.palette import palette_colour_model
 
-    config = _config(args)
+    config = camera_config(args)
     if not 0 <= args.magnify <= 16:
         raise ConfigError(f"--magnify: must be 1..16, or 0 for the default (got {args.magnify})")
     cal = camera_for(config).calibration  # a bad lens or calibration file fails here
