@@ -24,7 +24,7 @@ import sys
 import time
 from pathlib import Path
 
-from patchsort.commands.perceive import camera_config, read_mask
+from patchsort.commands.perceive import camera_and_colours, camera_config
 from patchsort.config import Config, ConfigError
 from patchsort.outputs import OutputError
 
@@ -105,22 +105,13 @@ class _Progress:
 
 
 def run(args: argparse.Namespace) -> int:
-    from patchsort.camera.cache import camera_for
-    from patchsort.camera.segment import ColourModel, with_masks
-    from patchsort.draw.palette import palette_colour_model
     from patchsort.robot.drivers import DifferentialDrive, open_driver
     from patchsort.robot.loop import drive, perception_for, robot_controller
     from patchsort.robot.sources import open_source
 
     config = camera_config(args)
     log = _check_flags(args, config)
-    cal = camera_for(config).calibration  # a bad lens or calibration file fails here
-    cal = with_masks(cal, read_mask(args.body_mask, cal.shape, "--body-mask"),
-                     read_mask(args.hole_mask, cal.shape, "--hole-mask"))
-    colours = tuple(config.pucks.colours)
-    section = config.camera.colour_model
-    model = (palette_colour_model(colours) if section is None
-             else ColourModel.from_config(section, colours))
+    cal, model = camera_and_colours(args, config)
     controller = robot_controller(config, args.robot)
     perception = perception_for(config, controller, model, cal)
     wheels = DifferentialDrive.from_config(config, args.wheel_base)

@@ -7,11 +7,10 @@ evolved:results/evolve/best.json`` runs in ``run``, ``view``, ``compare`` and th
 completed generation (a larger ``--generations`` extends a finished run); other settings on
 an existing folder are refused.
 
-The default budget, 60 generations x 16 genomes x 3 seeds of 2,000 steps with 3 robots,
-is 2,880 trials, 5.76 million control steps. A 3-robot trial of this controller measured
-1.5-1.8 s of CPU per 1,000 steps (about 600 steps/s) on a shared 2-core machine: 9,600
-core-seconds, 4,800 s = 80 minutes on 2 cores; at the ~1,100 steps/s of an unshared core,
-5,240 core-seconds, 44 minutes. Under two hours either way.
+The default budget, 30 generations x 16 genomes x 3 seeds of 2,000 steps with 3 robots,
+is 1,440 trials, 2.88 million control steps. Its run of 2026-12-22 (docs/learning) took 47
+minutes on 2 cores never left to it alone: 55-60 s a generation beside a PPO run, 80 s
+beside a test suite. Well under the two hours the issue allows.
 """
 
 from __future__ import annotations

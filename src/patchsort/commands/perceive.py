@@ -31,6 +31,7 @@ from patchsort.config import Config, ConfigError, parse_sets
 from patchsort.outputs import OutputError, atomic_write, json_text
 
 if TYPE_CHECKING:
+    from patchsort.camera.calibration import Calibration
     from patchsort.camera.segment import ColourModel
     from patchsort.camera.sensor import Sensor
     from patchsort.control.base import Controller
@@ -77,6 +78,25 @@ def camera_config(args: argparse.Namespace) -> Config:
         raise ConfigError(f"--seed: must be >= 0 (got {args.seed})")
     overrides.update({"controller.name": args.controller, "experiment.seed": args.seed})
     return with_sets(config, overrides)
+
+
+def camera_and_colours(args: argparse.Namespace, config: Config
+                       ) -> tuple[Calibration, ColourModel]:
+    """The camera's calibration with ``--body-mask`` / ``--hole-mask`` in place of our own
+    body's, and the colour model photos are read with (the config's, else our renders'
+    colour view); shared with ``patchsort drive``."""
+    from patchsort.camera.cache import camera_for
+    from patchsort.camera.segment import ColourModel, with_masks
+    from patchsort.draw.palette import palette_colour_model
+
+    cal = camera_for(config).calibration  # a bad lens or calibration file fails here
+    cal = with_masks(cal, read_mask(args.body_mask, cal.shape, "--body-mask"),
+                     read_mask(args.hole_mask, cal.shape, "--hole-mask"))
+    colours = tuple(config.pucks.colours)
+    section = config.camera.colour_model
+    model = (palette_colour_model(colours) if section is None
+             else ColourModel.from_config(section, colours))
+    return cal, model
 
 
 def read_rgb(path: Path, flag: str) -> np.ndarray:
@@ -135,22 +155,13 @@ def _check_out(out: Path, pictures: list[tuple[Path, np.ndarray]], force: bool) 
 
 
 def run(args: argparse.Namespace) -> int:
-    from patchsort.camera.cache import camera_for
-    from patchsort.camera.segment import ColourModel, with_masks
     from patchsort.camera.sensor import Sensor
     from patchsort.control.base import wants_local_map
-    from patchsort.draw.palette import palette_colour_model
 
     config = camera_config(args)
     if not 0 <= args.magnify <= 16:
         raise ConfigError(f"--magnify: must be 1..16, or 0 for the default (got {args.magnify})")
-    cal = camera_for(config).calibration  # a bad lens or calibration file fails here
-    cal = with_masks(cal, read_mask(args.body_mask, cal.shape, "--body-mask"),
-                     read_mask(args.hole_mask, cal.shape, "--hole-mask"))
-    colours = tuple(config.pucks.colours)
-    section = config.camera.colour_model
-    model = (palette_colour_model(colours) if section is None
-             else ColourModel.from_config(section, colours))
+    cal, model = camera_and_colours(args, config)
     pictures = _pictures(args.images, cal.shape)
     out = Path(args.out)
     _check_out(out, pictures, args.force)
@@ -162,7 +173,8 @@ def run(args: argparse.Namespace) -> int:
     results = [(path, *_perceive(config, sensor, model, rgb, magnify,
                                  {"image": str(path), "width": cal.width,
                                   "height": cal.height,
-                                  "colour_model": "palette" if section is None else "config"}))
+                                  "colour_model": ("palette" if config.camera.colour_model is None
+                                                   else "config")}))
                for path, rgb in pictures]
     for path, data, png in results:
         atomic_write(out / f"{path.stem}.json", json_text(data))
