@@ -42,7 +42,9 @@ from __future__ import annotations
 
 import json
 import math
+from collections.abc import Callable
 from dataclasses import dataclass, field
+from functools import lru_cache, partial
 from pathlib import Path
 from typing import Any
 
@@ -267,3 +269,23 @@ def _layers(genome: Genome) -> tuple[np.ndarray | None, np.ndarray | None,
     a = h * f
     return (w[:a].reshape(h, f), w[a:a + h], w[a + h:a + h + 2 * h].reshape(2, h),
             w[a + 3 * h:])
+
+
+def genome_factory(path: str) -> Callable[..., NeuralController]:
+    """What builds the controllers of ``evolved:PATH`` (the registry's ``PREFIXED``): the
+    genome read once per state of the file (its path, size and modification time), so the
+    robots of a trial, and the trials of one process, share one read, and a rewritten file
+    is read again."""
+    p = Path(path)
+    try:
+        st = p.stat()
+        stamp = (str(p.resolve()), st.st_size, st.st_mtime_ns)
+    except OSError:
+        stamp = (path, -1, -1)  # load_genome says what is wrong
+    return _genome_factory_of(path, stamp)
+
+
+@lru_cache(maxsize=32)
+def _genome_factory_of(path: str, stamp: tuple[str, int, int]
+                       ) -> Callable[..., NeuralController]:
+    return partial(NeuralController, genome=load_genome(path))

@@ -104,7 +104,6 @@ import warnings
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 from functools import lru_cache, partial
-from pathlib import Path
 
 import numpy as np
 
@@ -125,8 +124,6 @@ from patchsort.percept import NO_FACTS, SensorFacts
 #: the entry point group installed packages declare their controllers in
 ENTRY_POINT_GROUP = "patchsort.controllers"
 
-#: ``evolved:PATH`` names the evolved controller with the genome file PATH
-EVOLVED_SCHEME = "evolved:"
 #: the evolved controller whose genome is the config's [controller.evolved] section
 #: (``patchsort evolve``'s trials); not in ``controller_names``, since it does nothing
 #: without a genome (a comparison of "every controller" must not pick it)
@@ -144,8 +141,10 @@ BUILTINS: dict[str, str] = {
 
 #: controllers named by a prefix and a path: ``"sb3:ppo/model.zip"``. Each prefix maps to
 #: the ``"module:attr"`` of a function ``factory_for(path) -> ControllerFactory``, imported
-#: when such a name is first looked up; one factory per name, kept for the process
+#: when such a name is first looked up, and called at every lookup: it keeps what it read
+#: (a genome while its file is unchanged, a policy for the process)
 PREFIXED: dict[str, str] = {
+    "evolved:": "patchsort.control.evolved:genome_factory",
     "sb3:": "patchsort.env.sb3policy:sb3_factory",
 }
 
@@ -270,26 +269,19 @@ def controller_params(name: str) -> type[ControllerParams] | None:
     return _loaded(name).params
 
 
-_BY_PREFIX: dict[str, _Loaded] = {}
-
-
 def _prefixed(name: str) -> _Loaded | None:
-    """The factory of a name with a ``PREFIXED`` prefix (made on its first lookup), or None.
-    Kept apart from the registry: ``controller_names`` lists registered names, not files."""
-    if name not in _BY_PREFIX:
-        source = next((s for p, s in PREFIXED.items() if name.startswith(p)), None)
-        if source is None:
-            return None
-        factory_for = _import(source)
-        _BY_PREFIX[name] = _Loaded(factory_for(name.partition(":")[2]))  # type: ignore[operator]
-    return _BY_PREFIX[name]
+    """The factory of a name with a ``PREFIXED`` prefix, or None. Kept apart from the
+    registry: ``controller_names`` lists registered names, not files."""
+    source = next((s for p, s in PREFIXED.items() if name.startswith(p)), None)
+    if source is None:
+        return None
+    factory_for = _import(source)
+    return _Loaded(factory_for(name.partition(":")[2]))  # type: ignore[operator]
 
 
 def _loaded(name: str) -> _Loaded:
-    """The registration of ``name``, importing a pending one; ``evolved:PATH`` reads the
-    genome file ``PATH`` (``_genome_factory``)."""
-    if name.startswith(EVOLVED_SCHEME):
-        return _Loaded(_genome_factory(name.removeprefix(EVOLVED_SCHEME)))
+    """The registration of ``name``, importing a pending one; a ``PREFIXED`` name (a genome
+    or policy file) is made by its prefix's factory."""
     if name == EVOLVED:
         return _evolved()
     reg = _registry()
@@ -307,9 +299,9 @@ def _loaded(name: str) -> _Loaded:
 
 
 def names_a_file(name: str) -> bool:
-    """Whether ``name`` is a controller named by a file (``evolved:PATH``, or a prefix of
-    ``PREFIXED`` such as ``sb3:PATH``) rather than a registered name."""
-    return name.startswith((EVOLVED_SCHEME, *PREFIXED))
+    """Whether ``name`` is a controller named by a file (a prefix of ``PREFIXED``:
+    ``evolved:PATH``, ``sb3:PATH``) rather than a registered name."""
+    return name.startswith(tuple(PREFIXED))
 
 
 def check_controller(name: str, flag: str = "controller.name") -> None:
@@ -328,26 +320,6 @@ def _evolved() -> _Loaded:
     from patchsort.control.evolved import EvolvedParams, NeuralController
 
     return _Loaded(NeuralController, EvolvedParams)
-
-
-def _genome_factory(path: str) -> ControllerFactory:
-    """What builds the controllers of ``evolved:PATH``: the genome read once per state of
-    the file (its path, size and modification time), so the robots of a trial, and the
-    trials of one process, share one read."""
-    p = Path(path)
-    try:
-        st = p.stat()
-        stamp = (str(p.resolve()), st.st_size, st.st_mtime_ns)
-    except OSError:
-        stamp = (path, -1, -1)  # load_genome says what is wrong
-    return _genome_factory_of(path, stamp)
-
-
-@lru_cache(maxsize=32)
-def _genome_factory_of(path: str, stamp: tuple[str, int, int]) -> ControllerFactory:
-    from patchsort.control.evolved import NeuralController, load_genome
-
-    return partial(NeuralController, genome=load_genome(path))
 
 
 def make_controller(config: Config, rng: np.random.Generator,

@@ -21,6 +21,7 @@ the same commands.
 
 from __future__ import annotations
 
+from functools import lru_cache
 from pathlib import Path
 from typing import Any
 
@@ -61,6 +62,7 @@ class SB3Controller(Controller):
         return (float(a[0]), float(a[1]))
 
 
+@lru_cache(maxsize=8)  # a model is loaded once per process, whatever asks for it
 def sb3_factory(path: str) -> ControllerFactory:
     """What builds the controllers of ``"sb3:" + path``: the model loaded once, a
     ``SB3Controller`` per robot.
