@@ -263,7 +263,6 @@ def test_the_cameras_facts_are_derived_once_and_reach_the_controllers() -> None:
 def test_a_threshold_the_config_sets_overrides_the_cameras(
         overrides: dict[str, float], expected: tuple[float | None, float]) -> None:
     from patchsort.control.behaviours import match_thresholds
-    from patchsort.percept import NO_FACTS
     from patchsort.simulation import controller_facts
 
     config = _config("proximal", **overrides)
@@ -272,8 +271,9 @@ def test_a_threshold_the_config_sets_overrides_the_cameras(
     sim = Simulation(config, 2)
     cbu = sim.controllers[0].layer("colour_back_up")  # type: ignore[attr-defined]
     assert (cbu.tau_match, cbu.tau_no_match) == want == match_thresholds(config, sim.facts)
-    if expected[0] is not None:
-        assert sim.facts is NO_FACTS, "a set tau_match needs no camera"
+    if expected[0] is not None:  # the camera's facts then hold no threshold (none derived)
+        assert (sim.facts.tau_match, sim.facts.tau_no_match) == (None, None)
+        assert sim.facts.hysteresis_px == 10.0, "the paper camera's pixels are its own"
 
 
 def test_the_baselines_get_the_lone_puck_areas_unless_the_config_sets_them() -> None:

@@ -290,9 +290,9 @@ class CameraConfig(_Section):
 
     model: Literal["kannala_brandt", "ocamcalib"] = Field(
         "kannala_brandt", description="lens model: our fit to the SRV-1 data, or a file")
-    width: int = Field(160, ge=16, le=1280, description="pixels")
-    height: int = Field(120, ge=12, le=960, description="pixels")
-    focal: float = Field(56.6, gt=0, description="f in px/rad at 160 x 120 (scaled with "
+    width: int = Field(160, ge=16, le=4096, description="pixels")
+    height: int = Field(120, ge=12, le=4096, description="pixels")
+    focal: float = Field(56.6, gt=0, description="f in px/rad at 160 px wide (scaled with "
                          "width); ours: refit to the SRV-1 grid data with the camera as the "
                          "robot's origin, as the code takes it (docs/fidelity/camera.md)")
     k1: float = Field(-0.049, description="Kannala-Brandt theta^3 coefficient (ours: refit)")
@@ -303,7 +303,7 @@ class CameraConfig(_Section):
                              "(ours: refit)")
     ocamcalib_file: str | None = Field(None, description="calib_results.txt for model=ocamcalib")
     principal_point: tuple[float, float] | None = Field(
-        (79.5, 54.4), description="Kannala-Brandt (col, row) at 160 x 120 (ours: refit, the "
+        (79.5, 54.4), description="Kannala-Brandt (col, row) at 160 px wide (ours: refit, the "
         "column kept on the image centre); None: the image centre")
     gripper_sample_radius: float = Field(
         0.5, gt=0, le=3.0, description="cm on a held puck's top sampled for the carried colour")
@@ -313,18 +313,15 @@ class CameraConfig(_Section):
         "Trials never read it")
 
     @model_validator(mode="after")
-    def _aspect(self) -> CameraConfig:
-        if self.width * 3 != self.height * 4:
-            raise ValueError(f"camera.width x camera.height must be 4:3 like the paper's "
-                             f"160 x 120 (pixel parameters scale with width/160); got "
-                             f"{self.width} x {self.height}")
+    def _file(self) -> CameraConfig:
         if self.model == "ocamcalib" and not self.ocamcalib_file:
             raise ValueError("camera.ocamcalib_file is required when camera.model = 'ocamcalib'")
         return self
 
     @property
     def scale(self) -> float:
-        """Resolution relative to the 160 x 120 reference; pixel parameters scale with it."""
+        """Width relative to the paper's 160 px: the Kannala-Brandt focal length and
+        principal point, given at 160 px wide, scale with it (square pixels; any aspect)."""
         return self.width / 160.0
 
 
@@ -343,9 +340,14 @@ class EscapeConfig(_Section):
 
 
 class ColourBackUpConfig(_Section):
-    bz_width: int = Field(50, ge=1, description="BZ width, px at 160 x 120 (code)")
-    bz_row_start: int = Field(76, ge=0, description="first BZ row at 160 x 120 (code)")
-    bz_row_end: int = Field(90, ge=0, description="last BZ row at 160 x 120, inclusive (code)")
+    bz_width: int = Field(50, ge=1, le=160, description="BZ width, px of the paper's camera "
+                          "(code). BZ is the floor these pixels image, about 9-18 cm ahead of "
+                          "the camera; any camera's BZ is the pixels that see that floor "
+                          "(camera/zones.py)")
+    bz_row_start: int = Field(76, ge=0, le=119, description="first BZ row of the paper's "
+                              "160 x 120 camera (code)")
+    bz_row_end: int = Field(90, ge=0, le=119, description="last BZ row of the paper's camera, "
+                            "inclusive (code)")
     tau_match: float | None = Field(
         None, gt=0, lt=1, description="None: derived from the camera (one puck wholly in BZ)"
     )
@@ -387,8 +389,11 @@ class SteerAwayConfig(_Section):
 
 
 class ColourSeekConfig(_Section):
-    robot_filter_px: float = Field(10.0, ge=0, description="drop blobs this close to ROBOT, px")
-    hysteresis_px: float = Field(10.0, ge=0, description="max target shift between frames, px")
+    robot_filter_px: float = Field(10.0, ge=0, description="drop blobs this close to ROBOT, "
+                                   "px of the paper's camera (code): an angle, scaled by a "
+                                   "lens's px per radian (camera/zones.py)")
+    hysteresis_px: float = Field(10.0, ge=0, description="max target shift between frames, px "
+                                 "of the paper's camera (code), scaled as robot_filter_px")
     saturation_deg: float = Field(90.0, gt=0, le=180, description="bearing of full torque")
     forward: float = Field(1.0, ge=-1, le=1, description="forward command while seeking")
 

@@ -131,11 +131,14 @@ class SensorFacts:
         puck_area_by_range: the ground area of a lone puck's blob at 8, 9, ..., 40 cm from
             the camera, cm^2 (``camera.puck_area``): how the code's baselines count the
             pucks of a blob.
+        hysteresis_px: colour-seek's target shift limit in this camera's pixels (the
+            config's value is in the paper camera's pixels, an angle: ``camera.zones``).
     """
 
     tau_match: float | None = None
     tau_no_match: float | None = None
     puck_area_by_range: tuple[float, ...] | None = None
+    hysteresis_px: float | None = None
 
 
 #: no facts derived: what a controller built without a simulation gets (its config must then

@@ -118,17 +118,19 @@ def controller_facts(config: Config) -> SensorFacts:
       trial would not spend;
     - the lone-puck blob areas by range, for a controller class that counts pucks in blobs
       (``needs_puck_area``: bhd, probseek, cachecons), unless the config sets
-      ``controller.clusters.area_of_one`` or ``area_by_range``.
+      ``controller.clusters.area_of_one`` or ``area_by_range``;
+    - colour-seek's hysteresis in the camera's pixels, for a controller that reads percepts.
 
     Resolved here, outside control/, so the controllers never import the camera.
     """
     cb, cl = config.controller.colour_back_up, config.controller.clusters
     factory = controller_factory(config.controller.name)
     cls = factory if isinstance(factory, type) and issubclass(factory, Controller) else None
-    thresholds = cb.tau_match is None and (cls is None or cls.needs_percept)
+    sees = cls is None or cls.needs_percept
+    thresholds = cb.tau_match is None and sees
     puck_area = (cls is not None and cls.needs_puck_area
                  and cl.area_of_one is None and cl.area_by_range is None)
-    if not (thresholds or puck_area):
+    if not (sees or puck_area):
         return NO_FACTS
     from patchsort.camera.facts import sensor_facts
 

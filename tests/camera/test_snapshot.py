@@ -39,7 +39,7 @@ def test_snapshot_writes_views_labels_and_percepts(tmp_path: Path) -> None:
     (["--set", "camera.fov_deg=400"], "camera.fov_deg"),
     (["--set", "camera.fov_deg=340"], "camera.fov_deg"),
     (["--set", "camera.width=8"], "camera.width"),
-    (["--set", "camera.width=200"], "4:3"),
+    (["--set", "camera.pitch_deg=-60"], "sees none of BZ's floor"),
     (["--set", "camera.mount_height=12"], "camera.mount_height"),
 ])
 def test_bad_camera_input_is_one_line_and_exit_2(tmp_path: Path, flags: list[str],

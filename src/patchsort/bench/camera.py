@@ -41,7 +41,7 @@ class CameraPlan:
 
 
 def camera_config(width: int, pucks: int, robots: int) -> Config:
-    """SEEKER on the paper's world, the camera ``width`` wide at 4:3."""
+    """SEEKER on the paper's world, the camera ``width`` wide at the paper's 4:3."""
     return Config.paper().with_overrides({
         "camera.width": width, "camera.height": width * 3 // 4, "robots.count": robots,
         "pucks.per_colour": pucks // 3, "controller.name": "seeker"})

@@ -30,6 +30,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from patchsort.camera.lens import Lens, lens_for
+from patchsort.camera.zones import angular_scale, backup_zone
 from patchsort.config import Config, ConfigError
 from patchsort.world.bodies import RobotGeometry
 
@@ -61,7 +62,7 @@ class Calibration:
         gripper_rows: (H,) rows from the first one imaging the own gripper pocket down.
         meridian: column of the principal point (the image's vertical centre line).
         robot_filter_px: blob-to-ROBOT distance below which blobs are dropped, px.
-        hysteresis_px: colour-seek's target shift limit, px (scaled with resolution).
+        hysteresis_px: colour-seek's target shift limit, px (``angular_scale``).
         colours: the puck colour names (label ``PUCK0 + k`` is ``colours[k]``).
         flat_ground, flat_area, flat_has_ground: ``ground`` (0 without one),
             ``ground_area`` and ``has_ground`` as contiguous (H*W, ...) arrays, the form
@@ -163,12 +164,6 @@ def _quad_area(g: np.ndarray) -> np.ndarray:
     return 0.5 * np.abs(s)
 
 
-def _edge_range(lo: float, hi: float, n: int) -> np.ndarray:
-    """Pixel indices whose centres lie in [lo, hi) (continuous coordinates, centre = i)."""
-    idx = np.arange(n)
-    return (idx + 0.5 > lo) & (idx + 0.5 <= hi)
-
-
 def build_calibration(config: Config) -> Calibration:
     """Compute every table of ``config``'s camera (``camera_for(config).calibration``
     keeps it)."""
@@ -176,7 +171,7 @@ def build_calibration(config: Config) -> Calibration:
     cam = config.camera
     lens = lens_for(cam)
     geom = RobotGeometry.from_config(config)
-    h, w, s = cam.height, cam.width, cam.scale
+    h, w = cam.height, cam.width
     pitch = math.radians(cam.pitch_deg)
     cam_x, cam_h = geom.camera_x, cam.mount_height
     rows, cols = np.mgrid[0:h, 0:w].astype(float)
@@ -185,20 +180,27 @@ def build_calibration(config: Config) -> Calibration:
     back_r, back_c = lens.project(cam_ray)  # beyond the lens's range the inverse folds over
     valid = ((np.arccos(np.clip(cam_ray[..., 2], -1, 1)) <= lens.fov / 2 + 1e-12)
              & (np.hypot(back_r - rows, back_c - cols) < 0.1))
-    ground, down = _ground_points(ray, cam_x, cam_h)
+    floor, down = _ground_points(ray, cam_x, cam_h)
     pocket, hole = _pocket(config, geom, ray)
     # rays pointing back, or down onto the floor behind the hull's front edge, meet the own
     # hull; the own gripper's body hides its pocket but for the hole
-    into_hull = (ray[..., 0] < 0) | (down & (ground[..., 0] < geom.front)) | (pocket & ~hole)
+    into_hull = (ray[..., 0] < 0) | (down & (floor[..., 0] < geom.front)) | (pocket & ~hole)
     has_ground = valid & down & ~into_hull
-    ground = np.where(has_ground[..., None], ground, np.nan)
+    ground = np.where(has_ground[..., None], floor, np.nan)
     cr, cc = np.mgrid[0:h + 1, 0:w + 1].astype(float) - 0.5
     corners, _ = _ground_points(robot_frame_rays(lens, cr, cc, pitch), cam_x, cam_h,
                                 GROUND_RANGE)
     area = np.where(has_ground, _quad_area(corners), 0.0)
     meridian = lens.projection.col0
 
-    bz = _backup_zone(config, h, w, meridian) & valid
+    on_floor = np.where(down[..., None], floor - (cam_x, 0.0), np.nan)
+    cb = config.controller.colour_back_up
+    bz = backup_zone(cb, on_floor, valid, hole)
+    if not bz.any():
+        raise ConfigError(f"camera: sees none of BZ's floor (what the paper's camera images "
+                          f"in rows {cb.bz_row_start}-{cb.bz_row_end}, {cb.bz_width} px wide: "
+                          "controller.colour_back_up); aim or place the camera to see it")
+    px = angular_scale(lens)  # the paper camera's pixels in this lens's
     zx = cam_x + config.controller.steer_away.zone_offset
     dist = np.hypot(ground[..., 0] - zx, ground[..., 1])
     sa = config.controller.steer_away
@@ -222,24 +224,14 @@ def build_calibration(config: Config) -> Calibration:
         wall_right=flat(wall_zone & right), robot_left=flat(robot_zone & left),
         robot_right=flat(robot_zone & right), gripper_centre=gripper_centre,
         gripper_rows=gripper_rows, meridian=float(meridian),
-        robot_filter_px=config.controller.colour_seek.robot_filter_px * s,
-        hysteresis_px=config.controller.colour_seek.hysteresis_px * s,
+        robot_filter_px=config.controller.colour_seek.robot_filter_px * px,
+        hysteresis_px=config.controller.colour_seek.hysteresis_px * px,
         colours=tuple(config.pucks.colours),
         flat_ground=np.ascontiguousarray(np.nan_to_num(ground).reshape(-1, 2)),
         flat_area=np.ascontiguousarray(area.ravel()),
         flat_has_ground=np.ascontiguousarray(has_ground.ravel()),
         zones=_zone_bits(wall_zone & left, wall_zone & right, robot_zone & left,
                          robot_zone & right, bz, gripper_centre))
-
-
-def _backup_zone(config: Config, h: int, w: int, meridian: float) -> np.ndarray:
-    """BZ: a bz_width-wide rectangle on the meridian, rows bz_row_start..bz_row_end at
-    160 x 120, scaled with the resolution by its pixel edges."""
-    cb, s = config.controller.colour_back_up, config.camera.scale
-    in_rows = _edge_range(cb.bz_row_start * s, (cb.bz_row_end + 1) * s, h)
-    col = np.arange(w)
-    in_cols = np.abs(col - meridian) < cb.bz_width * s / 2
-    return in_rows[:, None] & in_cols[None, :]
 
 
 def _zone_bits(wall_l: np.ndarray, wall_r: np.ndarray, robot_l: np.ndarray,

@@ -1,8 +1,9 @@
 """The camera's facts for the controllers: what ``SensorFacts`` holds, derived once per camera.
 
-Two constants of the controllers follow from the camera model rather than from the user:
-colour_back_up's thresholds (``thresholds``: the paper's rule on BZ) and the baselines'
-lone-puck blob areas by range (``puck_area``). Both are derived here, once per camera config
+Constants of the controllers that follow from the camera model rather than from the user:
+colour_back_up's thresholds (``thresholds``: the paper's rule on BZ), the baselines'
+lone-puck blob areas by range (``puck_area``) and colour-seek's hysteresis in this camera's
+pixels (``zones.angular_scale``). They are derived here, once per camera config
 (from the camera's one cache, ``camera.cache.camera_for``), and handed to the
 controllers as a ``SensorFacts``; the config is never written to, so what a trial stores is
 what the user gave, and a value the user gives (``controller.colour_back_up.tau_match``,
@@ -46,4 +47,4 @@ def sensor_facts(config: Config, *, thresholds: bool = True,
         tau_match, tau_no_match = float(t.tau_match), float(t.tau_no_match)
     if puck_area:
         areas = tuple(float(a) for a in camera.puck_areas[1])
-    return SensorFacts(tau_match, tau_no_match, areas)
+    return SensorFacts(tau_match, tau_no_match, areas, camera.calibration.hysteresis_px)

@@ -71,6 +71,15 @@ class Lens(ABC):
         b = np.where(rho > 0, r * x / safe, 0.0)
         return p.c * a + p.d * b + p.row0, p.e * a + b + p.col0
 
+    @property
+    def px_per_rad(self) -> float:
+        """Angular resolution at the image centre: pixels per radian off the optical axis
+        (``f`` for Kannala-Brandt)."""
+        p = self.projection
+        poly = np.polynomial.polynomial
+        slope = poly.polyval(-p.theta0, poly.polyder(p.coef))
+        return abs(float(slope))
+
     def theta(self, rows: np.ndarray, cols: np.ndarray) -> np.ndarray:
         """Angle of each pixel's ray from the optical axis."""
         return np.arccos(np.clip(self.rays(rows, cols)[..., 2], -1.0, 1.0))
@@ -88,7 +97,7 @@ class KannalaBrandt(Lens):
 
     @classmethod
     def from_config(cls, cam: CameraConfig) -> KannalaBrandt:
-        """The lens of ``cam``, focal length and principal point scaled with the resolution."""
+        """The lens of ``cam``, focal length and principal point scaled with the width."""
         s = cam.scale
         centre = None
         if cam.principal_point is not None:

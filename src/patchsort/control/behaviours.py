@@ -262,8 +262,12 @@ class ColourSeek(Behaviour):
 
     name = "colour_seek"
 
-    def __init__(self, config: Config, rng: np.random.Generator) -> None:
+    def __init__(self, config: Config, rng: np.random.Generator,
+                 facts: SensorFacts = NO_FACTS) -> None:
         self.params = config.controller.colour_seek
+        # the config gives it in the paper camera's pixels; the camera's facts in its own
+        self.hysteresis_px = (self.params.hysteresis_px if facts.hysteresis_px is None
+                              else facts.hysteresis_px)
         self.rng = rng
         self.target: Blob | None = None
         self._carrying: object = _UNSEEN
@@ -283,7 +287,7 @@ class ColourSeek(Behaviour):
         blobs = self.candidates(percept)
         if self.target is not None and percept.carrying == self._carrying:
             last = self.target
-            limit = self.params.hysteresis_px
+            limit = self.hysteresis_px
             blobs = [b for b in blobs if math.hypot(b.row - last.row, b.col - last.col)
                      <= limit]
         if not blobs:

@@ -1,0 +1,163 @@
+"""Image regions defined on the floor (camera/zones.py): the paper's camera keeps its pixel
+sets bit for bit, any other camera (size, aspect, lens file) sees the same floor, and a
+held puck is never in BZ."""
+
+from __future__ import annotations
+
+import hashlib
+import math
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from patchsort.camera.calibration import Calibration, _pocket, build_calibration
+from patchsort.camera.lens import KannalaBrandt, ocamcalib_from_kannala_brandt, write_ocamcalib
+from patchsort.camera.sensor import Sensor
+from patchsort.camera.zones import REFERENCE, angular_scale, reference_pixel
+from patchsort.config import Config
+from patchsort.labels import PUCK0
+from patchsort.world.bodies import RobotGeometry
+from patchsort.world.state import WorldState
+
+#: SHA-256 of the paper camera's pixel sets (``pixel_sets``) as the pixel-row rule of the
+#: 4:3 camera gave them before BZ moved to the floor (commit 311b2ac): they must not move
+PINNED = {
+    (160, 120): "f3549dcb642fe76b233c00513b92aed1187258d818f8d2a7b0a0902f1e076f30",
+    (80, 60): "d4a0fe605769794705876146e9bebbc013e154e8a0151030133d002c88136ef9",
+    (320, 240): "873b8cd66ff96fec49182030fb781467d8066fe4ffe941e3ca8acd88a313f3a2",
+}
+
+
+def camera(width: int, height: int, **more: object) -> Config:
+    return Config.from_dict({"camera": {"width": width, "height": height, **more}})
+
+
+def pixel_sets(cal: Calibration) -> str:
+    """Digest of every pixel set and pixel distance the trials read."""
+    h = hashlib.sha256()
+    for name in ("bz_index", "wall_left", "wall_right", "robot_left", "robot_right",
+                 "gripper_centre", "zones"):
+        h.update(np.ascontiguousarray(getattr(cal, name)).tobytes())
+    for name in ("visible", "has_ground", "gripper_rows"):
+        h.update(np.packbits(getattr(cal, name)).tobytes())
+    h.update(np.array([cal.robot_filter_px, cal.hysteresis_px, cal.meridian]).tobytes())
+    return h.hexdigest()
+
+
+@pytest.mark.parametrize("size", sorted(PINNED))
+def test_the_paper_cameras_pixel_sets_are_pinned(size: tuple[int, int]) -> None:
+    assert pixel_sets(build_calibration(camera(*size))) == PINNED[size]
+
+
+@pytest.mark.parametrize("width", [80, 160, 320, 640])
+def test_bz_of_the_paper_camera_is_its_pixel_rectangle(width: int) -> None:
+    """The oracle: the code's rows 76-90 and 50 columns about the meridian, scaled with the
+    resolution by the pixel edges (what the renderer used before BZ moved to the floor)."""
+    cal = build_calibration(camera(width, width * 3 // 4))
+    s, cb = width / 160, Config().controller.colour_back_up
+    idx = np.arange(cal.height) + 0.5
+    rows = (idx > cb.bz_row_start * s) & (idx <= (cb.bz_row_end + 1) * s)
+    cols = np.abs(np.arange(cal.width) - cal.meridian) < cb.bz_width * s / 2
+    assert np.array_equal(cal.bz, rows[:, None] & cols[None, :] & cal.valid)
+
+
+def floor_of_pixels(cal: Calibration, mask: np.ndarray) -> np.ndarray:
+    """Where the rays of ``mask``'s pixels meet the floor, relative to the camera."""
+    ray = cal.ray[mask]
+    t = cal.camera_height / -ray[:, 2]
+    return np.stack([t * ray[:, 0], t * ray[:, 1]], axis=-1)
+
+
+def check_same_floor(cal: Calibration) -> None:
+    """BZ images the reference's floor: every BZ pixel's floor point is one the paper's
+    camera sees inside its rectangle, and the floor BZ covers is the reference's (by the
+    pixels' ground areas, within the pixels' own size at the rim)."""
+    ref = build_calibration(Config())
+    row, col = reference_pixel(floor_of_pixels(cal, cal.bz))
+    cb = Config().controller.colour_back_up
+    assert np.all((row > cb.bz_row_start - 0.5 - 1e-6) & (row <= cb.bz_row_end + 0.5 + 1e-6))
+    assert np.all(np.abs(col - ref.meridian) < cb.bz_width / 2 + 1e-6)
+    seen = cal.bz & cal.has_ground
+    area = cal.ground_area[seen].sum() * cal.bz.sum() / seen.sum()
+    ref_area = ref.ground_area[ref.bz & ref.has_ground].sum() * ref.bz.sum() / (
+        ref.bz & ref.has_ground).sum()
+    assert area == pytest.approx(ref_area, rel=0.08)
+
+
+@pytest.mark.parametrize("width, height", [(1024, 768), (400, 250), (192, 108)])
+def test_any_size_and_aspect_sees_the_same_bz_floor(width: int, height: int) -> None:
+    cal = build_calibration(camera(width, height))
+    assert cal.bz.sum() > 100
+    check_same_floor(cal)
+
+
+def held_puck(config: Config) -> WorldState:
+    geom = RobotGeometry.from_config(config)
+    x = geom.gripper_centre - (geom.gripper_radius - config.pucks.radius)  # pocket's back
+    return WorldState(0, np.array([[x, 0.0]]), np.array([1]), np.zeros((1, 2)),
+                      np.zeros(1), ("red", "green", "pink"))
+
+
+def wide_lens_file(path: Path) -> Path:
+    """A 1024 x 768 fisheye of our making (190 degrees, f = 250 px/rad, centred), written as
+    the toolbox writes it: the 4:3 rule's rows, 76-90 scaled by 6.4, lay across its held
+    puck (``test_a_held_puck_is_never_in_bz_and_its_colour_is_read`` checks they do)."""
+    kb = KannalaBrandt(1024, 768, 250.0, -0.03, math.radians(190.0), (383.5, 511.5))
+    write_ocamcalib(ocamcalib_from_kannala_brandt(kb), path)
+    return path
+
+
+@pytest.mark.parametrize("lens", ["paper", "wide 1024 x 768", "paper at 400 x 250"])
+def test_a_held_puck_is_never_in_bz_and_its_colour_is_read(lens: str, tmp_path: Path) -> None:
+    config = {"paper": lambda: camera(160, 120),
+              "wide 1024 x 768": lambda: camera(
+                  1024, 768, model="ocamcalib", fov_deg=190.0,
+                  ocamcalib_file=str(wide_lens_file(tmp_path / "calib_results.txt"))),
+              "paper at 400 x 250": lambda: camera(400, 250)}[lens]()
+    sensor = Sensor(config)
+    cal = sensor.calibration
+    _, hole = _pocket(config, RobotGeometry.from_config(config), cal.ray)
+    assert not (cal.bz & hole).any()
+    percept = sensor.sense(held_puck(config))[0]
+    labels = sensor.labels[0]
+    assert (labels == PUCK0 + 1).any() and not (labels[cal.bz] == PUCK0 + 1).any()
+    assert percept.bz[1] == 0.0 and percept.carrying == 1
+    if lens.startswith("wide"):  # where the pixel rows of the 4:3 rule would have put BZ
+        s = cal.width / 160
+        idx = np.arange(cal.height) + 0.5
+        rows = (idx > 76 * s) & (idx <= 91 * s)
+        cols = np.abs(np.arange(cal.width) - cal.meridian) < 25 * s
+        assert (rows[:, None] & cols[None, :] & hole).sum() > 1000
+
+
+def test_a_real_size_lens_file_of_another_aspect_loads(tmp_path: Path) -> None:
+    """An OCamCalib file of 1920 x 1208 (the size the 4:3 rule refused): a wide fisheye of
+    our making at that size, written as the toolbox writes it."""
+    kb = KannalaBrandt(1920, 1208, 560.0, -0.03, math.radians(190.0), (640.0, 959.5))
+    path = tmp_path / "calib_results.txt"
+    write_ocamcalib(ocamcalib_from_kannala_brandt(kb), path)
+    config = camera(1920, 1208, model="ocamcalib", ocamcalib_file=str(path), fov_deg=190.0)
+    cal = build_calibration(config)
+    check_same_floor(cal)
+    scale = 560.0 / REFERENCE.focal
+    assert angular_scale(cal.lens) == pytest.approx(scale, rel=1e-6)
+    assert cal.robot_filter_px == pytest.approx(10.0 * scale, rel=1e-6)
+    quarter = build_calibration(camera(480, 302, model="ocamcalib", ocamcalib_file=str(path),
+                                       fov_deg=190.0))  # the same file at a quarter size
+    check_same_floor(quarter)
+    assert quarter.robot_filter_px == pytest.approx(cal.robot_filter_px / 4, rel=1e-6)
+
+
+def test_pixel_distances_are_angles() -> None:
+    """colour_seek's two pixel distances scale with the lens's angular resolution: twice
+    the pixels at twice the resolution, fewer with a shorter focal length; colour-seek
+    reads the camera's value."""
+    from patchsort.simulation import Simulation
+
+    assert build_calibration(camera(320, 240)).hysteresis_px == 20.0
+    short = build_calibration(camera(160, 120, focal=52.6))
+    assert short.robot_filter_px == pytest.approx(10.0 * 52.6 / 56.6)
+    sim = Simulation(Config.from_dict({"camera": {"width": 320, "height": 240},
+                                       "controller": {"name": "seeker"}}), 1)
+    assert sim.controllers[0].layer("colour_seek").hysteresis_px == 20.0  # type: ignore[attr-defined]
