@@ -188,3 +188,27 @@ def test_a_users_calibration_and_another_controller(
     data = json.loads((out / "robot1.json").read_text())
     assert data["controller"] == "bhd" and data["target"] is None
     assert data["carrying"] is not None and data["blobs"]
+
+
+def test_a_lens_file_of_another_aspect_sets_the_cameras_size(tmp_path: Path) -> None:
+    """A 400 x 250 lens file (not 4:3): ``--calibration`` alone sizes the camera, and a
+    picture of a trial seen through that lens gives that trial's percept."""
+    import math
+
+    from patchsort.camera.lens import KannalaBrandt, ocamcalib_from_kannala_brandt, write_ocamcalib
+
+    calib = tmp_path / "calib_results.txt"
+    kb = KannalaBrandt(400, 250, 110.0, -0.04, math.radians(187.0), (118.0, 199.5))
+    write_ocamcalib(ocamcalib_from_kannala_brandt(kb), calib)
+    config = Config.from_dict({"camera": {"model": "ocamcalib", "ocamcalib_file": str(calib),
+                                          "width": 400, "height": 250}})
+    sim = Simulation(config, seed=5)
+    sim.step(150)
+    lab = sim.sensor.labels[0].copy()
+    picture = tmp_path / "robot0.png"
+    Image.fromarray(label_palette(config.pucks.colours)[lab]).save(picture)
+    out = tmp_path / "out"
+    assert perceive(str(picture), "--calibration", str(calib), "--out", str(out)) == 0
+    got = json.loads((out / "robot0.json").read_text())
+    expect = percept_dict(Sensor(config).percepts(lab[None])[0], config.pucks.colours)
+    assert expect["blobs"] and {k: got[k] for k in expect} == expect

@@ -21,6 +21,7 @@ from __future__ import annotations
 
 import argparse
 import io
+import math
 from pathlib import Path
 from typing import TYPE_CHECKING
 
@@ -50,7 +51,8 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--set", action="append", default=[], metavar="FIELD=VALUE",
                    help="override any config field (repeatable)")
     p.add_argument("--calibration", metavar="FILE",
-                   help="an OCamCalib calib_results.txt of your camera (sets camera.model)")
+                   help="an OCamCalib calib_results.txt of your camera (sets camera.model, and "
+                   "the camera's size to the file's unless the config or --set gives one)")
     p.add_argument("--body-mask", metavar="PNG",
                    help="mask of the own gripper body (non-zero blue = body), as the "
                    "authors' gripperBody images")
@@ -74,10 +76,22 @@ def camera_config(args: argparse.Namespace) -> Config:
             raise ConfigError(f"--calibration: no such file: {args.calibration}")
         overrides.update({"camera.model": "ocamcalib",
                           "camera.ocamcalib_file": str(args.calibration)})
+        if not {"camera.width", "camera.height"} & overrides.keys() and (
+                config.camera.width, config.camera.height) == (160, 120):
+            overrides.update(_file_size(Path(args.calibration), config))
     if args.seed < 0:
         raise ConfigError(f"--seed: must be >= 0 (got {args.seed})")
     overrides.update({"controller.name": args.controller, "experiment.seed": args.seed})
     return with_sets(config, overrides)
+
+
+def _file_size(path: Path, config: Config) -> dict[str, object]:
+    """The image size a lens file was calibrated at: the camera's size when neither the
+    config nor ``--set`` gives one (any aspect: the zones are on the floor)."""
+    from patchsort.camera.lens import read_ocamcalib
+
+    lens = read_ocamcalib(path, math.radians(config.camera.fov_deg))
+    return {"camera.width": lens.width, "camera.height": lens.height}
 
 
 def camera_and_colours(args: argparse.Namespace, config: Config
