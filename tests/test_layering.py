@@ -214,7 +214,7 @@ def test_no_import_circle_through_experiments_reports_draw_or_commands() -> None
 GROUND_FLOOR = ("labels", "localmap", "percept")
 #: camera/ from the bottom up (as its ``__init__`` lists them): each imports only those before
 CAMERA_LAYERS = ("threads", "lens", "calibration", "measure", "render_tables", "render",
-                 "thresholds", "puck_area", "occupancy", "cache", "facts", "segment",
+                 "look", "thresholds", "puck_area", "occupancy", "cache", "facts", "segment",
                  "sensor")
 #: what camera/ may import of the rest of the package: everything below the camera
 BELOW_CAMERA = ("patchsort.config", "patchsort.world", *(f"patchsort.{m}" for m in GROUND_FLOOR))

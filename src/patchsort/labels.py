@@ -23,3 +23,11 @@ PUCK0 = 4  #: label of puck colour k is PUCK0 + k
 def puck_label(colour: int) -> int:
     """Label code of puck colour ``colour`` (index into the config's colours)."""
     return PUCK0 + int(colour)
+
+
+#: surface codes of a picture (``camera.look``): never in a label image, which the trials
+#: read, but in the *surface image* the photo-like pictures are coloured from, where a
+#: photo shows more than the label says (a puck's white side, the own gripper's body)
+OUTSIDE = 253  #: a MASKED pixel outside the lens's image circle
+OWN_BODY = 254  #: a MASKED pixel the own hull or gripper hides
+PUCK_SIDE = 255  #: a puck pixel on the puck's side: its top has the label's colour

@@ -7,6 +7,7 @@ import pytest
 
 from patchsort import Config, Simulation
 from patchsort.camera.cache import camera_for, camera_key
+from patchsort.camera.look import robot_poses, surfaces
 from patchsort.camera.segment import (
     UNLABELLED,
     ColourModel,
@@ -18,8 +19,8 @@ from patchsort.camera.segment import (
 )
 from patchsort.camera.sensor import Sensor, percept_dict
 from patchsort.config import ConfigError
-from patchsort.draw.palette import label_palette, palette_colour_model
-from patchsort.labels import FLOOR, MASKED, PUCK0, ROBOT, WALL
+from patchsort.draw.palette import label_palette, palette_colour_model, photo_palette
+from patchsort.labels import FLOOR, MASKED, PUCK0, PUCK_SIDE, ROBOT, WALL
 
 
 @pytest.fixture(scope="module")
@@ -93,6 +94,72 @@ def test_the_measured_tolerance_carries_noisy_pixels(frames: tuple[Config, np.nd
     # a colour far from every class falls back to the floor
     blue_sky = srgb_to_lab(np.array([[[0, 255, 255]]], dtype=np.uint8))
     assert classify(blue_sky, model)[0, 0] == FLOOR
+
+
+def photo_scenes(config: Config, scenes: list[tuple[int, int]]
+                 ) -> list[tuple[np.ndarray, np.ndarray, np.ndarray]]:
+    """(photo-like render, label image, puck-side pixels) of every robot of trials of
+    ``scenes`` (seed, steps), each frame of the state it is rendered from."""
+    cam = camera_for(config)
+    palette = photo_palette(config.pucks.colours)
+    out = []
+    for seed, steps in scenes:
+        sim = Simulation(config, seed=seed)
+        sim.step(steps)
+        state = sim.state()
+        labels = sim.sensor.render(state).copy()
+        srf = surfaces(cam.render_tables, cam.masked_surfaces, labels,
+                       robot_poses(state, list(range(len(labels)))), state.puck_xy,
+                       state.puck_colour)
+        out += [(palette[s], lab, s == PUCK_SIDE) for s, lab in zip(srf, labels, strict=True)]
+    return out
+
+
+def test_a_model_fitted_on_photo_renders_reads_other_scenes_back() -> None:
+    """The round trip of the photo-like view (issue 22, part 3): a colour model fitted on
+    our photo-like renders of some scenes gives back the label image of other scenes'
+    renders on every pixel but the pucks' sides, and reads every side pixel as floor.
+
+    A puck's side is white on the photo, as on the real pucks, and a puck in the label
+    image (the renderer's perfect segmentation, which the trials read): so the fit's
+    examples leave side pixels unlabelled (snapshot's ``photo_<i>.npy``), and the colour
+    model, like any on a real photo, reads them as no puck. Counted as their puck's, they
+    would pull each puck class toward white (the fit's tolerance: from 1 to 64 Delta E).
+    """
+    config = Config.paper()
+    cal = camera_for(config).calibration
+    train = photo_scenes(config, [(3, 200), (5, 60)])
+    test = photo_scenes(config, [(8, 400), (11, 150)])
+
+    def unlabelled_sides(frames: list[tuple[np.ndarray, np.ndarray, np.ndarray]]
+                         ) -> list[tuple[np.ndarray, np.ndarray]]:
+        return [(rgb, np.where(side, UNLABELLED, lab).astype(np.uint8))
+                for rgb, lab, side in frames]
+
+    model, _ = fit_colour_model(unlabelled_sides(train))
+    assert sorted(model.codes.tolist()) == [FLOOR, WALL, ROBOT, PUCK0, PUCK0 + 1, PUCK0 + 2]
+    sides = 0
+    for rgb, lab, side in test:
+        seg = segment(rgb, model, cal)
+        assert np.array_equal(seg[~side], lab[~side])
+        assert np.all(seg[side] == FLOOR)
+        sides += int(side.sum())
+    assert sides > 100 and sum(int((lab >= PUCK0).sum()) for _, lab, _ in test) > 4 * sides
+    polluted, _ = fit_colour_model([(rgb, lab) for rgb, lab, _ in train])
+    assert model.tolerance < 5 and polluted.tolerance > 30
+    # with sensor noise (sigma 6 of 255 per channel) nearly every pixel still reads back
+    rng = np.random.default_rng(0)
+
+    def noisy(frames: list[tuple[np.ndarray, np.ndarray, np.ndarray]]
+              ) -> list[tuple[np.ndarray, np.ndarray, np.ndarray]]:
+        return [(np.clip(rgb + rng.normal(0, 6, rgb.shape), 0, 255).astype(np.uint8), lab,
+                 side) for rgb, lab, side in frames]
+
+    model, _ = fit_colour_model(unlabelled_sides(noisy(train)))
+    for rgb, lab, side in noisy(test):
+        seg = segment(rgb, model, cal)
+        assert (seg[~side] == lab[~side]).mean() > 0.99
+        assert (seg[side] < PUCK0).mean() > 0.99
 
 
 def test_real_gripper_masks_replace_ours(frames: tuple[Config, np.ndarray]) -> None:

@@ -7,6 +7,8 @@
 - ``measure``: the compiled per-frame measurements (blobs, zone and BZ counts).
 - ``render_tables``: the renderer's static tables of a calibration and its parameters.
 - ``render``: the compiled label renderer (all robots of a step in one call).
+- ``look``: the surface image of a render (a puck's top or side, the own body), what the
+  photo-like pictures are coloured from; made only when a picture is asked for.
 - ``thresholds``: tau_match / tau_no_match derived by the paper's rule.
 - ``puck_area``: a lone puck's blob area by range (how the code's controllers count pucks).
 - ``occupancy``: the compiled local-map kernel (label images -> ``LocalMap``).

@@ -33,6 +33,7 @@ from typing import Generic, TypeVar
 import numpy as np
 
 from patchsort.camera.calibration import Calibration, build_calibration
+from patchsort.camera.look import masked_surfaces
 from patchsort.camera.occupancy import LocalMapTables, local_map_tables
 from patchsort.camera.puck_area import single_puck_area
 from patchsort.camera.render_tables import RenderTables, build_render_tables
@@ -84,6 +85,12 @@ class Camera:
     def render_tables(self) -> RenderTables:
         """The renderer's static tables of the calibration (``camera.render_tables``)."""
         return build_render_tables(self.config, self.calibration)
+
+    @cached_property
+    def masked_surfaces(self) -> np.ndarray:
+        """What each masked pixel shows on a photo: outside the image circle, the own
+        body, or the room (``camera.look``: the photo-like pictures)."""
+        return masked_surfaces(self.calibration)
 
     @cached_property
     def thresholds(self) -> Thresholds:

@@ -1,7 +1,10 @@
 """A robot's camera view for people, as in the paper's figures 1, 3 and 4.
 
-Pucks in their colours, other robots blue, walls black, floor white, masked pixels dark
-grey; the backup zone BZ hatched (figure 1); the two avoidance zones shaded, their left and
+The view under the overlays is the colour view of the label image (pucks in their colours,
+other robots blue, walls black, floor white, masked pixels dark grey) or a picture given
+with it: the viewer, videos and ``patchsort snapshot`` give the photo-like view
+(``photo_view``: the cream table, the pucks' white sides, the own blue gripper). Over it the
+backup zone BZ hatched (figure 1); the two avoidance zones shaded, their left and
 right halves differently (figure 3b); and, given a percept, the blobs hatched with their
 ground areas (cm^2) written under them (figure 4), blobs dropped for being near a robot
 crossed out, and the colour-seek target ringed. A pure function of arrays, so the snapshot
@@ -11,14 +14,19 @@ command, the viewer and videos share it.
 from __future__ import annotations
 
 from functools import lru_cache
+from typing import TYPE_CHECKING
 
 import numpy as np
 from PIL import Image, ImageDraw, ImageFont
 
 from patchsort.camera.calibration import Calibration
-from patchsort.draw.palette import colour_view, label_palette
+from patchsort.draw.palette import colour_view, label_palette, photo_palette
 from patchsort.labels import FLOOR, WALL
 from patchsort.percept import Blob, Percept
+from patchsort.world.state import WorldState
+
+if TYPE_CHECKING:
+    from patchsort.camera.cache import Camera
 
 ZONE_TINT = {  # (robot zone, wall zone) per half: left warm, right cool
     "left": ((255, 190, 60), (230, 120, 0)),
@@ -65,9 +73,20 @@ def _outline(img: np.ndarray, mask: np.ndarray, magnify: int, colour: tuple[int,
     img[big & ~inner] = colour
 
 
+def photo_view(camera: Camera, labels: np.ndarray, state: WorldState,
+               robots: list[int]) -> np.ndarray:
+    """The photo-like view (M, H, W, 3) uint8 of robots' label images (M, H, W) of
+    ``state``, the state they were rendered from (``camera.look``'s surface image in
+    ``draw.palette.photo_palette``'s colours); ``camera``: ``camera_for(config)``."""
+    from patchsort.camera.look import photos, robot_poses
+
+    return photos(camera.render_tables, camera.masked_surfaces, photo_palette(state.colours),
+                  labels, robot_poses(state, robots), state.puck_xy, state.puck_colour)
+
+
 def draw_camera(labels: np.ndarray, calibration: Calibration, percept: Percept | None = None,
                 *, magnify: int = 4, target: Blob | tuple[float, float] | None = None,
-                ids: np.ndarray | None = None) -> np.ndarray:
+                ids: np.ndarray | None = None, rgb: np.ndarray | None = None) -> np.ndarray:
     """RGB picture (H*magnify, W*magnify, 3) of one label image.
 
     Args:
@@ -77,9 +96,13 @@ def draw_camera(labels: np.ndarray, calibration: Calibration, percept: Percept |
         magnify: pixel size in the picture.
         target: a blob or (row, col) to ring (colour-seek's target).
         ids: blob numbers of the pixels (``vision.blob_ids``); computed if not given.
+        rgb: (H, W, 3) uint8 picture of these labels to draw on (``photo_view``); default
+            their colour view.
     """
-    pal = label_palette(calibration.colours)
-    rgb = colour_view(labels, pal)
+    if rgb is None:
+        rgb = colour_view(labels, label_palette(calibration.colours))
+    else:
+        rgb = np.array(rgb, dtype=np.uint8)  # the zones are shaded in place
     _zones(rgb, labels, calibration)
     img = np.repeat(np.repeat(rgb, magnify, axis=0), magnify, axis=1)
     _hatch(img, calibration.bz, magnify, BZ_RGB, period=8, slope=1)

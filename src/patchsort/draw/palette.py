@@ -1,4 +1,19 @@
-"""Colours of pucks, robots and labels in every picture (one place, so all views agree)."""
+"""Colours of pucks, robots and labels in every picture (one place, so all views agree).
+
+Two views of a camera frame:
+
+- the *colour view* (``label_palette``, ``colour_view``): one colour per label, floor white,
+  wall black, robots blue, masked dark grey, each puck its colour all over. What
+  ``patchsort perceive`` and ``fit-colours`` read back exactly by default, snapshot's
+  ``view_<i>.png``, a filmed view for ``patchsort drive``, the perception picture's label
+  panel;
+- the *photo-like view* (``photo_palette`` over ``camera.look``'s surface image): what the
+  SRV-1's photos show (docs/fidelity/segment.md): the cream table, its black rim, the
+  pucks' coloured tops over white sides, other robots blue, the own gripper's blue body at
+  the bottom of the image, black outside the image circle. The viewer's and videos' camera
+  panel, snapshot's ``camera_<i>.png`` and ``photo_<i>.png`` and the environment's ``rgb``
+  observation.
+"""
 
 from __future__ import annotations
 
@@ -8,7 +23,16 @@ from typing import TYPE_CHECKING
 import numpy as np
 from matplotlib import colors as mcolors
 
-from patchsort.labels import FLOOR, PUCK0, ROBOT, WALL
+from patchsort.labels import (
+    FLOOR,
+    MASKED,
+    OUTSIDE,
+    OWN_BODY,
+    PUCK0,
+    PUCK_SIDE,
+    ROBOT,
+    WALL,
+)
 
 if TYPE_CHECKING:
     from patchsort.camera.segment import ColourModel
@@ -24,6 +48,14 @@ FLOOR_RGB: RGB = (255, 255, 255)
 MASKED_RGB: RGB = (70, 70, 70)
 TABLE_RGB: RGB = (245, 245, 240)
 BACKGROUND_RGB: RGB = (60, 60, 60)
+
+#: the photo-like view (``photo_palette``): the SRV-1 photos' colours, by eye
+CREAM_RGB: RGB = (232, 222, 192)  # the table top
+RIM_RGB: RGB = (25, 25, 25)  # the table's rim
+PUCK_SIDE_RGB: RGB = (248, 248, 248)  # an air-hockey puck's side (its top is its colour)
+GRIPPER_RGB: RGB = (30, 70, 190)  # the own gripper's body, as the real one, blue
+ROOM_RGB: RGB = MASKED_RGB  # above the horizon: the room, which the world does not have
+OUTSIDE_RGB: RGB = (0, 0, 0)  # outside the lens's image circle
 
 #: tint of a robot by the behaviour in control (unknown names get the plain robot colour)
 BEHAVIOUR_RGB: dict[str, RGB] = {
@@ -68,6 +100,17 @@ def label_palette(colours: Sequence[str]) -> np.ndarray:
     pal[FLOOR], pal[WALL], pal[ROBOT] = FLOOR_RGB, WALL_RGB, ROBOT_RGB
     for k, name in enumerate(colours):
         pal[PUCK0 + k] = puck_rgb(name, k)
+    return pal
+
+
+def photo_palette(colours: Sequence[str]) -> np.ndarray:
+    """(256, 3) uint8 RGB per surface code (``camera.look``): the photo-like view. The
+    label codes as a photo shows them (floor cream, wall the rim's black, robots as in
+    the colour view, the pucks' tops their colours), then a puck's side white, the own
+    body the gripper's blue, outside the image circle black."""
+    pal = label_palette(colours)
+    pal[FLOOR], pal[WALL], pal[MASKED] = CREAM_RGB, RIM_RGB, ROOM_RGB
+    pal[PUCK_SIDE], pal[OWN_BODY], pal[OUTSIDE] = PUCK_SIDE_RGB, GRIPPER_RGB, OUTSIDE_RGB
     return pal
 
 
