@@ -10,6 +10,8 @@ import pytest
 from PIL import Image
 
 from patchsort.cli import main
+from patchsort.draw.palette import PUCK_SIDE_RGB
+from patchsort.labels import PUCK0
 
 
 def test_snapshot_writes_views_labels_and_percepts(tmp_path: Path) -> None:
@@ -17,13 +19,25 @@ def test_snapshot_writes_views_labels_and_percepts(tmp_path: Path) -> None:
     assert main(["snapshot", "--seed", "7", "--step", "5", "--robots", "2", "--out",
                  str(out)]) == 0
     assert (out / "world.png").is_file()
+    sides_seen = 0
     for i in range(2):
         labels = np.load(out / f"camera_{i}.npy")
         assert labels.shape == (120, 160) and labels.dtype == np.uint8
         assert Image.open(out / f"camera_{i}.png").size == (640, 480)
+        view = np.asarray(Image.open(out / f"view_{i}.png"))
+        photo = np.asarray(Image.open(out / f"photo_{i}.png"))
+        assert view.shape == photo.shape == (120, 160, 3)
+        # the photo's labels: the label image but the pucks' sides, not labelled (255)
+        sides = np.load(out / f"photo_{i}.npy")
+        assert sides.dtype == np.uint8 and sides.shape == labels.shape
+        kept = sides != 255
+        assert np.array_equal(sides[kept], labels[kept]) and np.all(labels[~kept] >= PUCK0)
+        assert (photo[~kept] == PUCK_SIDE_RGB).all() and (photo[kept] != view[kept]).any()
+        sides_seen += int((~kept).sum())
         percept = json.loads((out / f"percept_{i}.json").read_text())
         assert set(percept["bz"]) == {"red", "green", "pink"}
         assert {"blobs", "carrying", "robot_fraction", "wall_left"} <= set(percept)
+    assert sides_seen > 0
     # the same seed gives the same bytes; a non-empty folder needs --force
     assert main(["snapshot", "--seed", "7", "--step", "5", "--robots", "2", "--out",
                  str(out)]) == 2

@@ -16,12 +16,15 @@ pytest.importorskip("pettingzoo")
 import gymnasium  # noqa: E402
 
 from patchsort.camera.cache import camera_for  # noqa: E402
+from patchsort.camera.look import robot_poses, surfaces  # noqa: E402
 from patchsort.camera.sensor import Sensor  # noqa: E402
 from patchsort.config import ConfigError  # noqa: E402
-from patchsort.draw.palette import label_palette  # noqa: E402
+from patchsort.draw.camera import photo_view  # noqa: E402
+from patchsort.draw.palette import photo_palette  # noqa: E402
 from patchsort.draw.world import draw_world  # noqa: E402
 from patchsort.env import ENV_ID, parallel_env  # noqa: E402
 from patchsort.env.observations import percept_slots  # noqa: E402
+from patchsort.labels import OWN_BODY, PUCK_SIDE  # noqa: E402
 from patchsort.layouts import layout_overrides  # noqa: E402
 from patchsort.metrics import sorting_metrics  # noqa: E402
 from tests.env.env_helpers import light_config  # noqa: E402
@@ -82,17 +85,31 @@ def test_percept_bounds_are_the_cameras_and_hold() -> None:
         assert all(space.contains(v) for v in obs.values())
 
 
-def test_image_observations_are_the_robots_label_images_in_the_viewers_colours() -> None:
+def test_image_observations_are_the_robots_label_images_and_their_photo_view() -> None:
+    """``labels`` is the label image; ``rgb`` its photo-like view, the viewer's camera
+    panel (``draw.camera.photo_view``): pixel for pixel the label image's colours but where
+    a photo shows more (puck sides, the own gripper, the cream table and black rim)."""
     config = light_config()
     env = parallel_env(config=config, obs=("rgb", "labels"), max_cycles=1000)
     env.reset(seed=2)
     obs = [step[0] for step in drive(env, 3)][-1]
-    labels = Sensor(config).render(env.simulation.state())  # an independent render
-    palette = label_palette(config.pucks.colours)
+    state = env.simulation.state()
+    labels = Sensor(config).render(state)  # an independent render
+    camera = camera_for(config)
+    surface = surfaces(camera.render_tables, camera.masked_surfaces, labels,
+                       robot_poses(state, list(range(len(labels)))), state.puck_xy,
+                       state.puck_colour)
+    photo = photo_palette(config.pucks.colours)
     for i, agent in enumerate(env.possible_agents):
         assert np.array_equal(obs[agent]["labels"], labels[i])
-        assert np.array_equal(obs[agent]["rgb"], palette[labels[i]])
+        assert np.array_equal(obs[agent]["rgb"], photo[surface[i]])
+        assert np.array_equal(obs[agent]["rgb"], photo_view(camera, labels[i][None], state,
+                                                            [i])[0])
         assert env.observation_space(agent).contains(obs[agent])
+    assert (surface == PUCK_SIDE).any() and (surface == OWN_BODY).any()
+    # away from what a photo shows more, the picture is a recolouring of the label image
+    plain = surface < PUCK_SIDE - 2
+    assert np.array_equal(surface[plain], labels[plain])
 
 
 def test_completion_and_cluster_rewards_add_up_to_the_change_of_the_metrics() -> None:
@@ -215,8 +232,9 @@ def test_the_docstring_examples_run(module: str) -> None:
 
 
 def test_colour_view_is_the_palette_row_of_every_label() -> None:
-    """``draw.palette.colour_view`` (numpy's take, which the rgb observation uses) gives the
-    bytes of plain fancy indexing, for single frames and stacks, every code 0-255."""
+    """``draw.palette.colour_view`` (numpy's take, which the viewer's plain panel and
+    snapshot's view_<i>.png use) gives the bytes of plain fancy indexing, for single
+    frames and stacks, every code 0-255."""
     from patchsort.draw.palette import colour_view, label_palette
 
     pal = label_palette(("red", "green", "pink"))

@@ -1,4 +1,5 @@
-"""The camera panel: the selected robot's label image, magnified, under its overlays."""
+"""The camera panel: the selected robot's photo-like view (or its label image's colour view),
+magnified, under its overlays."""
 
 from __future__ import annotations
 
@@ -7,8 +8,18 @@ import pytest
 
 from patchsort import Config, Simulation
 from patchsort import labels as lab
+from patchsort.camera.cache import camera_for
+from patchsort.camera.look import robot_poses, surfaces
 from patchsort.draw.frame import LastSight, ViewOptions, render_frame
-from patchsort.draw.palette import FLOOR_RGB, MASKED_RGB, ROBOT_RGB, WALL_RGB, puck_rgb
+from patchsort.draw.palette import (
+    FLOOR_RGB,
+    MASKED_RGB,
+    ROBOT_RGB,
+    WALL_RGB,
+    photo_palette,
+    puck_rgb,
+)
+from patchsort.world.state import WorldState
 
 SEEKER = Config.paper().with_overrides({"controller.name": "seeker", "robots.count": 3})
 
@@ -21,6 +32,17 @@ def scaled_up(labels: np.ndarray, colours: tuple[str, ...], m: int) -> np.ndarra
     rgb = np.zeros((*labels.shape, 3), dtype=np.uint8)
     for code, colour in table.items():
         rgb[labels == code] = colour
+    return np.kron(rgb, np.ones((m, m, 1), dtype=np.uint8))
+
+
+def photo_scaled_up(labels: np.ndarray, state: WorldState, robot: int, m: int) -> np.ndarray:
+    """The photo-like oracle: robot ``robot``'s label image of ``state`` as its surface
+    image in the photo palette (``camera.look``, tested in tests/camera/test_look.py),
+    every pixel an m x m square."""
+    cam = camera_for(SEEKER)
+    srf = surfaces(cam.render_tables, cam.masked_surfaces, labels,
+                   robot_poses(state, [robot])[0], state.puck_xy, state.puck_colour)
+    rgb = photo_palette(state.colours)[srf]
     return np.kron(rgb, np.ones((m, m, 1), dtype=np.uint8))
 
 
@@ -41,9 +63,17 @@ def _panel(sim: Simulation, selected: int, opt: ViewOptions) -> tuple[np.ndarray
 
 
 @pytest.mark.parametrize("selected, magnify", [(0, 3), (2, 2)])
-def test_bare_panel_equals_the_label_image_scaled_up(sim: Simulation, selected: int,
-                                                     magnify: int) -> None:
+def test_bare_panel_equals_the_photo_view_scaled_up(sim: Simulation, selected: int,
+                                                    magnify: int) -> None:
     opt = ViewOptions(scale=2, magnify=magnify, overlays=False)
+    panel, labels = _panel(sim, selected, opt)
+    assert np.array_equal(panel, photo_scaled_up(labels, sim.state(), selected, magnify))
+
+
+@pytest.mark.parametrize("selected, magnify", [(0, 3), (2, 2)])
+def test_bare_plain_panel_equals_the_label_image_scaled_up(sim: Simulation, selected: int,
+                                                           magnify: int) -> None:
+    opt = ViewOptions(scale=2, magnify=magnify, overlays=False, photo=False)
     panel, labels = _panel(sim, selected, opt)
     assert np.array_equal(panel, scaled_up(labels, sim.state().colours, magnify))
 
@@ -66,7 +96,8 @@ def test_with_last_sight_the_panel_is_the_frame_the_robot_decided_on() -> None:
     sensed = sight.sensed_state(s)
     assert sensed is not None and sensed.step == 24
     seen = s.sensor.render(sensed)[1].copy()
-    assert np.array_equal(frame.rgb[y:y + h, x:x + w], scaled_up(seen, sensed.colours, 2))
+    # the photo view of that frame is of the state sensed: its pucks' sides where they were
+    assert np.array_equal(frame.rgb[y:y + h, x:x + w], photo_scaled_up(seen, sensed, 1, 2))
 
 
 def test_with_last_sight_a_robot_replaying_a_cycle_is_shown_what_it_would_have_seen(
@@ -93,13 +124,13 @@ def test_with_last_sight_a_robot_replaying_a_cycle_is_shown_what_it_would_have_s
     assert sensed is not None
     seen = Simulation(SEEKER.with_overrides({"robots.count": 5}), seed=8).sensor.render(
         sensed)[blind].copy()
-    assert np.array_equal(frame.rgb[y:y + h, x:x + w], scaled_up(seen, sensed.colours, 2))
+    assert np.array_equal(frame.rgb[y:y + h, x:x + w], photo_scaled_up(seen, sensed, blind, 2))
 
 
-def test_panel_with_overlays_matches_the_label_image_away_from_them(sim: Simulation) -> None:
+def test_panel_with_overlays_matches_the_photo_view_away_from_them(sim: Simulation) -> None:
     m = 4
     panel, labels = _panel(sim, 0, ViewOptions(scale=2, magnify=m))
-    oracle = scaled_up(labels, sim.state().colours, m)
+    oracle = photo_scaled_up(labels, sim.state(), 0, m)
     same = (panel == oracle).all(axis=-1)
     # overlays cover zones, blobs and the target: most of the view is untouched
     assert same.mean() > 0.5

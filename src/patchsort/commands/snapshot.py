@@ -1,10 +1,14 @@
 """``patchsort snapshot``: what every robot sees at one step, as pictures and data.
 
 Runs a trial to ``--step`` and writes ``world.png`` (top view, robots numbered) and, per
-robot i, ``camera_<i>.png`` (colour view with BZ, avoidance zones and blobs, as in the
-paper's figures 1, 3 and 4), ``camera_<i>.npy`` (the label image), ``view_<i>.png`` (the
-plain colour view, one pixel per camera pixel: a picture ``patchsort perceive`` and
-``fit-colours`` read like a photo) and ``percept_<i>.json``.
+robot i, ``camera_<i>.png`` (the photo-like view with BZ, avoidance zones and blobs, as in
+the paper's figures 1, 3 and 4), ``camera_<i>.npy`` (the label image), ``view_<i>.png``
+(the plain colour view, one pixel per camera pixel: a picture ``patchsort perceive`` and
+``fit-colours`` read back exactly by default), ``photo_<i>.png`` (the photo-like view, one
+pixel per camera pixel: the cream table, the pucks' white sides, the own blue gripper),
+``photo_<i>.npy`` (the labels a photo's colours give back: the label image with the
+pucks' side pixels 255, not labelled, as ``fit-colours`` takes example labels) and
+``percept_<i>.json``.
 """
 
 from __future__ import annotations
@@ -18,7 +22,7 @@ from PIL import Image
 
 from patchsort.commands.common import add_config_flags, config_from_args
 from patchsort.config import ConfigError
-from patchsort.labels import FLOOR, MASKED, PUCK0, ROBOT, WALL
+from patchsort.labels import FLOOR, MASKED, PUCK0, PUCK_SIDE, ROBOT, WALL
 from patchsort.outputs import atomic_write, json_text, prepare_out_dir
 from patchsort.simulation import Simulation
 
@@ -48,9 +52,11 @@ def _npy(a: np.ndarray) -> bytes:
 
 
 def run(args: argparse.Namespace) -> int:
+    from patchsort.camera.look import robot_poses, surfaces
+    from patchsort.camera.segment import UNLABELLED
     from patchsort.camera.sensor import blob_ids, percept_dict
     from patchsort.draw.camera import draw_camera
-    from patchsort.draw.palette import colour_view, label_palette
+    from patchsort.draw.palette import colour_view, label_palette, photo_palette
     from patchsort.draw.world import draw_world
 
     if args.step < 0:
@@ -67,6 +73,11 @@ def run(args: argparse.Namespace) -> int:
     state = sim.state()
     percepts = sim.percepts()
     labels = sensor.labels
+    robots = list(range(len(percepts)))
+    camera = sensor.camera
+    surface = surfaces(camera.render_tables, camera.masked_surfaces, labels,
+                       robot_poses(state, robots), state.puck_xy, state.puck_colour)
+    photos = np.take(photo_palette(state.colours), surface, axis=0)
     ids = blob_ids(labels, sensor.calibration)
     behaviours = sim.behaviours()
     atomic_write(out / "world.png", _png(draw_world(state, config, behaviours=behaviours)))
@@ -77,9 +88,13 @@ def run(args: argparse.Namespace) -> int:
     for i, p in enumerate(percepts):
         atomic_write(out / f"camera_{i}.png",
                      _png(draw_camera(labels[i], sensor.calibration, p, magnify=args.magnify,
-                                      ids=ids[i])))
+                                      ids=ids[i], rgb=photos[i])))
         atomic_write(out / f"camera_{i}.npy", _npy(labels[i]))
         atomic_write(out / f"view_{i}.png", _png(colour_view(labels[i], palette)))
+        atomic_write(out / f"photo_{i}.png", _png(photos[i]))
+        atomic_write(out / f"photo_{i}.npy",
+                     _npy(np.where(surface[i] == PUCK_SIDE, UNLABELLED, labels[i])
+                          .astype(np.uint8)))
         data = {"robot": i, "step": state.step, "behaviour": behaviours[i],
                 "pose": {"x": float(state.robot_xy[i, 0]), "y": float(state.robot_xy[i, 1]),
                          "heading": float(state.robot_heading[i])},

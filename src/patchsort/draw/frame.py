@@ -23,7 +23,7 @@ from typing import Any
 import numpy as np
 from PIL import Image, ImageDraw, ImageFont
 
-from patchsort.draw.camera import draw_camera
+from patchsort.draw.camera import draw_camera, photo_view
 from patchsort.draw.palette import BACKGROUND_RGB, MASKED_RGB, colour_view, label_palette
 from patchsort.draw.world import TableView, draw_world
 from patchsort.metrics import sorting_metrics
@@ -43,8 +43,11 @@ class ViewOptions:
         scale: table pixels per cm.
         magnify: camera panel pixels per camera pixel.
         camera: show the selected robot's camera panel.
+        photo: the camera panel in the photo-like view (``draw.camera.photo_view``: the
+            cream table, the pucks' white sides under coloured tops, the own blue
+            gripper); off: the colour view of the label image, one colour per label.
         overlays: draw the camera overlays (zones, blobs, target) and the table's seek
-            targets; off gives the bare colour views (tests compare those exactly).
+            targets; off gives the bare views (tests compare those exactly).
         status: draw the status line.
         gap: pixels between table and camera panel, and around the frame.
         status_height: pixels of the status line.
@@ -53,6 +56,7 @@ class ViewOptions:
     scale: float = 4.0
     magnify: int = 4
     camera: bool = True
+    photo: bool = True
     overlays: bool = True
     status: bool = True
     gap: int = 6
@@ -293,12 +297,13 @@ def labels_rgb(labels: np.ndarray, colours: Sequence[str], magnify: int = 1) -> 
 
 def camera_panel(sim: Simulation, selected: int, opt: ViewOptions,
                  sensed: WorldState | None = None) -> np.ndarray:
-    """The selected robot's camera view, as the paper's figures draw it.
+    """The selected robot's camera view, as the paper's figures draw it (on the photo-like
+    view unless ``opt.photo`` is off).
 
     Args:
         sim: the simulation.
         selected: the robot.
-        opt: magnification and overlays.
+        opt: magnification, the view and overlays.
         sensed: the state the robots sensed for the last step (``LastSight``): show the
             frame the robot decided on then, instead of rendering the current state. A
             robot that replayed a planned cycle did not look; it is shown what it would
@@ -308,29 +313,33 @@ def camera_panel(sim: Simulation, selected: int, opt: ViewOptions,
     if not 0 <= selected < len(sim.controllers):
         return _placeholder(cam.width * opt.magnify, cam.height * opt.magnify,
                             "no camera view (no robot selected)")
-    labels, percept = _view_of(sim, selected, sensed)
+    labels, percept, seen = _view_of(sim, selected, sensed)
+    rgb = photo_view(sim.sensor.camera, labels[None], seen, [selected])[0] if opt.photo else None
     if not opt.overlays:
-        return labels_rgb(labels, sim.state().colours, opt.magnify)
+        if rgb is None:
+            return labels_rgb(labels, sim.state().colours, opt.magnify)
+        return rgb.repeat(opt.magnify, axis=0).repeat(opt.magnify, axis=1)
     target = sim.controllers[selected].target
     return np.asarray(draw_camera(labels, sim.sensor.calibration, percept,
-                                  magnify=opt.magnify, target=target), dtype=np.uint8)
+                                  magnify=opt.magnify, target=target, rgb=rgb),
+                      dtype=np.uint8)
 
 
 def _view_of(sim: Simulation, selected: int, sensed: WorldState | None
-             ) -> tuple[np.ndarray, Any]:
-    """Label image and percept of one robot: of the state its last decision sensed when
-    given (the frame that step rendered, or, for a robot whose frame that step skipped, a
-    render of it), else of the state now."""
+             ) -> tuple[np.ndarray, Any, WorldState]:
+    """Label image and percept of one robot, and the state it is of: of the state its
+    last decision sensed when given (the frame that step rendered, or, for a robot whose
+    frame that step skipped, a render of it), else of the state now."""
     rendered = any(c.needs_percept for c in sim.controllers)
     if sensed is not None and rendered:
         step, robots = sim.last_frames
         if step == sensed.step and selected in robots:
             labels = np.array(sim.sensor.labels[selected])
-            return labels, sim.sensor.percepts(labels[None])[0]
+            return labels, sim.sensor.percepts(labels[None])[0], sensed
         percept = sim.sensor.sense(sensed, [selected])[0]
-        return np.array(sim.sensor.labels[selected]), percept
+        return np.array(sim.sensor.labels[selected]), percept, sensed
     percept = sim.percepts()[selected]
-    return np.array(sim.sensor.labels[selected]), percept
+    return np.array(sim.sensor.labels[selected]), percept, sim.state()
 
 
 def _placeholder(width: int, height: int, text: str) -> np.ndarray:

@@ -119,10 +119,13 @@ class Core:
 
     def observation(self, i: int) -> Any:
         """Robot ``i``'s observation of the last ``sense``."""
-        s = self.sensed
-        assert s is not None and s.percepts[i] is not None, "robot not sensed"
+        s, sim = self.sensed, self.sim
+        assert s is not None and sim is not None and s.percepts[i] is not None, \
+            "robot not sensed"
         labels = None if s.labels is None else s.labels[i]
-        return self.observer(s.percepts[i], labels)  # type: ignore[arg-type]
+        state = sim.state()  # the state sensed: ``sense`` ends every reset and step
+        assert state.step == s.step, "observation of a state not sensed"
+        return self.observer(s.percepts[i], labels, state, i)  # type: ignore[arg-type]
 
     def info(self, i: int) -> dict[str, Any]:
         """Robot ``i``'s info: the exact ``Percept`` its observation was made from."""

@@ -2,9 +2,10 @@
 
 Three modes, or a ``Dict`` of several (``obs=("rgb", "percept")`` or ``"rgb+percept"``):
 
-- ``"rgb"``: the camera image, (H, W, 3) uint8, in the viewer's colours (the label palette
-  of ``patchsort.draw``: pucks in their colours, robots blue, walls black, floor white,
-  masked pixels dark grey);
+- ``"rgb"``: the camera image, (H, W, 3) uint8, as the viewer's camera panel shows it:
+  the photo-like view (``draw.camera.photo_view``: the cream table and its black rim, the
+  pucks' coloured tops over white sides, other robots blue, the own gripper's blue body,
+  the room grey, black outside the image circle);
 - ``"labels"``: the label image, (H, W) uint8, codes 0 FLOOR, 1 WALL, 2 ROBOT, 3 MASKED,
   4 + k puck colour k (``patchsort.labels``);
 - ``"percept"``: the ``Percept`` the behaviours read, as a float32 vector whose slots
@@ -49,9 +50,11 @@ import numpy as np
 from gymnasium import spaces
 
 from patchsort.camera.calibration import Calibration
+from patchsort.camera.render_tables import RenderTables
 from patchsort.config import Config
 from patchsort.labels import PUCK0
 from patchsort.percept import Percept
+from patchsort.world.state import WorldState
 
 MODES = ("rgb", "labels", "percept")
 
@@ -168,28 +171,46 @@ class Observer:
 
     def __init__(self, modes: tuple[str, ...], calibration: Calibration, n_blobs: int,
                  config: Config) -> None:
-        from patchsort.draw.palette import colour_view, label_palette
-
-        self._colour_view = colour_view  # (draw/ imported only when an env is made)
-
         self.modes = modes
         self.vector = PerceptVector(calibration, n_blobs, config)
-        self.palette = label_palette(calibration.colours)
+        self.config = config
         made = {"rgb": rgb_space(calibration), "labels": labels_space(calibration),
                 "percept": self.vector.space}
         self.space: spaces.Space = (made[modes[0]] if len(modes) == 1 else
                                     spaces.Dict({m: made[m] for m in modes}))
         #: whether the observation needs the label images (else the percepts suffice)
         self.needs_labels = "rgb" in modes or "labels" in modes
+        self._photo: tuple[RenderTables, np.ndarray, np.ndarray] | None = None
 
-    def __call__(self, percept: Percept, labels: np.ndarray | None) -> object:
-        """The observation of one robot: its percept and (H, W) label image."""
+    def rgb(self, labels: np.ndarray, state: WorldState, robot: int) -> np.ndarray:
+        """The photo-like picture (H, W, 3) uint8 of robot ``robot``'s label image of
+        ``state`` (the state it was rendered from)."""
+        from patchsort.camera.look import photos  # (the kernel: only once an image is made)
+
+        if self._photo is None:
+            from patchsort.camera.cache import camera_for
+            from patchsort.draw.palette import photo_palette
+
+            cam = camera_for(self.config)
+            self._photo = (cam.render_tables, cam.masked_surfaces,
+                           photo_palette(self.config.pucks.colours))
+        tables, masked, palette = self._photo
+        pose = np.array([*state.robot_xy[robot], state.robot_heading[robot]])
+        return photos(tables, masked, palette, labels, pose, state.puck_xy, state.puck_colour)
+
+    def __call__(self, percept: Percept, labels: np.ndarray | None,
+                 state: WorldState | None = None, robot: int = 0) -> object:
+        """The observation of one robot: its percept and (H, W) label image; ``state``
+        (the state sensed) and ``robot`` (its index) for the rgb image."""
         out: dict[str, object] = {}
         for m in self.modes:
             if m == "percept":
                 out[m] = self.vector(percept)
             else:
                 assert labels is not None, "image observations need the label images"
-                out[m] = (self._colour_view(labels, self.palette) if m == "rgb"
-                          else labels.copy())
+                if m == "rgb":
+                    assert state is not None, "the rgb image needs the state sensed"
+                    out[m] = self.rgb(labels, state, robot)
+                else:
+                    out[m] = labels.copy()
         return out[self.modes[0]] if len(self.modes) == 1 else out
