@@ -172,6 +172,32 @@ def test_the_readme_commands_run(tmp_path: Path, monkeypatch: pytest.MonkeyPatch
     assert Image.open("seen/view_1.png").size == (2 * 480, 360 + 16)
 
 
+#: README's photo block, the fitted model written with --out where README redirects stdout
+PHOTO_COMMANDS = [("fit-colours --example snaps/photo_0.png snaps/photo_0.npy",
+                   " --example snaps/photo_2.png snaps/photo_2.npy --out photo.toml"),
+                  ("perceive snaps/photo_1.png --config photo.toml --out seen/", "")]
+
+
+def test_the_readme_photo_commands_run(tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+                                       ) -> None:
+    """A colour model fitted on snapshot's photo-like views and their labels (sides not
+    labelled) reads another robot's photo: the same carried colour and blob colours as its
+    label image, each blob its puck's top (no larger than the label image's blob)."""
+    readme = (Path(__file__).resolve().parents[1] / "README.md").read_text()
+    monkeypatch.chdir(tmp_path)
+    assert main("snapshot --seed 3 --step 200 --out snaps/".split()) == 0
+    for command, rest in PHOTO_COMMANDS:
+        assert f"patchsort {command}" in readme
+        assert main((command + rest).split()) == 0
+    data = json.loads(Path("seen/photo_1.json").read_text())
+    snap = json.loads(Path("snaps/percept_1.json").read_text())
+    assert data["carrying"] == snap["carrying"] is not None
+    assert [b["colour"] for b in data["blobs"]] == [b["colour"] for b in snap["blobs"]]
+    assert all(b["pixels"] <= s["pixels"] for b, s in zip(data["blobs"], snap["blobs"],
+                                                          strict=True))
+    assert sum(b["pixels"] for b in data["blobs"]) < sum(b["pixels"] for b in snap["blobs"])
+
+
 def test_a_users_calibration_and_another_controller(
         renders: tuple[Path, np.ndarray, list[str]], tmp_path: Path) -> None:
     """``--calibration`` reads an OCamCalib file (here: our lens written as one), and a

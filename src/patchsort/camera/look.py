@@ -22,11 +22,14 @@ meets the top plane (z = ``pucks.height``) inside a puck of that colour. Every p
 below that plane, so such a ray meets no puck before the top, which is why the renderer's
 ``_hit_cylinder`` takes the cap without testing the side; the test here is that cap test,
 in the same arithmetic on the same numbers (the puck's camera-relative centre as
-``render_frames`` computes it), so renderer and surface image agree to the bit. Pucks of
-another colour are not tested: a pixel's label is the colour of the puck it shows. A
-160 x 120 frame costs about 20 us (one pass over its pixels, the top test on puck pixels
-only, against that colour's pucks); the RGB picture is written in the same pass
-(``look_frames``), cheaper than the label palette's ``numpy.take`` (``draw.palette``).
+``render_frames`` computes it): every pixel the renderer drew a top on is a top here, and
+a pixel it drew a side on is a side here unless a side hit rounded to nearer than the top
+plane where two pucks' rims meet. Pucks of another colour are not tested: a pixel's label
+is the colour of the puck it shows. One pass over the frame's pixels, the top test on puck
+pixels only, against that colour's pucks (the puck the last top pixel showed first), the
+RGB picture written in the same pass (``look_frames``): a 160 x 120 frame costs about what
+the colour view's ``numpy.take`` does (``draw.palette``; 132 against 152 us measured in one
+run through the environment's ``Observer.rgb``).
 """
 
 from __future__ import annotations
