@@ -170,6 +170,7 @@ FITS = {"origin": ("f", "k1", "row0", "col0", "pitch", "height"),
 TOPS_HEIGHT = 0.05  # cm: the "tops only" diagnostic render's puck height
 NEAR = 10.0  # cm: ground areas are compared for pucks at least this far from the camera
 AREA_TOLERANCE = 0.25
+ACROSS_WITHIN = 20.0  # cm: the coloured top's width is read off the blobs this near (wide)
 
 
 def own_fit(table: np.ndarray, s: float, kind: str) -> tuple[cs.Cam, float]:
@@ -280,6 +281,8 @@ class Puck:
     photo: int | None
     wrong: bool  # a blob of the other colour lies at its clicked point
     render: int | None
+    click: tuple[float, float]  # the clicked pixel (row, col)
+    top: tuple[float, float]  # where the fit images its top's centre (row, col)
     shared: bool = False  # its photo blob is also another grid puck's
 
     @property
@@ -312,7 +315,8 @@ def match(photo: Seen, render: Seen, table: np.ndarray, cal: Calibration, c: cs.
                           if b.colour == col and math.hypot(b.row - pr, b.col - pc) <= 3 * s)
             k = cand[0][1] if cand else -1
         out.append(Puck(i, float(x), float(y), col, right[0][1] if right else None,
-                        bool(near) and not right, k if k >= 0 else None))
+                        bool(near) and not right, k if k >= 0 else None,
+                        (float(yi), float(xi)), (float(pr), float(pc))))
     used = [p.photo for p in out if p.photo is not None]
     for p in out:
         p.shared = p.photo is not None and used.count(p.photo) > 1
@@ -332,6 +336,9 @@ class Row:
     default_area: float  # the photo's blob under the default lens (the existing sensor)
     shift: float  # centre distance photo - render, px
     tops_shift: float  # centre distance photo - tops-only render, px
+    photo_off: float  # photo blob centre - clicked point, px
+    fit_off: float  # clicked point - the fit's image of the top's centre, px
+    render_off: float  # render blob centre - the fit's image of the top's centre, px
     across: float  # the photo's coloured top across, cm, by its width on its centre row
     s: float
     photo_cut: bool
@@ -400,7 +407,11 @@ def compare(res: str, robot: str, rgb: np.ndarray, table: np.ndarray,
             res, robot, p, pb.area if pb else math.nan, rb.area if rb else math.nan,
             tops_area, dflt,
             math.hypot(pb.row - rb.row, pb.col - rb.col) if pb and rb else math.nan,
-            tops_shift, across, s,
+            tops_shift,
+            math.hypot(pb.row - p.click[0], pb.col - p.click[1]) if pb else math.nan,
+            math.hypot(p.click[0] - p.top[0], p.click[1] - p.top[1]),
+            math.hypot(rb.row - p.top[0], rb.col - p.top[1]) if rb else math.nan,
+            across, s,
             bool(photo.cut[p.photo]) if p.photo is not None else False,
             bool(render.cut[p.render]) if p.render is not None else False))
     extra = {"fit": c, "rms": rms, "rim": rim, "photo": photo, "render": render,
@@ -425,11 +436,14 @@ def summarise(rows: list[Row], extra: dict[str, Any]) -> dict[str, Any]:
         "found": len(found), "of": len(rows), "wrong": sum(r.puck.wrong for r in rows),
         "shift_median": float(np.median(shift)), "shift_max": float(shift.max()),
         "tops_shift_median": float(np.median(tops)), "tops_shift_max": float(tops.max()),
+        **{f"{k}_{f.__name__}": float(f([getattr(r, k) for r in found])) / s
+           for k in ("photo_off", "fit_off", "render_off") for f in (np.median, np.max)},
         "ratio_median": float(np.median(ratio)), "ratio_min": float(ratio.min()),
         "ratio_max": float(ratio.max()), "n_far": len(ratio),
         "within": int(np.sum(np.abs(ratio - 1) <= AREA_TOLERANCE)),
         "tops_ratio_median": float(np.nanmedian([r.tops_ratio for r in far])),
-        "across_median": float(np.nanmedian([r.across for r in far])),
+        "across_median": float(np.nanmedian([r.across for r in found
+                                              if r.puck.distance <= ACROSS_WITHIN])),
         "default_median": float(np.nanmedian([r.default_area / r.photo_area for r in far])),
         "cut_render": sum(r.render_cut for r in found), "cut_photo": sum(r.photo_cut
                                                                           for r in found),
@@ -444,11 +458,14 @@ def summary_line(d: dict[str, Any]) -> str:
     return (f"found {d['found']}/{d['of']} ({100 * d['found'] / d['of']:.0f} %), wrong "
             f"colour {d['wrong']}; centre distance (px at 160x120) median "
             f"{d['shift_median']:.2f} max {d['shift_max']:.2f} (tops only "
-            f"{d['tops_shift_median']:.2f} / {d['tops_shift_max']:.2f}); area photo/render "
+            f"{d['tops_shift_median']:.2f} / {d['tops_shift_max']:.2f}; photo blob - click "
+            f"{d['photo_off_median']:.2f} / {d['photo_off_max']:.2f}, click - fit "
+            f"{d['fit_off_median']:.2f} / {d['fit_off_max']:.2f}, render blob - fit "
+            f"{d['render_off_median']:.2f} / {d['render_off_max']:.2f}); area photo/render "
             f"(>= {NEAR:g} cm) median {d['ratio_median']:.2f} range {d['ratio_min']:.2f}-"
             f"{d['ratio_max']:.2f}, within {AREA_TOLERANCE:.0%} {d['within']}/{d['n_far']} "
             f"(photo/tops-only median {d['tops_ratio_median']:.2f}; coloured top "
-            f"{d['across_median']:.1f} cm across; default lens/own "
+            f"{d['across_median']:.1f} cm across (<= {ACROSS_WITHIN:g} cm); default lens/own "
             f"{d['default_median']:.2f}); blobs cut render {d['cut_render']} photo "
             f"{d['cut_photo']}, shared {d['shared']}; BZ (red, green) photo "
             f"{d['bz_photo'][0]:.3f}, {d['bz_photo'][1]:.3f} render {d['bz_render'][0]:.3f}, "
@@ -479,7 +496,10 @@ def puck_line(r: Row) -> str:
             f"{COLOURS[p.colour]:5s} found {r.found!s:5s} wrong {p.wrong!s:5s} "
             f"area photo {r.photo_area:6.2f} render {r.render_area:6.2f} tops "
             f"{r.tops_area:6.2f} default-lens photo {r.default_area:6.2f} ratio "
-            f"{r.ratio:5.2f} (tops {r.tops_ratio:5.2f}) centre distance {r.shift:5.2f} px"
+            f"{r.ratio:5.2f} (tops {r.tops_ratio:5.2f}) across {r.across:4.1f} cm; centre "
+            f"distance {r.shift:5.2f} px (tops {r.tops_shift:5.2f}; photo - click "
+            f"{r.photo_off:4.2f}, click - fit {r.fit_off:4.2f}, render - fit "
+            f"{r.render_off:4.2f})"
             f"{' cut(photo)' if r.photo_cut else ''}{' cut(render)' if r.render_cut else ''}"
             f"{' shared' if p.shared else ''}")
 
