@@ -82,6 +82,7 @@ from patchsort.camera.segment import (
     ColourModel,
     fit_colour_model,
     segment,
+    srgb_to_lab,
     with_masks,
 )
 from patchsort.camera.sensor import Sensor, blob_ids
@@ -340,6 +341,8 @@ class Row:
     fit_off: float  # clicked point - the fit's image of the top's centre, px
     render_off: float  # render blob centre - the fit's image of the top's centre, px
     across: float  # the photo's coloured top across, cm, by its width on its centre row
+    chroma: float  # mean Lab chroma of the photo's pixels within 1 px (scaled) of the click
+    delta_e: float  # their mean Delta E from the model's centroid of the puck's colour
     s: float
     photo_cut: bool
     render_cut: bool
@@ -376,8 +379,14 @@ def compare(res: str, robot: str, rgb: np.ndarray, table: np.ndarray,
                                                         tops_labels))
     # the photo's blobs under the default lens (the study's first part), for its areas
     default = see(default_sensor, segment(rgb, model, default_sensor.calibration))
+    lab = srgb_to_lab(rgb)
+    grid_r, grid_c = np.mgrid[0:cal.height, 0:cal.width]
     rows = []
     for p in match(photo, render, table, cal, c, s):
+        centre = lab[np.hypot(grid_r - p.click[0], grid_c - p.click[1]) <= s]
+        cents = model.centroids[list(model.codes).index(PUCK0 + p.colour)]
+        chroma = float(np.hypot(centre[:, 1], centre[:, 2]).mean())
+        delta_e = float(np.linalg.norm(centre - cents, axis=1).mean())
         pb = photo.blobs[p.photo] if p.photo is not None else None
         rb = render.blobs[p.render] if p.render is not None else None
         # the tops-only render's blob at the render blob's centre pixel
@@ -411,7 +420,7 @@ def compare(res: str, robot: str, rgb: np.ndarray, table: np.ndarray,
             math.hypot(pb.row - p.click[0], pb.col - p.click[1]) if pb else math.nan,
             math.hypot(p.click[0] - p.top[0], p.click[1] - p.top[1]),
             math.hypot(rb.row - p.top[0], rb.col - p.top[1]) if rb else math.nan,
-            across, s,
+            across, chroma, delta_e, s,
             bool(photo.cut[p.photo]) if p.photo is not None else False,
             bool(render.cut[p.render]) if p.render is not None else False))
     extra = {"fit": c, "rms": rms, "rim": rim, "photo": photo, "render": render,
@@ -451,7 +460,7 @@ def summarise(rows: list[Row], extra: dict[str, Any]) -> dict[str, Any]:
         "bz_photo": extra["photo"].bz, "bz_render": extra["render"].bz,
         "carried_photo": colour_name(extra["photo"].carried),
         "carried_render": colour_name(extra["render"].carried),
-        "rms": extra["rms"], "rim": extra["rim"]}
+        "rms": extra["rms"], "rim": extra["rim"], "s": s}
 
 
 def summary_line(d: dict[str, Any]) -> str:
@@ -475,15 +484,16 @@ def summary_line(d: dict[str, Any]) -> str:
 
 def markdown_table(table: list[tuple[str, str, dict[str, Any]]]) -> str:
     """The summary as the report's table."""
-    lines = ["| resolution | robot | found, right colour | centre distance median / max "
-             "(px at 160 x 120) | area photo/render >= 10 cm: median (range) | within "
+    lines = ["| resolution | robot | found, right colour | centre distance median / max, "
+             "px at 160 x 120 (px) | area photo/render >= 10 cm: median (range) | within "
              "25 % | BZ red, green: photo / render | carried: photo / render |",
              "|---|---|---|---|---|---|---|---|"]
     for res, robot, d in table:
         lines.append(
             f"| {res.replace('x', ' x ')} | {robot} | {d['found']}/{d['of']} "
             f"({100 * d['found'] / d['of']:.0f} %) | {d['shift_median']:.2f} / "
-            f"{d['shift_max']:.2f} | {d['ratio_median']:.2f} ({d['ratio_min']:.2f}-"
+            f"{d['shift_max']:.2f} ({d['shift_median'] * d['s']:.1f} / "
+            f"{d['shift_max'] * d['s']:.1f}) | {d['ratio_median']:.2f} ({d['ratio_min']:.2f}-"
             f"{d['ratio_max']:.2f}) | {d['within']}/{d['n_far']} | {d['bz_photo'][0]:.3f}, "
             f"{d['bz_photo'][1]:.3f} / {d['bz_render'][0]:.3f}, {d['bz_render'][1]:.3f} | "
             f"{d['carried_photo']} / {d['carried_render']} |")
@@ -499,13 +509,14 @@ def puck_line(r: Row) -> str:
             f"{r.ratio:5.2f} (tops {r.tops_ratio:5.2f}) across {r.across:4.1f} cm; centre "
             f"distance {r.shift:5.2f} px (tops {r.tops_shift:5.2f}; photo - click "
             f"{r.photo_off:4.2f}, click - fit {r.fit_off:4.2f}, render - fit "
-            f"{r.render_off:4.2f})"
+            f"{r.render_off:4.2f}); centre chroma {r.chroma:4.1f} Delta E {r.delta_e:4.1f}"
             f"{' cut(photo)' if r.photo_cut else ''}{' cut(render)' if r.render_cut else ''}"
             f"{' shared' if p.shared else ''}")
 
 
 def figures(rows: list[Row], extras: dict[tuple[str, str], dict[str, Any]],
-            res_list: list[str], out: Path) -> list[Path]:
+            res_list: list[str], out: Path, other: tuple[str, list[Row]] | None = None
+            ) -> list[Path]:
     """segment_area.png, segment_centroid.png (numbers only) and segment_render.png (our
     render of the layout for each robot at the first resolution, with both blob centres:
     no photo pixel is drawn)."""
@@ -523,7 +534,7 @@ def figures(rows: list[Row], extras: dict[tuple[str, str], dict[str, Any]],
             ("segment_area.png", lambda r: r.ratio,
              "ground area photo / render", (1 - AREA_TOLERANCE, 1, 1 + AREA_TOLERANCE)),
             ("segment_centroid.png", lambda r: r.shift / r.s,
-             "centre distance photo - render (px at 160 x 120)", ())):
+             "centre distance photo - render, px at 160 x 120", ())):
         fig, axs = plt.subplots(1, len(res_list), figsize=(4.2 * len(res_list), 3.6),
                                 sharey=True, squeeze=False)
         for ax, res in zip(axs[0], res_list, strict=True):
@@ -539,6 +550,10 @@ def figures(rows: list[Row], extras: dict[tuple[str, str], dict[str, Any]],
                 tops = [r for r in rows if r.res == res and r.found]
                 ax.plot([r.puck.distance for r in tops], [r.tops_ratio for r in tops], ".",
                         ms=2, color="0.6", label="vs tops only")
+            elif other is not None:
+                more = [r for r in other[1] if r.res == res and r.found]
+                ax.plot([r.puck.distance for r in more], [r.shift / r.s for r in more], ".",
+                        ms=2, color="0.6", label=f"fit {other[0]!r}")
             for v in ref:
                 ax.axhline(v, color="0.5", lw=0.7, ls="-" if v == 1 else "--")
             ax.axvline(NEAR, color="0.8", lw=0.7)
@@ -665,9 +680,22 @@ def main() -> None:
                 if args.pucks:
                     print("\n".join(puck_line(row) for row in got))
         print(markdown_table(table))
+        print("photo colour at the clicked centres, by where the puck lies (mean chroma, "
+              "Delta E from its colour's centroid; photo/tops-only area ratio, median):")
+        for res in args.res:
+            parts = []
+            for name, lo, hi in (("|Y| <= 10", 0, 11), ("|Y| 20", 11, 25),
+                                 ("|Y| 30", 25, 40)):
+                got = [row for row in rows[kind] if row.res == res and row.found
+                       and lo <= abs(row.puck.y) < hi]
+                parts.append(f"{name}: {np.mean([g.chroma for g in got]):.1f}, "
+                             f"{np.mean([g.delta_e for g in got]):.1f}; "
+                             f"{np.median([g.tops_ratio for g in got]):.2f}")
+            print(f"  {res}: " + " | ".join(parts))
     if not args.no_figures:
         kind = args.fit[0]
-        for path in figures(rows[kind], extras[kind], args.res, args.out):
+        other = (args.fit[1], rows[args.fit[1]]) if len(args.fit) > 1 else None
+        for path in figures(rows[kind], extras[kind], args.res, args.out, other):
             print(f"figure -> {path}")
 
 
