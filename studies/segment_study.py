@@ -162,7 +162,8 @@ def score(sensor: Sensor, labels: np.ndarray, table: np.ndarray, s: float
 # ---- our render of the same layout (issue 22: "checked against the real photos") -------
 
 #: the own-fit variants (``camera_study.fit`` of each photo's clicked points, roll held at 0:
-#: the project's camera has none, and freeing it lowers the RMS by 0.01-0.14 px): "origin",
+#: the project's camera has none; freeing it lowers the RMS by at most 0.13 px, 0.27 on
+#: robot 114's offset fit): "origin",
 #: camera_study's fit B (the camera at the grid's origin, the code's convention, as
 #: ``phase1_*.csv`` gives the pucks); "offset", its fit D (the optical centre dx, dy off
 #: the origin, the pucks placed relative to it)
@@ -534,7 +535,7 @@ def figures(rows: list[Row], extras: dict[tuple[str, str], dict[str, Any]],
             ("segment_area.png", lambda r: r.ratio,
              "ground area photo / render", (1 - AREA_TOLERANCE, 1, 1 + AREA_TOLERANCE)),
             ("segment_centroid.png", lambda r: r.shift / r.s,
-             "centre distance photo - render, px at 160 x 120", ())):
+             "centre distance, px at 160 x 120", ())):
         fig, axs = plt.subplots(1, len(res_list), figsize=(4.2 * len(res_list), 3.6),
                                 sharey=True, squeeze=False)
         for ax, res in zip(axs[0], res_list, strict=True):
