@@ -425,7 +425,10 @@ def compare(res: str, robot: str, rgb: np.ndarray, table: np.ndarray,
             bool(photo.cut[p.photo]) if p.photo is not None else False,
             bool(render.cut[p.render]) if p.render is not None else False))
     extra = {"fit": c, "rms": rms, "rim": rim, "photo": photo, "render": render,
-             "tops": tops, "render_labels": render_labels_, "calibration": cal}
+             "tops": tops, "render_labels": render_labels_, "calibration": cal,
+             # the figure's picture: our own body model, not the real masks' outline
+             # (those are the authors' data, not ours to show)
+             "figure_labels": render_grid(config, build_calibration(config), table, c, rim)}
     return rows, extra
 
 
@@ -571,7 +574,7 @@ def figures(rows: list[Row], extras: dict[tuple[str, str], dict[str, Any]],
     for ax, robot in zip(axs.ravel(), ROBOTS, strict=True):
         extra = extras[(res, robot)]
         cal = extra["calibration"]
-        ax.imshow(colour_view(extra["render_labels"], label_palette(COLOURS)),
+        ax.imshow(colour_view(extra["figure_labels"], label_palette(COLOURS)),
                   interpolation="nearest")
         photo, render = extra["photo"], extra["render"]
         for r in (r for r in rows if r.res == res and r.robot == robot):
@@ -590,8 +593,9 @@ def figures(rows: list[Row], extras: dict[tuple[str, str], dict[str, Any]],
         ax.set_title(f"robot {robot}", fontsize=9)
         ax.set_xticks([])
         ax.set_yticks([])
-    fig.suptitle(f"our render of the grid at {res} (each robot's own fit and masks): "
-                 "+ our blob centre, x the photo's, o not found on the photo", fontsize=9)
+    fig.suptitle(f"our render of the grid at {res}, each robot's own fit (our own gripper "
+                 "drawn; blobs measured with the real masks)\n+ our blob centre, x the "
+                 "photo's, o not found on the photo", fontsize=9)
     fig.tight_layout()
     fig.savefig(out / "segment_render.png", dpi=90)
     plt.close(fig)
