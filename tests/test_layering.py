@@ -213,7 +213,7 @@ def test_no_import_circle_through_experiments_reports_draw_or_commands() -> None
 
 GROUND_FLOOR = ("labels", "localmap", "percept")
 #: camera/ from the bottom up (as its ``__init__`` lists them): each imports only those before
-CAMERA_LAYERS = ("threads", "lens", "calibration", "measure", "render_tables", "render",
+CAMERA_LAYERS = ("threads", "lens", "zones", "calibration", "measure", "render_tables", "render",
                  "look", "thresholds", "puck_area", "occupancy", "cache", "facts", "segment",
                  "sensor")
 #: what camera/ may import of the rest of the package: everything below the camera

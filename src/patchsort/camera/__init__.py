@@ -2,6 +2,8 @@
 
 - ``threads``: how many threads the compiled kernels run on (one unless asked).
 - ``lens``: Kannala-Brandt (default) and OCamCalib lens models, ``calib_results.txt`` I/O.
+- ``zones``: the image regions defined on the floor (BZ: what the paper's camera images
+  in its rows 76-90) and pixel distances as angles, for any lens, size or aspect.
 - ``calibration``: per-pixel rays, ground points and areas, BZ, avoidance zones, gripper
   sample, and the zone bits the counts are kept by.
 - ``measure``: the compiled per-frame measurements (blobs, zone and BZ counts).
