@@ -306,7 +306,15 @@ class CameraConfig(_Section):
         (79.5, 54.4), description="Kannala-Brandt (col, row) at 160 px wide (ours: refit, the "
         "column kept on the image centre); None: the image centre")
     gripper_sample_radius: float = Field(
-        0.5, gt=0, le=3.0, description="cm on a held puck's top sampled for the carried colour")
+        0.5, gt=0, le=3.0, description="cm on a held puck's top sampled for the carried "
+        "colour (self_view = code)")
+    self_view: Literal["code", "held_puck"] = Field(
+        "code", description="the camera's view of its own gripper. code: the pocket's "
+        "image is hidden but for the disc on a held puck's top that every held puck covers "
+        "(the code's 2-D gripper; it hides the held puck's near side); held_puck: the whole "
+        "image of a puck at the pocket's back shows, top and side down to its bottom edge, "
+        "as on the real robots, and the carried colour is read over all of it (ours: the "
+        "real gripperHole masks, docs/fidelity/selfview.md)")
     colour_model: ColourModelConfig | None = Field(
         None, description="colour model of photos for patchsort perceive (patchsort "
         "fit-colours writes one); None: pictures are read in our renders' colour view. "

@@ -11,8 +11,9 @@ Robot frame: x forward, y left, z up, origin at the hull centre on the floor. Th
 sits on the centre line ``robots.camera_setback`` behind the hull's front edge (the code's
 body origin), ``mount_height`` up, pitched down. The own hull hides the floor behind its
 front edge; the own gripper hides what the code's gripper-body mask hides: the image of the
-pocket (where a held puck may show) but for its *hole*, the part every held puck covers,
-through which the camera reads the carried colour.
+pocket (where a held puck may show) but for its *hole*, through which the camera reads the
+carried colour: the part every held puck covers, or (``camera.self_view = held_puck``) the
+whole image of a puck held at the pocket's back, as the real robots see it.
 
 Ground area of a pixel: the area of the floor quadrilateral whose corners are the ground
 points of the pixel's four corner rays (corner rays that miss the floor are cut at
@@ -254,31 +255,54 @@ def _plane_points(ray: np.ndarray, cam_x: float, cam_h: float, z: float) -> np.n
     return np.stack([cam_x + t * ray[..., 0], t * ray[..., 1]], axis=-1)
 
 
+def _axis_distance(top: np.ndarray, floor: np.ndarray, x: float) -> np.ndarray:
+    """Least horizontal distance from the vertical through (x, 0) of each ray's path
+    between its crossings ``top`` and ``floor`` (..., 2) of two planes (inf: NaN points,
+    rays not pointing down)."""
+    a, d = top - (x, 0.0), floor - top
+    t = np.clip(-(a * d).sum(-1) / np.maximum((d * d).sum(-1), 1e-18), 0.0, 1.0)
+    near = np.hypot(*np.moveaxis(a + t[..., None] * d, -1, 0))
+    return np.nan_to_num(near, nan=np.inf)
+
+
 def _pocket(config: Config, geom: RobotGeometry, ray: np.ndarray
             ) -> tuple[np.ndarray, np.ndarray]:
     """(pocket, hole) masks (H, W): rays meeting the volume a held puck may occupy (the
-    pocket's disc, a puck's height tall), and those meeting the *hole*, the disc on the
-    held puck's top that every puck in the pocket covers (radius 2 r - R about the
-    pocket's centre). A ray meets the volume where its path between the two planes comes
-    within R of the centre's vertical."""
+    pocket's disc, a puck's height tall), and those through which the held puck is seen,
+    the *hole* (inside the pocket). A ray meets an upright cylinder where its path between
+    the two planes comes within the cylinder's radius of its axis. The pocket outside
+    the hole is the own gripper's body (hidden).
+
+    ``camera.self_view`` picks the hole. ``code``: the disc on the held puck's top that
+    every puck in the pocket covers (radius 2 r - R about the pocket's centre), which
+    hides the held puck's near side. ``held_puck``: the whole image of a puck at the
+    pocket's back (its centre R - r behind the pocket's centre), top and side down to its
+    bottom edge, as the real robots' gripperHole masks show it
+    (docs/fidelity/selfview.md)."""
     cx, big_r = geom.gripper_centre, geom.gripper_radius
     r, z = config.pucks.radius, config.pucks.height
     cam_x, cam_h = geom.camera_x, config.camera.mount_height
     top = _plane_points(ray, cam_x, cam_h, z)
     floor = _plane_points(ray, cam_x, cam_h, 0.0)
-    a, d = top - (cx, 0.0), floor - top
-    t = np.clip(-(a * d).sum(-1) / np.maximum((d * d).sum(-1), 1e-18), 0.0, 1.0)
-    near = np.hypot(*np.moveaxis(a + t[..., None] * d, -1, 0))
-    pocket = np.nan_to_num(near, nan=np.inf) <= big_r
-    hole = np.nan_to_num(np.hypot(*np.moveaxis(a, -1, 0)), nan=np.inf) <= 2 * r - big_r
+    pocket = _axis_distance(top, floor, cx) <= big_r
+    if config.camera.self_view == "held_puck":
+        hole = _axis_distance(top, floor, cx - (big_r - r)) <= r
+    else:
+        a = top - (cx, 0.0)
+        hole = np.nan_to_num(np.hypot(*np.moveaxis(a, -1, 0)), nan=np.inf) <= 2 * r - big_r
     return pocket, hole & pocket
 
 
 def _gripper_sample(config: Config, geom: RobotGeometry, ray: np.ndarray,
                     visible: np.ndarray) -> np.ndarray:
-    """Gripper-centre pixels: a small disc on the plane of a held puck's top, at the
-    pocket's centre; any puck the pocket holds covers it (flat pixel indices)."""
+    """The pixels the carried colour is read from (flat indices). ``camera.self_view =
+    code``: a small disc on the plane of a held puck's top, at the pocket's centre, which
+    any puck the pocket holds covers. ``held_puck``: the whole visible hole, as the code
+    reads the gripperHole (a held puck at the pocket's back covers all of it)."""
     cam = config.camera
+    if cam.self_view == "held_puck":
+        _, hole = _pocket(config, geom, ray)
+        return np.flatnonzero(visible & hole).astype(np.int64)
     top = _plane_points(ray, geom.camera_x, cam.mount_height, config.pucks.height)
     dist = np.hypot(top[..., 0] - geom.gripper_centre, top[..., 1])
     sample = visible & (np.nan_to_num(dist, nan=np.inf) <= cam.gripper_sample_radius)
