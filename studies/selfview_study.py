@@ -202,6 +202,14 @@ def _step(p: np.ndarray) -> int:
     return int(i[np.argmin(tot)])
 
 
+def _crossing(ss: np.ndarray, chroma: np.ndarray, j: int, step: int) -> float:
+    """Where the chroma falls through 25 walking from sample j by ``step`` (+-1)."""
+    while chroma[j] >= 25:
+        j += step
+    return float(ss[j - step] + step * STEP * (chroma[j - step] - 25)
+                 / (chroma[j - step] - chroma[j]))
+
+
 def measure_pucks(data: Path, robot: str, c_top: cs.Cam) -> list[Puck]:
     """The edges of the grid pucks of the three nearer rows (module docstring)."""
     d = robot_dir(data, robot)
@@ -220,15 +228,7 @@ def measure_pucks(data: Path, robot: str, c_top: cs.Cam) -> list[Puck]:
         j0 = int(np.searchsorted(ss, 0.0))
         if chroma[j0] < 25:  # the click is not on the coloured top
             continue
-
-        def crossing(j: int, step: int) -> float:
-            """Where the chroma falls through 25 walking from sample j by ``step``."""
-            while chroma[j] >= 25:
-                j += step
-            return float(ss[j - step] + step * STEP * (chroma[j - step] - 25)
-                         / (chroma[j - step] - chroma[j]))
-
-        near_c, far_c = crossing(j0, 1), crossing(j0, -1)
+        near_c, far_c = _crossing(ss, chroma, j0, 1), _crossing(ss, chroma, j0, -1)
         p = Puck(robot, i, float(x), float(y), (float(r0), float(q0)), u, 0, 0, 0, 0,
                  True, "")
         tabulate(c_top, p)
@@ -451,17 +451,16 @@ def main() -> None:
                                                   for r in ROBOTS))
     # the project's implementation of the options, against the study's own
     for opt in ("code", "held_puck"):
-        try:
-            cfg = paper.with_overrides({"camera.self_view": opt})
-        except Exception:  # noqa: BLE001 (a tree without the option)
-            break
+        cfg = paper.with_overrides({"camera.self_view": opt})
         cal = build_calibration(cfg)
-        pocket, hole_ = _pocket(cfg, RobotGeometry.from_config(cfg), cal.ray)
+        pocket, in_hole = _pocket(cfg, RobotGeometry.from_config(cfg), cal.ray)
+        in_hole &= cal.valid
         first = int(np.flatnonzero((pocket & cal.valid).any(axis=1))[0])
-        print(f"camera.self_view = {opt!r}: hole IoU on 113 {cs.iou(hole_ & cal.valid, hole['113']):.2f}, "
-              f"{int((hole_ & cal.valid).sum())} hole px, {int((cal.visible & pocket).sum())} "
-              f"visible pocket px, gripper rows {int(cal.gripper_rows.sum())} (from row "
-              f"{first}), {len(cal.gripper_centre)} carried-colour px, "
+        print(f"camera.self_view = {opt!r}: hole IoU on 113 {cs.iou(in_hole, hole['113']):.2f}"
+              f", {int(in_hole.sum())} hole px, {int((cal.visible & pocket).sum())} visible "
+              f"pocket px, {int(cal.visible.sum())} visible, {int(cal.has_ground.sum())} with "
+              f"ground; gripper rows {int(cal.gripper_rows.sum())} (from row {first}), "
+              f"{len(cal.gripper_centre)} carried-colour px, "
               f"{int((cal.bz & ~cal.visible).sum())} BZ px hidden")
     print("real gripperHeight (rows from the first body row): " + ", ".join(
         f"{r}: {120 - rows_of_body(args.data, r)}" for r in ROBOTS))
