@@ -28,7 +28,10 @@ The figures hold our renders and numbers only, no pixel of a photo or of a real 
 2. Self-view. Candidate images of the held puck from the robot config (pocket centre 6.12
    ahead of the code's origin, radius 3.6; puck radius 3.15 and height h) are computed with
    each robot's own fits (``camera_study``'s B, camera at the origin, and D, offset) and
-   with the project's cameras, and compared with the real gripperHole by IoU.
+   with the project's cameras, and compared with the real gripperHole by IoU; the
+   project's ``camera.self_view`` options are checked against the study's own masks.
+3. What the measured height would change at the default camera: the derived thresholds
+   and a lone puck's blob areas (``camera.thresholds``, ``camera.puck_area``).
 """
 
 from __future__ import annotations
@@ -51,6 +54,7 @@ sys.path.insert(0, str(Path(__file__).resolve().parent))
 import camera_study as cs  # noqa: E402
 
 from patchsort import Config  # noqa: E402
+from patchsort.camera.cache import camera_for  # noqa: E402
 from patchsort.camera.calibration import _pocket, build_calibration  # noqa: E402
 from patchsort.camera.segment import srgb_to_lab  # noqa: E402
 from patchsort.world.bodies import RobotGeometry  # noqa: E402
@@ -405,12 +409,27 @@ def main() -> None:
         lo = fit_height(ps, "side_end")[0]
         hi = fit_height(ps, "floor")[0]
         far = fit_height(ps, rim="far")
+        # a robust check: refit without bands more than 3 robust sd (1.4826 MAD) off
+        mad = 1.4826 * float(np.median(np.abs(res)))
+        kept = [p for p, e in zip(ps, res, strict=True) if abs(e) <= 3 * mad]
+        clip = fit_height(kept)
         fits[r] = (h, sd, rms, lo, hi, far[0], far[1], len(ps))
         print(f"{r:>6}: n = {len(ps):2d}  h = {h:.3f} +- {sd:.3f} cm  RMS {rms:.2f} px "
               f"(max {np.abs(res).max():.2f}); bottom edge at the side's end {lo:.3f}, at "
               f"the floor {hi:.3f}; from the far rim {far[0]:.3f} +- {far[1]:.3f} "
-              f"(RMS {far[2]:.2f} px)")
+              f"(RMS {far[2]:.2f} px); without {len(ps) - len(kept)} outliers "
+              f"{clip[0]:.3f} +- {clip[1]:.3f} (RMS {clip[2]:.2f} px)")
+        for p, e in zip(ps, res, strict=True):
+            if abs(e) > 3 * mad:
+                print(f"        outlier: {p.robot} puck {p.index} ({p.x:.2f}, {p.y:.2f}), "
+                      f"residual {e:+.2f} px")
     h_meas = round(fits["pooled"][0], 2)
+    ps = used
+    meas = np.array([p.bottom - p.rim for p in ps])
+    for h in (0.6, h_meas):
+        pred = np.array([predicted(p, h)[2] - predicted(p, h)[1] for p in ps])
+        print(f"  bands at h = {h}: measured / predicted {np.mean(meas / pred):.2f} on "
+              f"average, RMS residual {np.sqrt(np.mean((meas - pred) ** 2)):.2f} px")
 
     print(f"\n== 2. self-view: held puck against the real gripperHole (IoU); puck height "
           f"0.6 and {h_meas} ==")
@@ -475,6 +494,19 @@ def main() -> None:
     print(f"  default 113: IoU {b[0]:.2f} at z {b[1]:.2f}, x {b[2]:+.1f}, radius {b[3]:.1f}"
           f" (the pocket back is at x {-(POCKET_R - R_PUCK):+.2f} for a puck's centre)")
 
+    print(f"\n== 3. what pucks {h_meas} cm tall change (default camera) ==")
+    top = paper.camera.mount_height - paper.pucks.height
+    for label, ov in (("today", {}),
+                      (f"pucks.height {h_meas}, mount_height {top + h_meas:.2f} (the grid fit "
+                       "kept)", {"pucks.height": h_meas, "camera.mount_height": top + h_meas}),
+                      (f"pucks.height {h_meas} alone", {"pucks.height": h_meas})):
+        cam = camera_for(paper.with_overrides(ov))
+        th = cam.thresholds
+        rng, area = cam.puck_areas
+        at = " ".join(f"{d} cm {np.interp(d, rng, area):.1f}" for d in (13, 25, 40))
+        print(f"  {label}: tau_match {th.tau_match:.3f}, tau_no_match {th.tau_no_match:.3f};"
+              f" a lone puck's blob area (cm^2; footprint {math.pi * R_PUCK ** 2:.1f}): {at}")
+
     if not args.no_figures:
         args.out.mkdir(parents=True, exist_ok=True)
         figures(args.out, pucks, cams, fits, table, h_meas, masks_default)
@@ -510,26 +542,33 @@ def figures(out: Path, pucks: list[Puck], cams: dict[str, cs.Cam],
     fig.savefig(out / "selfview_height.png", dpi=80)
 
     names = list(CANDIDATES)
-    fig, axs = plt.subplots(1, len(names) + 1, figsize=(2.1 * (len(names) + 1), 2.4),
-                            gridspec_kw={"width_ratios": [1] * len(names) + [2.2]})
-    for ax, name in zip(axs, names, strict=False):
-        ax.imshow(masks[name][70:], cmap="Greens", vmin=0, vmax=1.4, interpolation="nearest",
-                  extent=(-0.5, 159.5, 119.5, 69.5))
-        ax.set_title(f"{name}\n(default, 113: {table[(0.6, name, 'default 113')]:.2f})",
-                     fontsize=7)
-        ax.set_xticks([])
-        ax.set_yticks([70, 95, 119])
+    fig = plt.figure(figsize=(10.5, 5.6))
+    grid = fig.add_gridspec(2, len(names), height_ratios=[1, 1.5])
+    for k, name in enumerate(names):
+        ax = fig.add_subplot(grid[0, k])
+        ax.imshow(masks[name], cmap="Greens", vmin=0, vmax=1.3, interpolation="nearest")
+        ax.add_patch(plt.Rectangle((79.5 - 25, 75.5), 50, 15, fill=False, ls="--", lw=0.8))
+        ax.set_xlim(29.5, 129.5)
+        ax.set_ylim(119.5, 69.5)
+        ax.set_title(f"{name}\ndefault camera, 113: "
+                     f"{table[(h_meas, name, 'default 113')]:.2f}", fontsize=7)
+        ax.set_xticks([30, 80, 129])
+        ax.set_yticks([70, 76, 90, 119])
         ax.tick_params(labelsize=6)
-    cols = [f"own B {r}" for r in ROBOTS] + [f"own D {r}" for r in ROBOTS] + ["default 113"]
+    cols = ([f"own B {r}" for r in ROBOTS] + [f"own D {r}" for r in ROBOTS]
+            + ["default 113", "offset camera 113"])
     mat = np.array([[table[(h_meas, n, c)] for c in cols] for n in names])
-    ax = axs[-1]
+    ax = fig.add_subplot(grid[1, :])
     ax.imshow(mat, cmap="RdYlGn", vmin=0.3, vmax=1.0, aspect="auto")
     for (i, j), val in np.ndenumerate(mat):
-        ax.text(j, i, f"{val:.2f}", ha="center", va="center", fontsize=5.5)
-    ax.set_xticks(range(len(cols)), [c.replace("own ", "") for c in cols], rotation=90,
-                  fontsize=6)
-    ax.set_yticks(range(len(names)), names, fontsize=6)
-    ax.set_title(f"IoU, pucks {h_meas} cm tall", fontsize=7)
+        ax.text(j, i, f"{val:.2f}", ha="center", va="center", fontsize=7,
+                weight="bold" if val >= 0.8 else "normal")
+    ax.set_xticks(range(len(cols)), [c.replace("own ", "own fit ") for c in cols],
+                  fontsize=7)
+    ax.set_yticks(range(len(names)), names, fontsize=7)
+    ax.set_title(f"IoU with the real gripperHole (pucks {h_meas} cm tall; bold: 0.8 or "
+                 "more). Top: the candidate holes of the default camera, BZ dashed",
+                 fontsize=8)
     fig.tight_layout()
     fig.savefig(out / "selfview_masks.png", dpi=90)
 
