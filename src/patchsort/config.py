@@ -162,10 +162,20 @@ class PuckConfig(_Section):
         default_factory=lambda: ["red", "green", "pink"], min_length=1, max_length=8,
         description="puck colour names; label code 4 + index (paper)")
     per_colour: int = Field(10, ge=0, le=500, description="pucks of each colour (paper)")
+    colour_diameter: float | None = Field(
+        None, gt=0, description="None: the whole puck, side too, shows its colour (the "
+        "paper's simulator); else only a disc this wide centred on the top does, the rest "
+        "of the top and the side are white and read as floor (the real air-hockey pucks: "
+        "4.6 of 6.3 cm, measured off the SRV-1 photos, docs/fidelity/segment.md)")
 
     @property
     def radius(self) -> float:
         return self.diameter / 2.0
+
+    @property
+    def colour_radius(self) -> float:
+        """Radius of the coloured disc on the top; 0 when the whole puck is coloured."""
+        return 0.0 if self.colour_diameter is None else self.colour_diameter / 2.0
 
     @property
     def count(self) -> int:
@@ -175,6 +185,9 @@ class PuckConfig(_Section):
     def _unique(self) -> PuckConfig:
         if len(set(self.colours)) != len(self.colours):
             raise ValueError("pucks.colours must be distinct names")
+        if self.colour_diameter is not None and self.colour_diameter > self.diameter:
+            raise ValueError(f"pucks.colour_diameter ({self.colour_diameter:g}) must be at "
+                             f"most pucks.diameter ({self.diameter:g})")
         for name in self.colours:
             if not name.isidentifier():
                 raise ValueError(f"pucks.colours: {name!r} must be a plain word "

@@ -25,9 +25,16 @@ def puck_label(colour: int) -> int:
     return PUCK0 + int(colour)
 
 
+#: the renderer's own code, never in a label image it hands out: a pixel showing the white
+#: part of a puck whose colour is only a disc on its top (``pucks.colour_diameter``): drawn
+#: depth-tested like a puck, so it hides what lies behind it, then written as FLOOR once
+#: the frame is drawn, as white reads on a photo (``render.render_frames``)
+PUCK_WHITE = 252
+
 #: surface codes of a picture (``camera.look``): never in a label image, which the trials
 #: read, but in the *surface image* the photo-like pictures are coloured from, where a
 #: photo shows more than the label says (a puck's white side, the own gripper's body)
 OUTSIDE = 253  #: a MASKED pixel outside the lens's image circle
 OWN_BODY = 254  #: a MASKED pixel the own hull or gripper hides
-PUCK_SIDE = 255  #: a puck pixel on the puck's side: its top has the label's colour
+PUCK_SIDE = 255  #: a puck's white surface: the side of a puck whose top has the label's
+#: colour; with ``pucks.colour_diameter``, any of a puck's white part (a FLOOR pixel)

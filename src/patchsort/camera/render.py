@@ -40,7 +40,7 @@ import numpy as np
 from patchsort.camera import measure as ms
 from patchsort.camera.calibration import Z_WALL_L, Z_WALL_R
 from patchsort.camera.render_tables import KIND_MASKED, RenderParams, RenderTables, Tiles
-from patchsort.labels import MASKED, PUCK0, ROBOT, WALL
+from patchsort.labels import FLOOR, MASKED, PUCK0, PUCK_WHITE, ROBOT, WALL
 
 TILE_EPS = 1e-9  # relative slack of the tile tests, far above the rounding of the test
 
@@ -204,6 +204,18 @@ def _hit_cylinder(dx: float, dy: float, dz: float, cx: float, cy: float, z0: flo
                 if z0 <= z <= z1:
                     best = t
     return best
+
+
+@nb.njit(cache=True, nogil=True, inline="always")
+def _on_disc(dx: float, dy: float, dz: float, t: float, cx: float, cy: float, z1: float,
+             rc: float) -> bool:
+    """Whether the hit at distance t of ``_hit_cylinder`` (same arguments) lies on the top's
+    coloured disc of radius ``rc``: the hit is the top's (t is its very quotient z1 / dz)
+    and within rc of the axis (the same arithmetic as the cap test)."""
+    if dz >= 0.0 or t != z1 / dz:
+        return False
+    ex, ey = t * dx - cx, t * dy - cy
+    return ex * ex + ey * ey <= rc * rc
 
 
 @nb.njit(cache=True, nogil=True, inline="always")
@@ -393,11 +405,19 @@ def render_frames(out: np.ndarray, obs_pose: np.ndarray, obs_self: np.ndarray,
     every ROBOT pixel, so the measurements need not scan the whole frame. ``depth``
     (M, H*W) is scratch space, never cleared: a pixel's depth is read only where this frame
     has drawn an object (``_nearer``).
+
+    With a coloured disc (``colour_radius`` > 0, ``pucks.colour_diameter``) a puck pixel
+    whose hit is not on the disc is drawn as ``PUCK_WHITE``, depth-tested like the puck's
+    colour (so it hides what lies behind it and robots in front hide it), counted in no
+    zone, and written as FLOOR once the frame is drawn: white reads as floor. Without one,
+    no pixel takes that branch.
     """
     top = params[0]
     h, w = top.height, top.width
     camx, camh = top.camera_x, top.camera_height
     pr, ph = top.puck_radius, top.puck_height
+    rc = top.colour_radius
+    white = rc > 0.0
     prb = math.sqrt(pr * pr + 0.25 * ph * ph)
     for m in nb.prange(out.shape[0]):  # frames are independent: one thread each
         # the RenderParams record, taken here: numba 0.68 cannot hand a record variable
@@ -444,7 +464,11 @@ def render_frames(out: np.ndarray, obs_pose: np.ndarray, obs_self: np.ndarray,
                                       ph - camh, pr)
                     if _nearer(t, lab[p], dep[p]):
                         dep[p] = t
-                        _put(lab, p, lq, zones, cnt)
+                        if white and not _on_disc(ray[p, 0], ray[p, 1], ray[p, 2], t, lx,
+                                                  ly, ph - camh, rc):
+                            _put(lab, p, PUCK_WHITE, zones, cnt)
+                        else:
+                            _put(lab, p, lq, zones, cnt)
                         sp[i, 0] = min(sp[i, 0], j)
                         sp[i, 1] = max(sp[i, 1], j + 1)
         for r in range(robot_pose.shape[0]):
@@ -478,12 +502,20 @@ def render_frames(out: np.ndarray, obs_pose: np.ndarray, obs_self: np.ndarray,
                             _put(lab, p, ROBOT, zones, cnt)
                             sp[i, 2] = min(sp[i, 2], j)
                             sp[i, 3] = max(sp[i, 3], j + 1)
+        if white:  # the pucks' white parts read as floor (their counts already do)
+            for i in range(h):
+                row = i * w
+                for j in range(sp[i, 0], sp[i, 1]):
+                    if lab[row + j] == PUCK_WHITE:
+                        lab[row + j] = FLOOR
 
 
 @nb.njit(cache=True, nogil=True)
 def cover_counts(ray: np.ndarray, centres: np.ndarray, r: float, z0: float,
-                 z1: float) -> np.ndarray:
-    """For each configuration m, how many of the rays (K, 3) hit any of its pucks.
+                 z1: float, rc: float = 0.0) -> np.ndarray:
+    """For each configuration m, how many of the rays (K, 3) show one of its pucks'
+    colour: hit any of its pucks, or with a coloured disc of radius ``rc`` > 0
+    (``pucks.colour_diameter``), whose nearest puck hit lies on that puck's disc.
 
     ``centres`` (M, n, 2) are camera-relative puck centres in the robot frame; z0..z1 the
     pucks' heights relative to the camera. The same hit test as ``render_frames``, for the
@@ -492,6 +524,19 @@ def cover_counts(ray: np.ndarray, centres: np.ndarray, r: float, z0: float,
     out = np.zeros(centres.shape[0], dtype=np.int64)
     for m in range(centres.shape[0]):
         n = 0
+        if rc > 0.0:
+            for k in range(ray.shape[0]):
+                best, near = np.inf, -1
+                for q in range(centres.shape[1]):
+                    t = _hit_cylinder(ray[k, 0], ray[k, 1], ray[k, 2], centres[m, q, 0],
+                                      centres[m, q, 1], z0, z1, r)
+                    if t < best:
+                        best, near = t, q
+                if near >= 0 and _on_disc(ray[k, 0], ray[k, 1], ray[k, 2], best,
+                                          centres[m, near, 0], centres[m, near, 1], z1, rc):
+                    n += 1
+            out[m] = n
+            continue
         for k in range(ray.shape[0]):
             for q in range(centres.shape[1]):
                 t = _hit_cylinder(ray[k, 0], ray[k, 1], ray[k, 2], centres[m, q, 0],

@@ -44,6 +44,8 @@ class RenderParams(NamedTuple):
         theta_max: half the lens's field of view, rad.
         height, width: the image size, px.
         puck_radius, puck_height: cm.
+        colour_radius: the radius of the coloured disc on a puck's top, cm; 0: the whole
+            puck is coloured (``pucks.colour_diameter`` None).
         end_centre, end_radius, core_y: the rim, a rounded rectangle (``world.arena``): its
             corner circles' centres (+-end_centre, +-core_y) and radius; the stadium's
             core_y is 0.
@@ -65,6 +67,7 @@ class RenderParams(NamedTuple):
     width: int
     puck_radius: float
     puck_height: float
+    colour_radius: float
     end_centre: float
     end_radius: float
     core_y: float
@@ -278,5 +281,6 @@ def _render_params(config: Config, calib: Calibration) -> RenderParams:
         c=float(p.c), d=float(p.d), e=float(p.e), theta_max=float(lens.fov / 2),
         height=int(calib.height), width=int(calib.width),
         puck_radius=float(config.pucks.radius), puck_height=float(config.pucks.height),
+        colour_radius=float(config.pucks.colour_radius),
         end_centre=float(config.table.core[0]), end_radius=float(config.table.corner),
         core_y=float(config.table.core[1]), wall_height=float(config.table.wall_height))

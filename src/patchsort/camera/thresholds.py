@@ -65,7 +65,8 @@ def derive_thresholds(calib: Calibration, config: Config) -> Thresholds:
     """Derive tau_match and tau_no_match from ``calib``, the calibration of ``config``'s
     camera (``camera_for(config).thresholds`` keeps them)."""
     check_bz_floor(calib, config)
-    return _derive(calib, config.pucks.radius, config.pucks.height)
+    return _derive(calib, config.pucks.radius, config.pucks.height,
+                   config.pucks.colour_radius)
 
 
 #: farthest floor, cm ahead of or beside the camera, that BZ may image for the derivation
@@ -107,18 +108,20 @@ def _inside(calib: Calibration, centres: np.ndarray, radius: float) -> np.ndarra
     return np.asarray(ok.all(axis=(-1, -2)))
 
 
-def _coverage(calib: Calibration, centres: np.ndarray, radius: float, height: float
-              ) -> np.ndarray:
-    """Proportion of BZ's pixels that pucks at ``centres`` (M, n, 2) cover; pixels the own
+def _coverage(calib: Calibration, centres: np.ndarray, radius: float, height: float,
+              colour_radius: float = 0.0) -> np.ndarray:
+    """Proportion of BZ's pixels that pucks at ``centres`` (M, n, 2) cover with their colour
+    (all of a puck, or only its top's disc of ``colour_radius`` > 0); pixels the own
     gripper hides count in BZ but never show a puck (as the code's hidden pixels)."""
     seen = calib.visible.ravel()[calib.bz_index]
     rays = np.ascontiguousarray(calib.ray.reshape(-1, 3)[calib.bz_index[seen]])
     rel = np.ascontiguousarray(centres - (calib.camera_x, 0.0))
     h = calib.camera_height
-    return cover_counts(rays, rel, radius, -h, height - h) / len(calib.bz_index)
+    return cover_counts(rays, rel, radius, -h, height - h, colour_radius) / len(calib.bz_index)
 
 
-def _derive(calib: Calibration, radius: float, height: float) -> Thresholds:
+def _derive(calib: Calibration, radius: float, height: float, colour_radius: float = 0.0
+            ) -> Thresholds:
     g = calib.ground[calib.bz]
     x0, x1 = float(np.nanmin(g[:, 0])), float(np.nanmax(g[:, 0]))
     y1 = float(np.nanmax(np.abs(g[:, 1])))
@@ -127,16 +130,19 @@ def _derive(calib: Calibration, radius: float, height: float) -> Thresholds:
     xs = np.arange(near - radius - 0.5, x1 + radius + 0.5, 2 * STEP)
     ys = np.arange(-(y1 + radius + 0.5), y1 + radius + 0.5 + 1e-9, 2 * STEP)
     grid = np.stack(np.meshgrid(xs, ys, indexing="ij"), axis=-1).reshape(-1, 1, 2)
-    p1_max = float(_coverage(calib, grid, radius, height).max())
+    def cover(centres: np.ndarray) -> np.ndarray:
+        return _coverage(calib, centres, radius, height, colour_radius)
+
+    p1_max = float(cover(grid).max())
     # single pucks wholly inside
     xs = np.arange(x0 + radius - 0.5, x1 - radius + 0.5, STEP)
     ys = np.arange(-y1, y1 + 1e-9, STEP)
     grid = np.stack(np.meshgrid(xs, ys, indexing="ij"), axis=-1).reshape(-1, 1, 2)
     single = grid[_inside(calib, grid, radius)] if len(grid) else grid
-    p1_in = float(_coverage(calib, single, radius, height).min()) if len(single) else math.nan
+    p1_in = float(cover(single).min()) if len(single) else math.nan
     pair = _pairs_inside(calib, x0, x1, y1, radius)
-    p2_in = float(_coverage(calib, pair, radius, height).min()) if len(pair) else math.nan
-    p2_line = _best_line_pair(calib, near, x1, radius, height)
+    p2_in = float(cover(pair).min()) if len(pair) else math.nan
+    p2_line = _best_line_pair(calib, near, x1, radius, height, colour_radius)
     lo = p1_max / 2
     hi = min(v for v in (p1_in, p2_in / 2, p2_line / 2, 1.0) if not math.isnan(v))
     consistent = lo < hi and not math.isnan(p1_in)
@@ -146,7 +152,7 @@ def _derive(calib: Calibration, radius: float, height: float) -> Thresholds:
 
 
 def _best_line_pair(calib: Calibration, near: float, x1: float, radius: float,
-                    height: float) -> float:
+                    height: float, colour_radius: float = 0.0) -> float:
     """The largest BZ proportion two touching pucks in line with the robot's axis (met
     end-on) can cover: tau_no_match must stay below it for such a pair to be spared."""
     xs = np.arange(near - radius, x1 + radius + 1e-9, STEP)
@@ -154,7 +160,9 @@ def _best_line_pair(calib: Calibration, near: float, x1: float, radius: float,
     mid = np.stack(np.meshgrid(xs, ys, indexing="ij"), axis=-1).reshape(-1, 2)
     off = np.array([radius, 0.0])
     pairs = np.stack([mid - off, mid + off], axis=1)
-    return float(_coverage(calib, pairs, radius, height).max()) if len(pairs) else math.nan
+    if not len(pairs):
+        return math.nan
+    return float(_coverage(calib, pairs, radius, height, colour_radius).max())
 
 
 def _pairs_inside(calib: Calibration, x0: float, x1: float, y1: float, radius: float
