@@ -8,7 +8,10 @@ is the robot's own blue gripper. The pictures made for people and learners (the 
 and videos' camera panel, the environment's ``rgb`` observation, ``patchsort snapshot``'s
 ``photo_<i>.png``) are coloured from a *surface image*: the label image with
 
-- ``PUCK_SIDE`` on a puck pixel whose ray meets the puck's side rather than its top;
+- ``PUCK_SIDE`` on a puck pixel whose ray meets the puck's side rather than its top,
+  and, when only a disc of the top is coloured (``pucks.colour_diameter``), on a FLOOR
+  pixel whose ray meets a puck: the renderer drew the puck's white part there (it hides
+  what lies behind) and wrote it as floor, which is how white reads;
 - ``OWN_BODY`` on a masked pixel the own hull or gripper hides (inside the image circle,
   ``Calibration.visible`` false, looking down);
 - ``OUTSIDE`` on a pixel outside the image circle;
@@ -40,9 +43,9 @@ import numba as nb
 import numpy as np
 
 from patchsort.camera.calibration import Calibration
-from patchsort.camera.render import puck_labels
+from patchsort.camera.render import _hit_cylinder, _image_box, puck_labels
 from patchsort.camera.render_tables import RenderTables
-from patchsort.labels import MASKED, OUTSIDE, OWN_BODY, PUCK0, PUCK_SIDE
+from patchsort.labels import FLOOR, MASKED, OUTSIDE, OWN_BODY, PUCK0, PUCK_SIDE
 from patchsort.world.state import WorldState
 
 
@@ -71,15 +74,42 @@ def _frame_pucks(lx: np.ndarray, ly: np.ndarray, puck_xy: np.ndarray, ox: float,
 
 
 @nb.njit(cache=True, nogil=True)
+def _white_parts(hit: np.ndarray, lab: np.ndarray, lx: np.ndarray, ly: np.ndarray,
+                 ray: np.ndarray, prm: np.void, coef: np.ndarray) -> None:
+    """``hit`` (H*W,) bool: the FLOOR pixels of label frame ``lab`` whose ray meets a puck
+    (camera-relative centres ``lx``, ``ly``), drawn by the renderer over the floor as a
+    puck's white part (``pucks.colour_diameter``): the nearest puck a floor pixel's ray
+    meets is white there, or its label would be the puck's colour. Each puck's pixels are
+    those of the renderer's image box, tested by its ``_hit_cylinder``."""
+    for p in range(hit.shape[0]):
+        hit[p] = False
+    w = prm.width
+    camh, ph, r = prm.camera_height, prm.puck_height, prm.puck_radius
+    prb = math.sqrt(r * r + 0.25 * ph * ph)
+    for q in range(lx.shape[0]):
+        i0, i1, j0, j1 = _image_box(lx[q], ly[q], 0.5 * ph - camh, prb, prm, coef, False)
+        for i in range(i0, i1):
+            for j in range(j0, j1):
+                p = i * w + j
+                if lab[p] == FLOOR and not hit[p] and _hit_cylinder(
+                        ray[p, 0], ray[p, 1], ray[p, 2], lx[q], ly[q], -camh, ph - camh,
+                        r) < np.inf:
+                    hit[p] = True
+
+
+@nb.njit(cache=True, nogil=True)
 def look_frames(codes: np.ndarray, rgb: np.ndarray, labels: np.ndarray,
                 obs_pose: np.ndarray, puck_xy: np.ndarray, puck_lab: np.ndarray,
-                ray: np.ndarray, masked: np.ndarray, params: np.ndarray,
+                ray: np.ndarray, masked: np.ndarray, params: np.ndarray, coef: np.ndarray,
                 palette: np.ndarray, coloured: bool) -> None:
     """Surface images of label frames (M, H*W) rendered from observer poses (M, 3)
     with pucks at ``puck_xy`` drawn as ``puck_lab``: into ``codes`` (M, H*W) uint8, or,
     if ``coloured``, coloured by ``palette`` (256, 3) in the same pass into ``rgb``
     (M, H*W, 3) uint8 (the bytes of ``palette[codes]``; ``codes`` is then not written).
-    ``ray``, ``params``: the render tables'; ``masked``: the ``masked_surfaces`` table.
+    ``ray``, ``params``, ``coef``: the render tables'; ``masked``: the
+    ``masked_surfaces`` table. With a coloured disc on the pucks' tops
+    (``params.colour_radius`` > 0), a FLOOR pixel showing a puck's white part
+    (``_white_parts``) is ``PUCK_SIDE`` too.
 
     A puck pixel's top test is the cap test of ``render._hit_cylinder`` against the
     pucks of its colour (the module docstring). (One kernel, the test written out in
@@ -102,9 +132,13 @@ def look_frames(codes: np.ndarray, rgb: np.ndarray, labels: np.ndarray,
     for q in range(n):
         order[fill[puck_lab[q]]] = q
         fill[puck_lab[q]] += 1
+    white = prm.colour_radius > 0.0
+    hit = np.zeros(labels.shape[1] if white else 0, dtype=np.bool_)
     for m in range(labels.shape[0]):
         _frame_pucks(lx, ly, puck_xy, obs_pose[m, 0], obs_pose[m, 1], obs_pose[m, 2], camx)
         lab = labels[m]
+        if white:
+            _white_parts(hit, lab, lx, ly, ray, prm, coef)
         last = -1  # the puck whose top the last top pixel showed: its row neighbours' too
         for p in range(lab.shape[0]):
             v = lab[p]
@@ -130,6 +164,8 @@ def look_frames(codes: np.ndarray, rgb: np.ndarray, labels: np.ndarray,
                                     k = v
                                     last = q
                                     break
+            elif white and hit[p]:
+                k = PUCK_SIDE
             if coloured:
                 rgb[m, p, 0] = palette[k, 0]
                 rgb[m, p, 1] = palette[k, 1]
@@ -157,7 +193,8 @@ def _arguments(tables: RenderTables, masked: np.ndarray, labels: np.ndarray,
         raise ValueError(f"{shape[0]} label frames but {len(pose)} poses")
     flat = np.ascontiguousarray(lab).reshape(shape[0], -1)
     return shape, (flat, pose, np.ascontiguousarray(puck_xy, dtype=float).reshape(-1, 2),
-                   puck_labels(puck_colour), tables.ray, masked, tables.param_record)
+                   puck_labels(puck_colour), tables.ray, masked, tables.param_record,
+                   tables.coef)
 
 
 def surfaces(tables: RenderTables, masked: np.ndarray, labels: np.ndarray,
