@@ -44,7 +44,7 @@ import numpy as np
 
 from patchsort.camera.calibration import Calibration
 from patchsort.camera.render import _hit_cylinder, _image_box, puck_labels
-from patchsort.camera.render_tables import RenderTables
+from patchsort.camera.render_tables import RenderParams, RenderTables
 from patchsort.labels import FLOOR, MASKED, OUTSIDE, OWN_BODY, PUCK0, PUCK_SIDE
 from patchsort.world.state import WorldState
 
@@ -75,7 +75,7 @@ def _frame_pucks(lx: np.ndarray, ly: np.ndarray, puck_xy: np.ndarray, ox: float,
 
 @nb.njit(cache=True, nogil=True)
 def _white_parts(hit: np.ndarray, lab: np.ndarray, lx: np.ndarray, ly: np.ndarray,
-                 ray: np.ndarray, prm: np.void, coef: np.ndarray) -> None:
+                 ray: np.ndarray, prm: RenderParams, coef: np.ndarray) -> None:
     """``hit`` (H*W,) bool: the FLOOR pixels of label frame ``lab`` whose ray meets a puck
     (camera-relative centres ``lx``, ``ly``), drawn by the renderer over the floor as a
     puck's white part (``pucks.colour_diameter``): the nearest puck a floor pixel's ray
