@@ -373,7 +373,9 @@ def compare(res: str, robot: str, rgb: np.ndarray, table: np.ndarray,
     photo_labels = segment(rgb, model, cal)
     rim = rim_distance(photo_labels, cal, s)
     render_labels_ = render_grid(config, cal, table, c, rim)
-    tops_config = own_config(base, c, TOPS_HEIGHT)
+    # the tops-only diagnostic colours the whole top, whatever --colour-diameter renders
+    tops_config = own_config(base, c, TOPS_HEIGHT).with_overrides(
+        {"pucks.colour_diameter": None})
     tops_cal = with_masks(build_calibration(tops_config), *masks)
     tops_labels = render_grid(tops_config, tops_cal, table, c, rim)
     photo, render, tops = (see(sensor, lab) for lab in (photo_labels, render_labels_,
@@ -637,6 +639,10 @@ def main() -> None:
     ap.add_argument("--out", type=Path, default=Path("docs/fidelity"),
                     help="folder for the figures")
     ap.add_argument("--no-figures", action="store_true")
+    ap.add_argument("--colour-diameter", type=float, metavar="CM",
+                    help="render the pucks coloured only on a disc this wide on their top "
+                    "(pucks.colour_diameter; the real pucks' 4.6 cm); default: the whole "
+                    "puck, as a trial renders")
     args = ap.parse_args()
     for res in args.res:
         if not res.count("x") == 1 or not all(v.isdigit() for v in res.split("x")):
@@ -647,7 +653,8 @@ def main() -> None:
     for res in args.res:
         w, h = (int(v) for v in res.split("x"))
         config = Config.paper().with_overrides({"camera.width": w, "camera.height": h,
-                                                "pucks.colours": list(COLOURS)})
+                                                "pucks.colours": list(COLOURS),
+                                                "pucks.colour_diameter": args.colour_diameter})
         s = w / 160
         data = {r: load(args.data, r, res) for r in ROBOTS}
         cals = {r: with_masks(Sensor(config).calibration, *m) for r, (_, _, m) in data.items()}
@@ -674,7 +681,9 @@ def main() -> None:
             config.save(args.model_out)
             print(f"model of the four robots -> {args.model_out}")
     for kind in args.fit:
-        print(f"\n== photo against our render, own fit {kind!r} ==")
+        look = ("whole pucks coloured" if args.colour_diameter is None
+                else f"a {args.colour_diameter:g} cm disc of each top coloured")
+        print(f"\n== photo against our render, own fit {kind!r}, {look} ==")
         table = []
         for res in args.res:
             for r in ROBOTS:
