@@ -238,3 +238,30 @@ def test_a_lens_file_of_another_aspect_sets_the_cameras_size(tmp_path: Path) -> 
     got = json.loads((out / "robot0.json").read_text())
     expect = percept_dict(Sensor(config).percepts(lab[None])[0], config.pucks.colours)
     assert expect["blobs"] and {k: got[k] for k in expect} == expect
+
+
+def test_a_size_the_config_gives_wins_over_the_lens_files(
+        tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    """A config that sets 160 x 120 keeps it (a 400 x 250 file then does not fit: one line,
+    exit 2); a file larger than a camera may be is refused naming --calibration."""
+    import math
+
+    from patchsort.camera.lens import KannalaBrandt, ocamcalib_from_kannala_brandt, write_ocamcalib
+
+    calib = tmp_path / "calib_results.txt"
+    kb = KannalaBrandt(400, 250, 110.0, -0.04, math.radians(187.0), (118.0, 199.5))
+    write_ocamcalib(ocamcalib_from_kannala_brandt(kb), calib)
+    toml = tmp_path / "robot.toml"
+    toml.write_text("[camera]\nwidth = 160\nheight = 120\n")
+    picture = tmp_path / "p.png"
+    Image.fromarray(np.zeros((120, 160, 3), np.uint8)).save(picture)
+    out = str(tmp_path / "out")
+    assert perceive(str(picture), "--config", str(toml), "--calibration", str(calib),
+                    "--out", out) == 2
+    err = capsys.readouterr().err.strip()
+    assert "aspect" in err and len(err.splitlines()) == 1
+    big = tmp_path / "big.txt"
+    big.write_text(calib.read_text().replace("250 400", "3000 5000"))
+    assert perceive(str(picture), "--calibration", str(big), "--out", out) == 2
+    err = capsys.readouterr().err.strip()
+    assert err.startswith("error: --calibration:") and "5000 x 3000" in err

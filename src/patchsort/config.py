@@ -298,6 +298,10 @@ class ColourModelConfig(_Section):
         "floor", description="class of a pixel no centroid is within tolerance of")
 
 
+#: largest camera image, pixels: a 1920 x 1208 camera's tables take about 0.8 GB
+MAX_CAMERA_PIXELS = 5_000_000
+
+
 class CameraConfig(_Section):
     """The forward fisheye camera (SPEC 2: fit to the public SRV-1 calibration data)."""
 
@@ -335,6 +339,11 @@ class CameraConfig(_Section):
 
     @model_validator(mode="after")
     def _file(self) -> CameraConfig:
+        if self.width * self.height > MAX_CAMERA_PIXELS:
+            raise ValueError(f"camera.width x camera.height: {self.width} x {self.height} is "
+                             f"{self.width * self.height:,} pixels; allowed at most "
+                             f"{MAX_CAMERA_PIXELS:,} (a camera's tables take about 350 bytes "
+                             "a pixel)")
         if self.model == "ocamcalib" and not self.ocamcalib_file:
             raise ValueError("camera.ocamcalib_file is required when camera.model = 'ocamcalib'")
         return self

@@ -139,4 +139,5 @@ def test_the_two_self_views_differ_only_in_the_pocket() -> None:
     assert (held.visible >= code.visible).all()  # held_puck hides less
     assert np.array_equal(code.has_ground | changed, held.has_ground)
     assert np.array_equal(code.gripper_rows, held.gripper_rows)
+    assert np.array_equal(code.bz, held.bz)  # BZ is the same floor either way
     assert np.array_equal(code.bz & ~code.visible, held.bz & ~held.visible)

@@ -82,10 +82,10 @@ def check_same_floor(cal: Calibration) -> None:
     area = cal.ground_area[seen].sum() * cal.bz.sum() / seen.sum()
     ref_area = ref.ground_area[ref.bz & ref.has_ground].sum() * ref.bz.sum() / (
         ref.bz & ref.has_ground).sum()
-    assert area == pytest.approx(ref_area, rel=0.08)
+    assert area == pytest.approx(ref_area, rel=0.03)  # 0.976-1.007 here; a row lost: 0.954
 
 
-@pytest.mark.parametrize("width, height", [(1024, 768), (400, 250), (192, 108)])
+@pytest.mark.parametrize("width, height", [(1024, 768), (400, 250), (160, 128)])
 def test_any_size_and_aspect_sees_the_same_bz_floor(width: int, height: int) -> None:
     cal = build_calibration(camera(width, height))
     assert cal.bz.sum() > 100
@@ -140,9 +140,9 @@ def test_a_real_size_lens_file_of_another_aspect_loads(tmp_path: Path) -> None:
     config = camera(1920, 1208, model="ocamcalib", ocamcalib_file=str(path), fov_deg=190.0)
     cal = build_calibration(config)
     check_same_floor(cal)
-    scale = 560.0 / REFERENCE.focal
-    assert angular_scale(cal.lens) == pytest.approx(scale, rel=1e-6)
-    assert cal.robot_filter_px == pytest.approx(10.0 * scale, rel=1e-6)
+    scale = 560.0 / REFERENCE.focal  # the file's direct polynomial is a fit of the lens
+    assert angular_scale(cal.lens) == pytest.approx(scale, rel=2e-3)
+    assert cal.robot_filter_px == pytest.approx(10.0 * angular_scale(cal.lens))
     quarter = build_calibration(camera(480, 302, model="ocamcalib", ocamcalib_file=str(path),
                                        fov_deg=190.0))  # the same file at a quarter size
     check_same_floor(quarter)
@@ -161,3 +161,66 @@ def test_pixel_distances_are_angles() -> None:
     sim = Simulation(Config.from_dict({"camera": {"width": 320, "height": 240},
                                        "controller": {"name": "seeker"}}), 1)
     assert sim.controllers[0].layer("colour_seek").hysteresis_px == 20.0  # type: ignore[attr-defined]
+
+
+@pytest.mark.parametrize("sets, message", [
+    ({"camera": {"pitch_deg": -40.0}}, "sees no part of a held puck's top"),
+    ({"camera": {"pitch_deg": -60.0}}, "sees none of BZ's floor"),
+    ({"controller": {"colour_back_up": {"bz_width": 1}}}, "bz_width: 1 px"),
+    ({"camera": {"width": 4096, "height": 4096}}, "allowed at most 5,000,000"),
+])
+def test_a_camera_that_cannot_do_the_job_is_refused(sets: dict[str, object],
+                                                    message: str) -> None:
+    from patchsort.config import ConfigError
+
+    with pytest.raises(ConfigError, match=message):
+        build_calibration(Config.from_dict(sets))
+
+
+def bz_floor_polygon() -> np.ndarray:
+    """BZ's floor (K, 2), cm about the camera, built apart from ``camera.zones``: the
+    reference rectangle's outline, 0.02 px apart, cast onto the floor through the paper's
+    lens."""
+    from patchsort.camera.calibration import robot_frame_rays
+    from patchsort.camera.lens import lens_for
+
+    cb, lens = Config().controller.colour_back_up, lens_for(REFERENCE)
+    r0, r1 = cb.bz_row_start - 0.5, cb.bz_row_end + 0.5
+    c0 = lens.projection.col0 - cb.bz_width / 2
+    c1 = lens.projection.col0 + cb.bz_width / 2
+    top, side = np.arange(c0, c1, 0.02), np.arange(r0, r1, 0.02)
+    rows = np.concatenate([np.full_like(top, r0), side, np.full_like(top, r1), side[::-1]])
+    cols = np.concatenate([top, np.full_like(side, c1), top[::-1], np.full_like(side, c0)])
+    ray = robot_frame_rays(lens, rows, cols, math.radians(REFERENCE.pitch_deg))
+    t = REFERENCE.mount_height / -ray[:, 2]
+    return np.stack([t * ray[:, 0], t * ray[:, 1]], axis=-1)
+
+
+def test_a_puck_wholly_inside_bz_lies_on_bz_s_floor() -> None:
+    """tau_match's "wholly inside" test on a camera whose BZ is no pixel rectangle
+    (pitched 20 degrees: its bounding box takes in floor BZ does not image) agrees with
+    the floor polygon of BZ built apart, for every placement not within 0.05 cm of it."""
+    from matplotlib.path import Path as Polygon
+
+    from patchsort.camera.thresholds import RIM_POINTS, _inside
+    from patchsort.camera.zones import reference_box
+
+    config = camera(160, 120, pitch_deg=20.0)
+    cal = build_calibration(config)
+    rows, cols = np.flatnonzero(cal.bz.any(axis=1)), np.flatnonzero(cal.bz.any(axis=0))
+    assert cal.bz.sum() < 0.95 * len(rows) * len(cols)  # not a rectangle
+    r = config.pucks.radius
+    xs, ys = np.arange(cal.camera_x + 8, cal.camera_x + 20, 0.1), np.arange(-8.0, 8.0, 0.1)
+    grid = np.stack(np.meshgrid(xs, ys, indexing="ij"), axis=-1).reshape(-1, 1, 2)
+    got = _inside(cal, grid, r, reference_box(config.controller.colour_back_up))
+    ang = np.linspace(0, 2 * np.pi, RIM_POINTS, endpoint=False)
+    rim = grid[:, 0, None, :] - (cal.camera_x, 0.0) + r * np.stack(
+        [np.cos(ang), np.sin(ang)], axis=-1)
+    outline = Polygon(bz_floor_polygon())
+    # matplotlib's sign of radius follows the outline's orientation: take both
+    a, b = (outline.contains_points(rim.reshape(-1, 2), radius=d).reshape(rim.shape[:2])
+            for d in (-0.1, 0.1))
+    inner, outer = a & b, a | b
+    sure = inner.all(axis=1) | ~outer.all(axis=1)  # not within 0.05 cm of the outline
+    assert got.sum() > 100 and sure.mean() > 0.9
+    assert np.array_equal(got[sure], inner.all(axis=1)[sure])

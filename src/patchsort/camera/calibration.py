@@ -214,6 +214,10 @@ def build_calibration(config: Config) -> Calibration:
 
     visible = valid & ~into_hull
     gripper_centre = _gripper_sample(config, geom, ray, visible)
+    if not len(gripper_centre):
+        raise ConfigError("camera: sees no part of a held puck's top, so no robot could read "
+                          "its carried colour (camera.gripper_sample_radius about the "
+                          "pocket's centre); aim or place the camera to see the gripper")
     gripper_rows = np.zeros(h, dtype=bool)
     if (pocket & valid).any():
         gripper_rows[int(np.flatnonzero((pocket & valid).any(axis=1))[0]):] = True

@@ -166,6 +166,11 @@ class OCamCalib(Lens):
         return OCamCalib(pol, self.invpol * s, centre, (self.c, self.d, self.e),
                          (height, width), self.fov)
 
+    @property
+    def px_per_rad(self) -> float:
+        """At the centre a ray is (rho, -ss[0]): rho / |ss[0]| radians off the axis."""
+        return abs(float(self.pol[0]))
+
     def rays(self, rows: np.ndarray, cols: np.ndarray) -> np.ndarray:
         u = np.asarray(rows, dtype=float) - self.row0
         v = np.asarray(cols, dtype=float) - self.col0

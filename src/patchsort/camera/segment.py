@@ -38,7 +38,7 @@ from dataclasses import dataclass, replace
 
 import numpy as np
 
-from patchsort.camera.calibration import Z_GRIP, Calibration
+from patchsort.camera.calibration import Z_BZ, Z_GRIP, Calibration
 from patchsort.config import ColourModelConfig
 from patchsort.labels import FLOOR, MASKED, PUCK0, ROBOT, WALL
 
@@ -192,13 +192,18 @@ def with_masks(calibration: Calibration, body: np.ndarray | None = None,
     jacobian = np.nan_to_num(np.abs(xr * yc - xc * yr))
     area = np.where(cal.has_ground, cal.ground_area, jacobian) * has_ground
     grip = np.flatnonzero(hole & cal.valid).astype(np.int64)
-    zones = cal.zones & np.uint8(~Z_GRIP & 0xFF)
-    zones[grip] |= Z_GRIP
+    zones = cal.zones.copy()
+    if hole.any():
+        zones &= np.uint8(~Z_GRIP & 0xFF)
+        zones[grip] |= Z_GRIP
+    bz = cal.bz & ~hole  # the held puck is never in BZ, with the real masks too
+    zones[hole.ravel()] &= np.uint8(~Z_BZ & 0xFF)
     rows = np.zeros(cal.height, dtype=bool)
     rows[int(np.flatnonzero(own.any(axis=1))[0]):] = True
     return replace(cal, visible=visible, has_ground=has_ground, ground_area=area,
                    ground=ground, gripper_centre=grip if hole.any() else cal.gripper_centre,
-                   gripper_rows=rows, zones=zones if hole.any() else cal.zones,
+                   gripper_rows=rows, zones=zones, bz=bz,
+                   bz_index=np.flatnonzero(bz).astype(np.int64),
                    flat_ground=np.ascontiguousarray(np.nan_to_num(ground).reshape(-1, 2)),
                    flat_area=np.ascontiguousarray(area.ravel()),
                    flat_has_ground=np.ascontiguousarray(has_ground.ravel()))

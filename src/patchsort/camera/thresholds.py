@@ -8,7 +8,8 @@ that BZ images (the paper's figure 2 draws that area in dotted lines).
 How the values are found, once per camera config: every puck placement on a fine grid of
 the floor ahead is tested (by the renderer's own ray-cylinder test on the BZ rays the own
 gripper does not hide) for the proportion p of BZ pixels it covers, and for whether its
-footprint's rim projects inside BZ's pixel rectangle. With
+footprint's rim lies on BZ's floor (seen by the paper's camera inside BZ's pixel rectangle,
+``camera.zones``; for the paper's camera, inside its own). With
 
 - ``p1_inside``: the smallest p of a single puck wholly inside BZ,
 - ``p1_max``: the largest p of a single puck anywhere,
@@ -35,7 +36,8 @@ import numpy as np
 
 from patchsort.camera.calibration import Calibration
 from patchsort.camera.render import cover_counts
-from patchsort.config import Config, ConfigError
+from patchsort.camera.zones import reference_box, reference_pixel
+from patchsort.config import ColourBackUpConfig, Config, ConfigError
 
 STEP = 0.1  # cm, placement grid
 RIM_POINTS = 48
@@ -65,8 +67,9 @@ def derive_thresholds(calib: Calibration, config: Config) -> Thresholds:
     """Derive tau_match and tau_no_match from ``calib``, the calibration of ``config``'s
     camera (``camera_for(config).thresholds`` keeps them)."""
     check_bz_floor(calib, config)
+    box = reference_box(config.controller.colour_back_up)
     return _derive(calib, config.pucks.radius, config.pucks.height,
-                   config.pucks.colour_radius)
+                   config.pucks.colour_radius, box)
 
 
 #: farthest floor, cm ahead of or beside the camera, that BZ may image for the derivation
@@ -84,27 +87,33 @@ def check_bz_floor(calib: Calibration, config: Config) -> None:
     if far > BZ_REACH:
         cb = config.controller.colour_back_up
         seen = "no floor" if math.isinf(far) else f"floor {far:.0f} cm away"
-        raise ConfigError(f"controller.colour_back_up.bz_row_start: BZ (rows {cb.bz_row_start}"
-                          f"-{cb.bz_row_end}, {cb.bz_width} px wide) images {seen}; it must "
-                          f"image floor within {BZ_REACH:g} cm of the camera to derive "
-                          "tau_match (move BZ down the image, or set tau_match)")
+        # BZ is the floor the paper's camera sees in its rows: with the paper's rows, what
+        # this camera hides or sees of that floor is the camera's doing
+        paper = ColourBackUpConfig()
+        paper_rows = (cb.bz_row_start, cb.bz_row_end) == (paper.bz_row_start, paper.bz_row_end)
+        field = "camera" if paper_rows else "controller.colour_back_up.bz_row_start"
+        hint = ("the camera must see BZ's floor, 9-18 cm ahead" if paper_rows
+                else "move BZ down the image")
+        raise ConfigError(f"{field}: BZ (rows {cb.bz_row_start}-{cb.bz_row_end}, "
+                          f"{cb.bz_width} px wide, of the paper's camera) images {seen}; it "
+                          f"must image floor within {BZ_REACH:g} cm of the camera to derive "
+                          f"tau_match ({hint}, or set tau_match)")
 
 
-def _bz_box(calib: Calibration) -> tuple[float, float, float, float]:
-    rows = np.flatnonzero(calib.bz.any(axis=1))
-    cols = np.flatnonzero(calib.bz.any(axis=0))
-    return rows[0] - 0.5, rows[-1] + 0.5, cols[0] - 0.5, cols[-1] + 0.5
+Box = tuple[float, float, float, float]
 
 
-def _inside(calib: Calibration, centres: np.ndarray, radius: float) -> np.ndarray:
-    """Whether every footprint of each placement (M, n, 2) projects inside BZ's rectangle."""
-    r_lo, r_hi, c_lo, c_hi = _bz_box(calib)
+def _inside(calib: Calibration, centres: np.ndarray, radius: float, box: Box) -> np.ndarray:
+    """Whether every footprint of each placement (M, n, 2) lies on BZ's floor: its rim,
+    seen by the reference camera standing where this one stands, inside BZ's rectangle
+    ``box`` (``zones.reference_box``; for the paper's camera its own pixel rectangle)."""
+    r_lo, r_hi, c_lo, c_hi = box
     ang = np.linspace(0, 2 * np.pi, RIM_POINTS, endpoint=False)
     rim = radius * np.stack([np.cos(ang), np.sin(ang)], axis=-1)
     pts = centres[..., None, :] + rim
-    xyz = np.concatenate([pts, np.zeros((*pts.shape[:-1], 1))], axis=-1)
-    row, col = calib.project(xyz)
-    ok = (row >= r_lo) & (row <= r_hi) & (col >= c_lo) & (col <= c_hi)
+    row, col = reference_pixel(np.stack([pts[..., 0] - calib.camera_x, pts[..., 1]], axis=-1))
+    with np.errstate(invalid="ignore"):
+        ok = (row >= r_lo) & (row <= r_hi) & (col >= c_lo) & (col <= c_hi)
     return np.asarray(ok.all(axis=(-1, -2)))
 
 
@@ -120,8 +129,8 @@ def _coverage(calib: Calibration, centres: np.ndarray, radius: float, height: fl
     return cover_counts(rays, rel, radius, -h, height - h, colour_radius) / len(calib.bz_index)
 
 
-def _derive(calib: Calibration, radius: float, height: float, colour_radius: float = 0.0
-            ) -> Thresholds:
+def _derive(calib: Calibration, radius: float, height: float, colour_radius: float,
+            box: Box) -> Thresholds:
     g = calib.ground[calib.bz]
     x0, x1 = float(np.nanmin(g[:, 0])), float(np.nanmax(g[:, 0]))
     y1 = float(np.nanmax(np.abs(g[:, 1])))
@@ -138,9 +147,9 @@ def _derive(calib: Calibration, radius: float, height: float, colour_radius: flo
     xs = np.arange(x0 + radius - 0.5, x1 - radius + 0.5, STEP)
     ys = np.arange(-y1, y1 + 1e-9, STEP)
     grid = np.stack(np.meshgrid(xs, ys, indexing="ij"), axis=-1).reshape(-1, 1, 2)
-    single = grid[_inside(calib, grid, radius)] if len(grid) else grid
+    single = grid[_inside(calib, grid, radius, box)] if len(grid) else grid
     p1_in = float(cover(single).min()) if len(single) else math.nan
-    pair = _pairs_inside(calib, x0, x1, y1, radius)
+    pair = _pairs_inside(calib, x0, x1, y1, radius, box)
     p2_in = float(cover(pair).min()) if len(pair) else math.nan
     p2_line = _best_line_pair(calib, near, x1, radius, height, colour_radius)
     lo = p1_max / 2
@@ -165,8 +174,8 @@ def _best_line_pair(calib: Calibration, near: float, x1: float, radius: float,
     return float(_coverage(calib, pairs, radius, height, colour_radius).max())
 
 
-def _pairs_inside(calib: Calibration, x0: float, x1: float, y1: float, radius: float
-                  ) -> np.ndarray:
+def _pairs_inside(calib: Calibration, x0: float, x1: float, y1: float, radius: float,
+                  box: Box) -> np.ndarray:
     """Placements of two touching pucks (M, 2, 2) with both footprints inside BZ."""
     xs = np.arange(x0, x1 + 1e-9, STEP)
     ys = np.arange(-min(y1, 1.0), min(y1, 1.0) + 1e-9, 0.25)
@@ -175,5 +184,5 @@ def _pairs_inside(calib: Calibration, x0: float, x1: float, y1: float, radius: f
     for phi in np.radians(np.arange(0.0, 180.0, 7.5)):
         off = radius * np.array([math.cos(phi), math.sin(phi)])
         pairs = np.stack([mid - off, mid + off], axis=1)
-        found.append(pairs[_inside(calib, pairs, radius)])
+        found.append(pairs[_inside(calib, pairs, radius, box)])
     return np.concatenate(found) if found else np.zeros((0, 2, 2))

@@ -31,7 +31,7 @@ from functools import lru_cache
 import numpy as np
 
 from patchsort.camera.lens import Lens, lens_for
-from patchsort.config import CameraConfig, ColourBackUpConfig
+from patchsort.config import CameraConfig, ColourBackUpConfig, ConfigError
 
 #: the paper's camera: the defaults of ``CameraConfig`` (our SRV-1 refit, 160 x 120)
 REFERENCE = CameraConfig()
@@ -61,6 +61,11 @@ def backup_zone(cb: ColourBackUpConfig, floor: np.ndarray, valid: np.ndarray,
         valid: pixels inside the image circle.
         hole: the own gripper's hole (the held puck's pixels), never in BZ.
     """
+    centres = np.arange(REFERENCE.width) - reference_lens().projection.col0
+    if not (np.abs(centres) < cb.bz_width / 2).any():
+        raise ConfigError(f"controller.colour_back_up.bz_width: {cb.bz_width} px about the "
+                          "paper camera's centre line holds no pixel centre; allowed: 2 or "
+                          "more")
     # to a millionth of a pixel: a pixel centre on the rectangle's edge (at half the
     # reference resolution every other one is) falls on the side the edge rule puts it,
     # not on the side of its rounding error (rows include their last edge, columns neither)
@@ -69,6 +74,14 @@ def backup_zone(cb: ColourBackUpConfig, floor: np.ndarray, valid: np.ndarray,
         inside = ((row > cb.bz_row_start - 0.5) & (row <= cb.bz_row_end + 0.5)
                   & (np.abs(col - reference_lens().projection.col0) < cb.bz_width / 2))
     return inside & valid & ~hole
+
+
+def reference_box(cb: ColourBackUpConfig) -> tuple[float, float, float, float]:
+    """BZ's rectangle in the reference camera's continuous pixel coordinates: rows
+    (lo, hi), columns (lo, hi), at the pixels' outer edges."""
+    col0 = reference_lens().projection.col0
+    return (cb.bz_row_start - 0.5, cb.bz_row_end + 0.5, col0 - cb.bz_width / 2,
+            col0 + cb.bz_width / 2)
 
 
 def reference_pixel(floor: np.ndarray) -> tuple[np.ndarray, np.ndarray]:

@@ -28,7 +28,7 @@ from typing import TYPE_CHECKING
 import numpy as np
 
 from patchsort.commands.common import load_config, with_sets
-from patchsort.config import Config, ConfigError, parse_sets
+from patchsort.config import MAX_CAMERA_PIXELS, Config, ConfigError, parse_sets
 from patchsort.outputs import OutputError, atomic_write, json_text
 
 if TYPE_CHECKING:
@@ -76,8 +76,8 @@ def camera_config(args: argparse.Namespace) -> Config:
             raise ConfigError(f"--calibration: no such file: {args.calibration}")
         overrides.update({"camera.model": "ocamcalib",
                           "camera.ocamcalib_file": str(args.calibration)})
-        if not {"camera.width", "camera.height"} & overrides.keys() and (
-                config.camera.width, config.camera.height) == (160, 120):
+        given = {"width", "height"} & config.camera.model_fields_set
+        if not {"camera.width", "camera.height"} & overrides.keys() and not given:
             overrides.update(_file_size(Path(args.calibration), config))
     if args.seed < 0:
         raise ConfigError(f"--seed: must be >= 0 (got {args.seed})")
@@ -91,6 +91,11 @@ def _file_size(path: Path, config: Config) -> dict[str, object]:
     from patchsort.camera.lens import read_ocamcalib
 
     lens = read_ocamcalib(path, math.radians(config.camera.fov_deg))
+    if lens.width * lens.height > MAX_CAMERA_PIXELS or max(lens.width, lens.height) > 4096:
+        raise ConfigError(f"--calibration: {path} is calibrated at {lens.width} x "
+                          f"{lens.height}; the camera allows at most 4096 a side and "
+                          f"{MAX_CAMERA_PIXELS:,} pixels: set camera.width and camera.height "
+                          "to a fraction of it (the lens scales)")
     return {"camera.width": lens.width, "camera.height": lens.height}
 
 

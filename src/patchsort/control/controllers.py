@@ -39,7 +39,7 @@ def build_subsumption(layers: Sequence[BehaviourClass], config: Config,
                       facts: SensorFacts = NO_FACTS) -> Subsumption:
     """One robot's controller: each behaviour class built with the robot's generator, and
     with the camera's ``facts`` if it takes them (``base.build_with_facts``: colour_back_up
-    does; a behaviour of the two-argument form ``cls(config, rng)`` is built so)."""
+    and colour_seek do; a behaviour of the two-argument form ``cls(config, rng)`` is built so)."""
     return Subsumption([build_with_facts(cls, config, rng, facts) for cls in layers],
                        build_with_facts(default, config, rng, facts))
 
