@@ -20,6 +20,8 @@ from patchsort.labels import PUCK0
 from patchsort.world.bodies import RobotGeometry
 from patchsort.world.state import WorldState
 
+from .conftest import config as cam_config
+
 #: SHA-256 of the paper camera's pixel sets (``pixel_sets``) as the pixel-row rule of the
 #: 4:3 camera gave them before BZ moved to the floor (commit 311b2ac): they must not move
 PINNED = {
@@ -27,10 +29,6 @@ PINNED = {
     (80, 60): "d4a0fe605769794705876146e9bebbc013e154e8a0151030133d002c88136ef9",
     (320, 240): "873b8cd66ff96fec49182030fb781467d8066fe4ffe941e3ca8acd88a313f3a2",
 }
-
-
-def camera(width: int, height: int, **more: object) -> Config:
-    return Config.from_dict({"camera": {"width": width, "height": height, **more}})
 
 
 def pixel_sets(cal: Calibration) -> str:
@@ -47,14 +45,15 @@ def pixel_sets(cal: Calibration) -> str:
 
 @pytest.mark.parametrize("size", sorted(PINNED))
 def test_the_paper_cameras_pixel_sets_are_pinned(size: tuple[int, int]) -> None:
-    assert pixel_sets(build_calibration(camera(*size))) == PINNED[size]
+    width, height = size
+    assert pixel_sets(build_calibration(cam_config(width=width, height=height))) == PINNED[size]
 
 
 @pytest.mark.parametrize("width", [80, 160, 320, 640])
 def test_bz_of_the_paper_camera_is_its_pixel_rectangle(width: int) -> None:
     """The oracle: the code's rows 76-90 and 50 columns about the meridian, scaled with the
     resolution by the pixel edges (what the renderer used before BZ moved to the floor)."""
-    cal = build_calibration(camera(width, width * 3 // 4))
+    cal = build_calibration(cam_config(width=width, height=width * 3 // 4))
     s, cb = width / 160, Config().controller.colour_back_up
     idx = np.arange(cal.height) + 0.5
     rows = (idx > cb.bz_row_start * s) & (idx <= (cb.bz_row_end + 1) * s)
@@ -87,7 +86,7 @@ def check_same_floor(cal: Calibration) -> None:
 
 @pytest.mark.parametrize("width, height", [(1024, 768), (400, 250), (160, 128)])
 def test_any_size_and_aspect_sees_the_same_bz_floor(width: int, height: int) -> None:
-    cal = build_calibration(camera(width, height))
+    cal = build_calibration(cam_config(width=width, height=height))
     assert cal.bz.sum() > 100
     check_same_floor(cal)
 
@@ -110,11 +109,11 @@ def wide_lens_file(path: Path) -> Path:
 
 @pytest.mark.parametrize("lens", ["paper", "wide 1024 x 768", "paper at 400 x 250"])
 def test_a_held_puck_is_never_in_bz_and_its_colour_is_read(lens: str, tmp_path: Path) -> None:
-    config = {"paper": lambda: camera(160, 120),
-              "wide 1024 x 768": lambda: camera(
-                  1024, 768, model="ocamcalib", fov_deg=190.0,
+    config = {"paper": lambda: cam_config(width=160, height=120),
+              "wide 1024 x 768": lambda: cam_config(
+                  width=1024, height=768, model="ocamcalib", fov_deg=190.0,
                   ocamcalib_file=str(wide_lens_file(tmp_path / "calib_results.txt"))),
-              "paper at 400 x 250": lambda: camera(400, 250)}[lens]()
+              "paper at 400 x 250": lambda: cam_config(width=400, height=250)}[lens]()
     sensor = Sensor(config)
     cal = sensor.calibration
     _, hole = _pocket(config, RobotGeometry.from_config(config), cal.ray)
@@ -137,14 +136,15 @@ def test_a_real_size_lens_file_of_another_aspect_loads(tmp_path: Path) -> None:
     kb = KannalaBrandt(1920, 1208, 560.0, -0.03, math.radians(190.0), (640.0, 959.5))
     path = tmp_path / "calib_results.txt"
     write_ocamcalib(ocamcalib_from_kannala_brandt(kb), path)
-    config = camera(1920, 1208, model="ocamcalib", ocamcalib_file=str(path), fov_deg=190.0)
+    config = cam_config(width=1920, height=1208, model="ocamcalib", ocamcalib_file=str(path),
+                        fov_deg=190.0)
     cal = build_calibration(config)
     check_same_floor(cal)
     scale = 560.0 / REFERENCE.focal  # the file's direct polynomial is a fit of the lens
     assert angular_scale(cal.lens) == pytest.approx(scale, rel=2e-3)
     assert cal.robot_filter_px == pytest.approx(10.0 * angular_scale(cal.lens))
-    quarter = build_calibration(camera(480, 302, model="ocamcalib", ocamcalib_file=str(path),
-                                       fov_deg=190.0))  # the same file at a quarter size
+    quarter = build_calibration(cam_config(  # the same file at a quarter size
+        width=480, height=302, model="ocamcalib", ocamcalib_file=str(path), fov_deg=190.0))
     check_same_floor(quarter)
     assert quarter.robot_filter_px == pytest.approx(cal.robot_filter_px / 4, rel=1e-6)
 
@@ -155,8 +155,8 @@ def test_pixel_distances_are_angles() -> None:
     reads the camera's value."""
     from patchsort.simulation import Simulation
 
-    assert build_calibration(camera(320, 240)).hysteresis_px == 20.0
-    short = build_calibration(camera(160, 120, focal=52.6))
+    assert build_calibration(cam_config(width=320, height=240)).hysteresis_px == 20.0
+    short = build_calibration(cam_config(width=160, height=120, focal=52.6))
     assert short.robot_filter_px == pytest.approx(10.0 * 52.6 / 56.6)
     sim = Simulation(Config.from_dict({"camera": {"width": 320, "height": 240},
                                        "controller": {"name": "seeker"}}), 1)
@@ -205,7 +205,7 @@ def test_a_puck_wholly_inside_bz_lies_on_bz_s_floor() -> None:
     from patchsort.camera.thresholds import RIM_POINTS, _inside
     from patchsort.camera.zones import reference_box
 
-    config = camera(160, 120, pitch_deg=20.0)
+    config = cam_config(width=160, height=120, pitch_deg=20.0)
     cal = build_calibration(config)
     rows, cols = np.flatnonzero(cal.bz.any(axis=1)), np.flatnonzero(cal.bz.any(axis=0))
     assert cal.bz.sum() < 0.95 * len(rows) * len(cols)  # not a rectangle
