@@ -16,7 +16,7 @@ from patchsort.config import Config, ConfigError
 from patchsort.labels import FLOOR, PUCK0, PUCK_SIDE, PUCK_WHITE, ROBOT
 
 from .conftest import scene
-from .test_render import GOLDEN, GOLDEN_SCENES, random_scene
+from .test_render import GOLDEN, GOLDEN_SCENES
 
 BASE = Config.paper()
 D = 4.6  # cm, the coloured disc measured off the SRV-1 photos (docs/fidelity/segment.md)
@@ -118,17 +118,6 @@ def test_the_white_part_hides_what_lies_behind_it() -> None:
     assert not (disc[covered] == ROBOT).any()
     assert np.array_equal(disc == ROBOT, plain == ROBOT)
     assert set(np.unique(disc[covered])) <= {FLOOR, PUCK0}
-
-
-def test_culling_agrees_with_brute_force_with_the_disc() -> None:
-    tables = camera_for(with_disc()).render_tables
-    rng = np.random.default_rng(7)
-    for trial in range(20):
-        rob, pucks, colour = random_scene(rng, near=trial % 2 == 0)
-        own = np.arange(len(rob))
-        fast = render_labels(tables, rob, own, pucks, colour, rob)
-        slow = render_labels(tables, rob, own, pucks, colour, rob, brute=True)
-        assert np.array_equal(fast, slow), trial
 
 
 @pytest.mark.parametrize("name", sorted(GOLDEN_SCENES))

@@ -109,11 +109,16 @@ def random_scene(rng: np.random.Generator, near: bool) -> tuple[np.ndarray, np.n
     return rob, pucks, rng.integers(0, 3, p)
 
 
-@pytest.mark.parametrize("width", [80, 160, 320])
-def test_culling_agrees_with_brute_force(width: int) -> None:
-    tables = camera_for(config(width=width, height=width * 3 // 4)).render_tables
-    rng = np.random.default_rng(width)
-    for trial in range(40):
+@pytest.mark.parametrize("width, pucks", [(80, {}), (160, {}), (320, {}),
+                                          (160, {"colour_diameter": 4.6})])
+def test_culling_agrees_with_brute_force(width: int, pucks: dict[str, float]) -> None:
+    """The renderer's image boxes and ground-range tests drop no pixel a ray would hit,
+    with whole pucks and with the real pucks' coloured disc (``pucks.colour_diameter``)."""
+    cfg = Config.from_dict({"camera": {"width": width, "height": width * 3 // 4},
+                            "pucks": pucks})
+    tables = camera_for(cfg).render_tables
+    rng = np.random.default_rng(7 if pucks else width)
+    for trial in range(40 if not pucks else 20):
         rob, pucks, colour = random_scene(rng, near=trial % 2 == 0)
         own = np.arange(len(rob))
         fast = render_labels(tables, rob, own, pucks, colour, rob)
