@@ -31,7 +31,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from patchsort.camera.lens import Lens, lens_for
-from patchsort.camera.zones import angular_scale, backup_zone
+from patchsort.camera.zones import angular_scale, backup_zone, camera_frame
 from patchsort.config import Config, ConfigError
 from patchsort.world.bodies import RobotGeometry
 
@@ -116,9 +116,7 @@ class Calibration:
     def to_camera(self, xyz: np.ndarray) -> np.ndarray:
         """Camera-frame directions of robot-frame points (..., 3)."""
         p = np.asarray(xyz, float) - (self.camera_x, 0.0, self.camera_height)
-        sp, cp = math.sin(self.pitch), math.cos(self.pitch)
-        return np.stack([-p[..., 1], -sp * p[..., 0] - cp * p[..., 2],
-                         cp * p[..., 0] - sp * p[..., 2]], axis=-1)
+        return camera_frame(p, self.pitch)
 
     def project(self, xyz: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """Pixel (row, col) where robot-frame points (..., 3) are imaged."""

@@ -76,6 +76,14 @@ def backup_zone(cb: ColourBackUpConfig, floor: np.ndarray, valid: np.ndarray,
     return inside & valid & ~hole
 
 
+def camera_frame(rel: np.ndarray, pitch: float) -> np.ndarray:
+    """Camera-frame directions (..., 3) of points ``rel`` (..., 3) given relative to a
+    camera pitched down by ``pitch`` (robot frame axes: x ahead, y left, z up)."""
+    sp, cp = math.sin(pitch), math.cos(pitch)
+    return np.stack([-rel[..., 1], -sp * rel[..., 0] - cp * rel[..., 2],
+                     cp * rel[..., 0] - sp * rel[..., 2]], axis=-1)
+
+
 def reference_box(cb: ColourBackUpConfig) -> tuple[float, float, float, float]:
     """BZ's rectangle in the reference camera's continuous pixel coordinates: rows
     (lo, hi), columns (lo, hi), at the pixels' outer edges."""
@@ -89,11 +97,9 @@ def reference_pixel(floor: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     floor points ``floor`` (..., 2), relative to the camera (NaN for NaN points and for
     points outside its image circle)."""
     ref = reference_lens()
-    pitch = math.radians(REFERENCE.pitch_deg)
-    x, y = floor[..., 0], floor[..., 1]
-    z = -REFERENCE.mount_height
-    sp, cp = math.sin(pitch), math.cos(pitch)
-    cam = np.stack([-y, -sp * x - cp * z, cp * x - sp * z], axis=-1)  # Calibration.to_camera
+    rel = np.stack([floor[..., 0], floor[..., 1],
+                    np.full(floor.shape[:-1], -REFERENCE.mount_height)], axis=-1)
+    cam = camera_frame(rel, math.radians(REFERENCE.pitch_deg))
     with np.errstate(invalid="ignore"):
         theta = np.arctan2(np.hypot(cam[..., 0], cam[..., 1]), cam[..., 2])
         row, col = ref.project(cam)
